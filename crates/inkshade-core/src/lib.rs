@@ -1,0 +1,11 @@
+//! CPU core of inkshade: meshes and their loaders, topology, toon illumination, lines, strokes
+//! and SVG. Nothing here depends on a GPU.
+#![warn(missing_docs)]
+
+pub mod io;
+pub mod mesh;
+pub mod topology;
+
+pub use io::{LoadError, Loaded, Location, load};
+pub use mesh::{Aabb, Material, Mesh, Texture};
+pub use topology::Topology;
