@@ -2,10 +2,14 @@
 //! and SVG. Nothing here depends on a GPU.
 #![warn(missing_docs)]
 
+pub mod camera;
+pub mod illum;
 pub mod io;
 pub mod mesh;
 pub mod topology;
 
+pub use camera::{Camera, CameraParams};
+pub use illum::{ShadingParams, paper_preset, shade};
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use topology::Topology;
