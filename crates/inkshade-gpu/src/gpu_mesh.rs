@@ -1,0 +1,374 @@
+//! A mesh uploaded to the GPU: interleaved vertices, triangles grouped by material, and one bind
+//! group (base colour, texture, sampler) per material.
+
+use std::ops::Range;
+use std::time::{Duration, Instant};
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Vec2, Vec3, Vec4};
+use inkshade_core::mesh::{Aabb, Mesh, Texture};
+use rayon::prelude::*;
+use wgpu::util::DeviceExt;
+
+use crate::error::GpuError;
+
+/// One interleaved vertex as the shaders read it (48 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub uv: [f32; 2],
+    pub color: [f32; 4],
+}
+
+pub(crate) const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 4] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
+
+/// The material uniform of the shader (`Material` in mesh.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct MaterialUniform {
+    color: [f32; 4],
+}
+
+/// One draw call: a contiguous index range that uses one material.
+#[derive(Debug)]
+pub(crate) struct Draw {
+    pub indices: Range<u32>,
+    pub bind_group: wgpu::BindGroup,
+}
+
+/// A mesh on the GPU, made by [`crate::Renderer::upload`]. Only use it with the renderer that
+/// made it.
+#[derive(Debug)]
+pub struct GpuMesh {
+    pub(crate) vertices: wgpu::Buffer,
+    pub(crate) indices: wgpu::Buffer,
+    pub(crate) draws: Vec<Draw>,
+    bounds: Option<Aabb>,
+    triangles: usize,
+    vertex_count: usize,
+    flat_normals: bool,
+    upload_time: Duration,
+}
+
+impl GpuMesh {
+    /// The bounding box of the mesh's triangles (`None` for a mesh without triangles).
+    pub fn bounds(&self) -> Option<Aabb> {
+        self.bounds
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles
+    }
+
+    /// Number of GPU vertices (more than the mesh's when face normals had to be made).
+    pub fn vertex_count(&self) -> usize {
+        self.vertex_count
+    }
+
+    /// Whether the mesh had no normals, so each triangle got its face normal (flat shading).
+    pub fn flat_normals(&self) -> bool {
+        self.flat_normals
+    }
+
+    /// How long the upload took (building the vertex data and creating the buffers).
+    pub fn upload_time(&self) -> Duration {
+        self.upload_time
+    }
+
+    /// Number of draw calls per frame (one per material that has triangles).
+    pub fn draw_count(&self) -> usize {
+        self.draws.len()
+    }
+}
+
+/// Builds interleaved vertices and material-sorted indices on the CPU.
+fn build_geometry(mesh: &Mesh) -> (Vec<Vertex>, Vec<u32>, Vec<(u32, Range<u32>)>, bool) {
+    let uv = |i: usize| -> Vec2 {
+        mesh.uvs
+            .as_ref()
+            .and_then(|u| u.get(i).copied())
+            .unwrap_or(Vec2::ZERO)
+    };
+    let color = |i: usize| -> Vec4 {
+        mesh.colors
+            .as_ref()
+            .and_then(|c| c.get(i).copied())
+            .unwrap_or(Vec4::ONE)
+    };
+    let vertex = |i: usize, n: Vec3| Vertex {
+        position: mesh.positions.get(i).copied().unwrap_or(Vec3::ZERO).into(),
+        normal: n.into(),
+        uv: uv(i).into(),
+        color: color(i).into(),
+    };
+
+    // Triangles grouped by material with a counting sort, so each material is one draw.
+    let material_count = mesh.materials.len().max(1);
+    let mut counts = vec![0u32; material_count];
+    for &m in &mesh.material_ids {
+        if let Some(c) = counts.get_mut(m as usize) {
+            *c += 1;
+        }
+    }
+    let mut starts = vec![0u32; material_count];
+    let mut acc = 0u32;
+    for (s, &c) in starts.iter_mut().zip(&counts) {
+        *s = acc;
+        acc += c;
+    }
+    let mut order = vec![0u32; acc as usize];
+    let mut next = starts.clone();
+    for (t, &m) in mesh.material_ids.iter().enumerate() {
+        if let (Some(slot), true) = (next.get_mut(m as usize), t < mesh.indices.len()) {
+            order[*slot as usize] = t as u32;
+            *slot += 1;
+        }
+    }
+    let ranges: Vec<(u32, Range<u32>)> = starts
+        .iter()
+        .zip(&counts)
+        .enumerate()
+        .filter(|(_, (_, c))| **c > 0)
+        .map(|(m, (&s, &c))| (m as u32, s * 3..(s + c) * 3))
+        .collect();
+
+    match &mesh.normals {
+        Some(normals) => {
+            let vertices: Vec<Vertex> = (0..mesh.positions.len())
+                .into_par_iter()
+                .map(|i| vertex(i, normals.get(i).copied().unwrap_or(Vec3::Z)))
+                .collect();
+            let indices: Vec<u32> = order
+                .par_iter()
+                .flat_map_iter(|&t| mesh.indices[t as usize])
+                .collect();
+            (vertices, indices, ranges, false)
+        }
+        None => {
+            // No normals: each triangle gets its own three vertices with the face normal.
+            let vertices: Vec<Vertex> = order
+                .par_iter()
+                .flat_map_iter(|&t| {
+                    let n = mesh.face_normal(t as usize);
+                    mesh.indices[t as usize].map(|i| vertex(i as usize, n))
+                })
+                .collect();
+            let indices: Vec<u32> = (0..vertices.len() as u32).collect();
+            (vertices, indices, ranges, true)
+        }
+    }
+}
+
+fn upload_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    tex: &Texture,
+) -> Result<wgpu::Texture, GpuError> {
+    let max = device.limits().max_texture_dimension_2d;
+    let err = |reason: String| GpuError::InvalidTexture {
+        source_name: tex.source.clone(),
+        reason,
+    };
+    if tex.width == 0 || tex.height == 0 {
+        return Err(err(format!(
+            "it is {}x{} texels; both sides must be at least 1",
+            tex.width, tex.height
+        )));
+    }
+    if tex.width > max || tex.height > max {
+        return Err(err(format!(
+            "it is {}x{} texels but this GPU allows at most {max} per side; scale it down",
+            tex.width, tex.height
+        )));
+    }
+    let want = tex.width as usize * tex.height as usize * 4;
+    if tex.rgba8.len() != want {
+        return Err(err(format!(
+            "it has {} bytes of pixels but {}x{} RGBA8 needs {want}",
+            tex.rgba8.len(),
+            tex.width,
+            tex.height
+        )));
+    }
+    Ok(device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some("inkshade material texture"),
+            size: wgpu::Extent3d {
+                width: tex.width,
+                height: tex.height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            // The files store sRGB; sampling decodes to linear for the shader's maths.
+            format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        &tex.rgba8,
+    ))
+}
+
+/// Everything the upload needs from the renderer.
+pub(crate) struct UploadContext<'a> {
+    pub device: &'a wgpu::Device,
+    pub queue: &'a wgpu::Queue,
+    pub material_layout: &'a wgpu::BindGroupLayout,
+    pub sampler: &'a wgpu::Sampler,
+    pub white: &'a wgpu::TextureView,
+}
+
+pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, GpuError> {
+    let start = Instant::now();
+    mesh.validate()
+        .map_err(|e| GpuError::InvalidMesh(format!("{e} (the loader should have refused it)")))?;
+    let (vertices, indices, ranges, flat_normals) = build_geometry(mesh);
+    let limits = ctx.device.limits();
+    let vbytes = std::mem::size_of_val(vertices.as_slice()) as u64;
+    let ibytes = std::mem::size_of_val(indices.as_slice()) as u64;
+    for (what, bytes) in [("vertex", vbytes), ("index", ibytes)] {
+        if bytes > limits.max_buffer_size {
+            return Err(GpuError::InvalidMesh(format!(
+                "its {what} data is {bytes} bytes but this GPU allows buffers of at most {} \
+                 bytes; decimate the mesh",
+                limits.max_buffer_size
+            )));
+        }
+    }
+    // Empty meshes still get valid (non-empty) buffers so binding them is legal.
+    let vdata: &[u8] = if vertices.is_empty() {
+        &[0u8; std::mem::size_of::<Vertex>()]
+    } else {
+        bytemuck::cast_slice(&vertices)
+    };
+    let idata: &[u8] = if indices.is_empty() {
+        &[0u8; 4]
+    } else {
+        bytemuck::cast_slice(&indices)
+    };
+    let vbuf = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("inkshade vertices"),
+            contents: vdata,
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+    let ibuf = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("inkshade indices"),
+            contents: idata,
+            usage: wgpu::BufferUsages::INDEX,
+        });
+
+    let mut draws = Vec::with_capacity(ranges.len());
+    for (m, range) in ranges {
+        let Some(material) = mesh.materials.get(m as usize) else {
+            continue;
+        };
+        let uniform = MaterialUniform {
+            color: material.base_color.into(),
+        };
+        let ubuf = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("inkshade material"),
+                contents: bytemuck::bytes_of(&uniform),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let texture_view = match &material.texture {
+            Some(t) => Some(
+                upload_texture(ctx.device, ctx.queue, t)?
+                    .create_view(&wgpu::TextureViewDescriptor::default()),
+            ),
+            None => None,
+        };
+        let view = texture_view.as_ref().unwrap_or(ctx.white);
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("inkshade material bind group"),
+            layout: ctx.material_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: ubuf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(ctx.sampler),
+                },
+            ],
+        });
+        draws.push(Draw {
+            indices: range,
+            bind_group,
+        });
+    }
+    Ok(GpuMesh {
+        vertices: vbuf,
+        indices: ibuf,
+        draws,
+        bounds: mesh.bounds(),
+        triangles: mesh.triangle_count(),
+        vertex_count: vertices.len(),
+        flat_normals,
+        upload_time: start.elapsed(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use inkshade_core::mesh::Material;
+
+    fn two_material_quad(normals: bool) -> Mesh {
+        Mesh {
+            positions: vec![
+                Vec3::ZERO,
+                Vec3::X,
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::Y,
+            ],
+            normals: normals.then(|| vec![Vec3::Z; 4]),
+            indices: vec![[0, 1, 2], [0, 2, 3], [0, 1, 3]],
+            material_ids: vec![1, 0, 1],
+            materials: vec![Material::default(), Material::default()],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn triangles_grouped_by_material() {
+        let m = two_material_quad(true);
+        let (v, i, ranges, flat) = build_geometry(&m);
+        assert!(!flat);
+        assert_eq!(v.len(), 4);
+        assert_eq!(ranges, vec![(0, 0..3), (1, 3..9)]);
+        assert_eq!(&i[0..3], &[0, 2, 3]);
+        assert_eq!(&i[3..9], &[0, 1, 2, 0, 1, 3]);
+        assert_eq!(v[2].color, [1.0; 4]);
+    }
+
+    #[test]
+    fn missing_normals_give_face_normals() {
+        let m = two_material_quad(false);
+        let (v, i, ranges, flat) = build_geometry(&m);
+        assert!(flat);
+        assert_eq!(v.len(), 9);
+        assert_eq!(i, (0..9).collect::<Vec<u32>>());
+        assert_eq!(ranges.len(), 2);
+        for vert in &v {
+            assert_eq!(vert.normal, [0.0, 0.0, 1.0]);
+        }
+    }
+}

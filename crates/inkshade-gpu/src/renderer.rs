@@ -1,0 +1,1000 @@
+//! The offscreen renderer: adapter selection, pipelines, render targets, the frame's render pass
+//! and readback.
+
+use std::collections::HashMap;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use bytemuck::{Pod, Zeroable};
+use inkshade_core::camera::Camera;
+use inkshade_core::illum::{AaMode, Evaluate, MAX_BANDS, ShadingModel, ShadingParams, SpecularModel};
+use inkshade_core::mesh::Mesh;
+use serde::{Deserialize, Serialize};
+
+use crate::error::GpuError;
+use crate::gpu_mesh::{self, GpuMesh, UploadContext, VERTEX_ATTRIBUTES, Vertex};
+use crate::srgb::{linear_to_srgb, srgb_to_linear};
+
+/// Format of the colour target: sRGB, so the shaders' linear output is encoded on write.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Format of the depth buffer (depth 0 near, 1 far; compare `Less`).
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Samples per pixel when MSAA is on and the adapter supports it.
+const MSAA_SAMPLES: u32 = 4;
+
+/// Which wgpu backend to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BackendChoice {
+    /// The best available: `WGPU_BACKEND` if set, else every backend, preferring a real GPU,
+    /// then lavapipe (Vulkan), then llvmpipe (OpenGL). Default.
+    #[default]
+    Auto,
+    /// Vulkan only (a GPU driver or lavapipe).
+    Vulkan,
+    /// OpenGL (ES) only, through EGL (a GPU driver or llvmpipe).
+    Gl,
+}
+
+/// How to create a [`Renderer`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct GpuOptions {
+    /// The backend; `None` means [`BackendChoice::Auto`]. An explicit Vulkan or GL choice wins
+    /// over the `WGPU_BACKEND` environment variable. Default: `None`.
+    pub backend: Option<BackendChoice>,
+}
+
+/// What one frame should look like.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameOptions {
+    /// Image width in pixels (1 to the device's `max_texture_dimension_2d`). Default: 512.
+    pub width: u32,
+    /// Image height in pixels (1 to the device's `max_texture_dimension_2d`). Default: 512.
+    pub height: u32,
+    /// Background as linear RGBA with straight (not premultiplied) alpha; alpha 0 gives a
+    /// transparent background. Default: opaque white `[1, 1, 1, 1]`.
+    pub background: [f32; 4],
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        Self {
+            width: 512,
+            height: 512,
+            background: [1.0; 4],
+        }
+    }
+}
+
+/// A rendered image.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height * 4` bytes, rows from the top, sRGB-encoded RGBA8 with straight alpha.
+    pub rgba8: Vec<u8>,
+}
+
+impl Image {
+    /// The RGBA of pixel `(x, y)` (`x` right, `y` down), or `None` outside the image.
+    pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 4]> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        let i = (y as usize * self.width as usize + x as usize) * 4;
+        let p = self.rgba8.get(i..i + 4)?;
+        Some([p[0], p[1], p[2], p[3]])
+    }
+}
+
+/// Wall-clock time of the stages of the last frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameTimings {
+    /// Uniform writes, target (re)allocation and the overlay's preparation.
+    pub upload: Duration,
+    /// Encoding, submitting and waiting for the render pass.
+    pub render: Duration,
+    /// Copying the image out, mapping it and un-padding the rows.
+    pub readback: Duration,
+}
+
+impl FrameTimings {
+    /// The sum of the stages.
+    pub fn total(&self) -> Duration {
+        self.upload + self.render + self.readback
+    }
+}
+
+/// What an [`Overlay`] gets to build its pipeline and draw into the frame's render pass.
+pub struct OverlayContext<'a> {
+    /// The renderer's device.
+    pub device: &'a wgpu::Device,
+    /// The renderer's queue.
+    pub queue: &'a wgpu::Queue,
+    /// Colour attachment format ([`COLOR_FORMAT`]).
+    pub color_format: wgpu::TextureFormat,
+    /// Depth attachment format ([`DEPTH_FORMAT`]; the mesh writes depth with compare `Less`).
+    pub depth_format: wgpu::TextureFormat,
+    /// Samples per pixel of the pass (1 or 4): the overlay's pipeline must use the same.
+    pub sample_count: u32,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// The frame's camera.
+    pub camera: &'a Camera,
+    /// Layout of the frame uniform bind group (group 0 of mesh.wgsl).
+    pub frame_layout: &'a wgpu::BindGroupLayout,
+    /// The frame uniform bind group (view-projection, view, light), usable as group 0.
+    pub frame_bind_group: &'a wgpu::BindGroup,
+}
+
+/// Extra drawing in the frame's render pass, after the mesh (the hook for strokes).
+pub trait Overlay {
+    /// Called before the pass: create or update pipelines and buffers for this frame.
+    ///
+    /// # Errors
+    /// Whatever the overlay cannot prepare; the frame is abandoned with that error.
+    fn prepare(&mut self, ctx: &OverlayContext<'_>) -> Result<(), GpuError>;
+
+    /// Records draws into the pass, which already holds the mesh's colour and depth.
+    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, ctx: &OverlayContext<'_>);
+}
+
+/// The frame uniform (`Frame` in mesh.wgsl), 416 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct FrameUniform {
+    view_proj: [[f32; 4]; 4],
+    view: [[f32; 4]; 4],
+    light: [f32; 4],
+    ambient_light: [f32; 4],
+    diffuse_light: [f32; 4],
+    specular: [f32; 4],
+    ambient_mat: [f32; 4],
+    diffuse_mat: [f32; 4],
+    rim: [f32; 4],
+    thresholds: [f32; 4],
+    mode: [u32; 4],
+    mode2: [u32; 4],
+    bands: [[f32; 4]; MAX_BANDS],
+}
+
+impl FrameUniform {
+    fn new(camera: &Camera, p: &ShadingParams) -> Self {
+        let v3 = |v: glam::Vec3, w: f32| [v.x, v.y, v.z, w];
+        let over = |o: Option<glam::Vec3>| match o {
+            Some(c) => v3(c, 1.0),
+            None => [0.0; 4],
+        };
+        let mut bands = [[0.0f32; 4]; MAX_BANDS];
+        let effective = p.effective_bands();
+        for (slot, b) in bands.iter_mut().zip(&effective) {
+            *slot = v3(b.color, b.threshold);
+        }
+        let spec_mode = if !p.specular_enabled {
+            0
+        } else {
+            match p.specular {
+                SpecularModel::Paper => 1,
+                SpecularModel::Phong => 2,
+                SpecularModel::Blinn => 3,
+            }
+        };
+        let (rim, rim_mode) = match &p.rim {
+            Some(r) => (v3(r.color, r.threshold), if r.lit_only { 2 } else { 1 }),
+            None => ([0.0; 4], 0),
+        };
+        FrameUniform {
+            view_proj: camera.view_proj().to_cols_array_2d(),
+            view: camera.view.to_cols_array_2d(),
+            light: v3(camera.light_view(p), 0.0),
+            ambient_light: v3(p.ambient_light, 0.0),
+            diffuse_light: v3(p.diffuse_light, 0.0),
+            specular: v3(p.specular_light * p.specular_material, p.shininess),
+            ambient_mat: over(p.ambient_material),
+            diffuse_mat: over(p.diffuse_material),
+            rim,
+            thresholds: [p.specular_threshold, 0.0, 0.0, 0.0],
+            mode: [
+                match p.shading {
+                    ShadingModel::Phong => 0,
+                    ShadingModel::Toon => 1,
+                },
+                spec_mode,
+                u32::from(p.aa.analytic()),
+                effective.len().min(MAX_BANDS) as u32,
+            ],
+            mode2: [u32::from(camera.ortho), rim_mode, 0, 0],
+            bands,
+        }
+    }
+}
+
+/// Render targets and the readback buffer for one size and sample count, reused across frames.
+struct Targets {
+    width: u32,
+    height: u32,
+    samples: u32,
+    /// Single-sample colour image that is copied out (the MSAA resolve target).
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    msaa_view: Option<wgpu::TextureView>,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+/// Cache key of a render pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    samples: u32,
+    evaluate: Evaluate,
+}
+
+/// The offscreen renderer: one wgpu device, its pipelines, and reusable targets.
+pub struct Renderer {
+    adapter: wgpu::Adapter,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    shader: wgpu::ShaderModule,
+    frame_layout: wgpu::BindGroupLayout,
+    material_layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    frame_buffer: wgpu::Buffer,
+    frame_bind_group: wgpu::BindGroup,
+    sampler: wgpu::Sampler,
+    white: wgpu::TextureView,
+    msaa_supported: bool,
+    targets: Option<Targets>,
+    init_time: Duration,
+    last_timings: FrameTimings,
+}
+
+fn backends_for(options: &GpuOptions) -> wgpu::Backends {
+    match options.backend.unwrap_or_default() {
+        BackendChoice::Vulkan => wgpu::Backends::VULKAN,
+        BackendChoice::Gl => wgpu::Backends::GL,
+        BackendChoice::Auto => wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all()),
+    }
+}
+
+/// Preference order: real GPUs first, then software; Vulkan before GL within a kind.
+fn adapter_rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
+    let kind = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    };
+    // Mesa's GL software rasterizer reports itself as "llvmpipe" but may not say Cpu.
+    let kind = if info.name.to_lowercase().contains("llvmpipe") {
+        kind.max(3)
+    } else {
+        kind
+    };
+    let backend = match info.backend {
+        wgpu::Backend::Vulkan => 0,
+        wgpu::Backend::Metal | wgpu::Backend::Dx12 => 1,
+        wgpu::Backend::Gl => 2,
+        _ => 3,
+    };
+    (kind, backend)
+}
+
+fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!(
+        "{} ({:?}, {:?}, driver {} {})",
+        info.name, info.backend, info.device_type, info.driver, info.driver_info
+    )
+}
+
+fn device_error(stage: &'static str, e: wgpu::Error) -> GpuError {
+    GpuError::Device {
+        stage,
+        message: e.to_string(),
+    }
+}
+
+impl Renderer {
+    /// Creates the instance, picks an adapter (real GPU, then lavapipe, then llvmpipe) and opens
+    /// a device on it.
+    ///
+    /// # Errors
+    /// [`GpuError::NoAdapter`] when no adapter exists or none opens a device; its message says
+    /// which packages to install.
+    pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
+        let start = Instant::now();
+        let backends = backends_for(options);
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = backends;
+        let instance = wgpu::Instance::new(desc);
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        adapters.sort_by_key(|a| adapter_rank(&a.get_info()));
+        let mut tried = Vec::new();
+        for adapter in adapters {
+            let info = adapter.get_info();
+            let opened = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+                label: Some("inkshade"),
+                required_features: wgpu::Features::empty(),
+                required_limits: adapter.limits(),
+                memory_hints: wgpu::MemoryHints::Performance,
+                ..Default::default()
+            }));
+            match opened {
+                Ok((device, queue)) => {
+                    return Ok(Self::with_device(adapter, device, queue, start));
+                }
+                Err(e) => tried.push(format!("{}: {e}", describe(&info))),
+            }
+        }
+        Err(GpuError::NoAdapter {
+            backends: format!("{backends:?}"),
+            tried: if tried.is_empty() {
+                "none found".to_owned()
+            } else {
+                tried.join("; ")
+            },
+        })
+    }
+
+    fn with_device(
+        adapter: wgpu::Adapter,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        start: Instant,
+    ) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("mesh.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/mesh.wgsl").into()),
+        });
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("inkshade frame layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(
+                        std::mem::size_of::<FrameUniform>() as u64
+                    ),
+                },
+                count: None,
+            }],
+        });
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("inkshade material layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("inkshade mesh pipeline layout"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout)],
+            immediate_size: 0,
+        });
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("inkshade frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("inkshade frame bind group"),
+            layout: &frame_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_buffer.as_entire_binding(),
+            }],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("inkshade texture sampler"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let white = wgpu::util::DeviceExt::create_texture_with_data(
+            &device,
+            &queue,
+            &wgpu::TextureDescriptor {
+                label: Some("inkshade white texture"),
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &[255, 255, 255, 255],
+        )
+        .create_view(&wgpu::TextureViewDescriptor::default());
+        let supports = |f: wgpu::TextureFormat| {
+            adapter
+                .get_texture_format_features(f)
+                .flags
+                .sample_count_supported(MSAA_SAMPLES)
+        };
+        let msaa_supported = supports(COLOR_FORMAT)
+            && supports(DEPTH_FORMAT)
+            && adapter
+                .get_texture_format_features(COLOR_FORMAT)
+                .flags
+                .contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE);
+        Renderer {
+            adapter,
+            device,
+            queue,
+            shader,
+            frame_layout,
+            material_layout,
+            pipeline_layout,
+            pipelines: HashMap::new(),
+            frame_buffer,
+            frame_bind_group,
+            sampler,
+            white,
+            msaa_supported,
+            targets: None,
+            init_time: start.elapsed(),
+            last_timings: FrameTimings::default(),
+        }
+    }
+
+    /// One line about the adapter in use: name, backend, type, driver, and MSAA support.
+    pub fn adapter_summary(&self) -> String {
+        format!(
+            "{}; {}x MSAA {}",
+            describe(&self.adapter.get_info()),
+            MSAA_SAMPLES,
+            if self.msaa_supported {
+                "supported"
+            } else {
+                "not supported (MSAA requests render single-sampled)"
+            }
+        )
+    }
+
+    /// How long instance, adapter and device creation (and the renderer's setup) took.
+    pub fn init_time(&self) -> Duration {
+        self.init_time
+    }
+
+    /// The stage timings of the last successful frame.
+    pub fn last_timings(&self) -> FrameTimings {
+        self.last_timings
+    }
+
+    /// The wgpu device (for overlays and tools).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// The wgpu queue.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// The largest image side this device can render.
+    pub fn max_image_side(&self) -> u32 {
+        self.device.limits().max_texture_dimension_2d
+    }
+
+    /// Uploads a mesh: vertex normals (face normals when the mesh has none), UVs, vertex colours,
+    /// and per material its base colour and sRGB texture.
+    ///
+    /// # Errors
+    /// [`GpuError::InvalidMesh`] for a mesh that breaks its invariants or exceeds the device's
+    /// buffer size, [`GpuError::InvalidTexture`] for a bad texture, [`GpuError::Device`] when
+    /// wgpu fails (e.g. out of memory).
+    pub fn upload(&mut self, mesh: &Mesh) -> Result<GpuMesh, GpuError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let scope_v = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let ctx = UploadContext {
+            device: &self.device,
+            queue: &self.queue,
+            material_layout: &self.material_layout,
+            sampler: &self.sampler,
+            white: &self.white,
+        };
+        let result = gpu_mesh::upload(&ctx, mesh);
+        let validation = pollster::block_on(scope_v.pop());
+        let oom = pollster::block_on(scope.pop());
+        if let Some(e) = oom.or(validation) {
+            return Err(device_error("mesh upload", e));
+        }
+        result
+    }
+
+    fn pipeline(&mut self, key: PipelineKey) -> &wgpu::RenderPipeline {
+        let Renderer {
+            pipelines,
+            device,
+            shader,
+            pipeline_layout,
+            ..
+        } = self;
+        pipelines.entry(key).or_insert_with(|| {
+            let (vs, fs) = match key.evaluate {
+                Evaluate::Pixel => ("vs_pixel", "fs_pixel"),
+                Evaluate::Vertex => ("vs_vertex", "fs_vertex"),
+            };
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("inkshade mesh pipeline"),
+                layout: Some(pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &VERTEX_ATTRIBUTES,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    // Open meshes show their back; the fragment shader flips the normal there.
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: key.samples,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: shader,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })
+    }
+
+    fn check_size(&self, width: u32, height: u32) -> Result<(), GpuError> {
+        let max = self.max_image_side();
+        let reason = if width == 0 || height == 0 {
+            "both sides must be at least 1 pixel".to_owned()
+        } else if width > max || height > max {
+            format!("this GPU renders at most {max} pixels per side; ask for a smaller image")
+        } else {
+            let padded = padded_row(width) as u64 * height as u64;
+            if padded > self.device.limits().max_buffer_size {
+                format!(
+                    "the readback needs {padded} bytes but this GPU allows buffers of at most {}",
+                    self.device.limits().max_buffer_size
+                )
+            } else {
+                return Ok(());
+            }
+        };
+        Err(GpuError::InvalidSize {
+            width,
+            height,
+            reason,
+        })
+    }
+
+    fn ensure_targets(&mut self, width: u32, height: u32, samples: u32) {
+        if let Some(t) = &self.targets
+            && t.width == width
+            && t.height == height
+            && t.samples == samples
+        {
+            return;
+        }
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, usage, sample_count| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = texture(
+            "inkshade colour",
+            COLOR_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            1,
+        );
+        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        let msaa_view = (samples > 1).then(|| {
+            view(&texture(
+                "inkshade colour msaa",
+                COLOR_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+                samples,
+            ))
+        });
+        let depth_view = view(&texture(
+            "inkshade depth",
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+            samples,
+        ));
+        let padded = padded_row(width);
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("inkshade readback"),
+            size: padded as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        self.targets = Some(Targets {
+            width,
+            height,
+            samples,
+            color_view: view(&color),
+            color,
+            msaa_view,
+            depth_view,
+            readback,
+            padded_row: padded,
+        });
+    }
+
+    /// Renders `mesh` seen by `camera` with the illumination model of `params` and reads the
+    /// image back. Same as [`Renderer::render_with`] without an overlay.
+    ///
+    /// # Errors
+    /// As [`Renderer::render_with`].
+    pub fn render(
+        &mut self,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+    ) -> Result<Image, GpuError> {
+        self.render_with(mesh, camera, params, opts, None)
+    }
+
+    /// Renders one frame: clears to the background, draws the mesh, then lets `overlay` draw
+    /// into the same pass (same colour and depth attachments, same sample count), resolves
+    /// MSAA and reads the image back. Stage times go to [`Renderer::last_timings`].
+    ///
+    /// The camera's viewport should match `opts.width` × `opts.height` (the projection's aspect
+    /// comes from the camera).
+    ///
+    /// # Errors
+    /// [`GpuError::InvalidParams`] when `params.validate()` fails, [`GpuError::InvalidSize`] for
+    /// a zero or too large size, [`GpuError::Device`] when wgpu reports an error, and whatever
+    /// the overlay's `prepare` returns.
+    pub fn render_with(
+        &mut self,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+        mut overlay: Option<&mut dyn Overlay>,
+    ) -> Result<Image, GpuError> {
+        params.validate().map_err(GpuError::InvalidParams)?;
+        let (width, height) = (opts.width, opts.height);
+        self.check_size(width, height)?;
+        if opts.background.iter().any(|c| !c.is_finite()) {
+            return Err(GpuError::InvalidParams(format!(
+                "background {:?} must be four finite numbers",
+                opts.background
+            )));
+        }
+        let t0 = Instant::now();
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let result = self.frame(mesh, camera, params, opts, overlay.as_deref_mut(), t0);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(device_error("rendering", e));
+        }
+        result
+    }
+
+    fn frame(
+        &mut self,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+        overlay: Option<&mut dyn Overlay>,
+        t0: Instant,
+    ) -> Result<Image, GpuError> {
+        let (width, height) = (opts.width, opts.height);
+        let samples = if params.aa.msaa() && self.msaa_supported {
+            MSAA_SAMPLES
+        } else {
+            1
+        };
+        debug_assert!(samples == 1 || params.aa != AaMode::None);
+        self.ensure_targets(width, height, samples);
+        let uniform = FrameUniform::new(camera, params);
+        self.queue
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
+        let key = PipelineKey {
+            samples,
+            evaluate: params.evaluate,
+        };
+        self.pipeline(key);
+        let Some(targets) = self.targets.as_ref() else {
+            return Err(GpuError::Device {
+                stage: "render target allocation",
+                message: "no render target".to_owned(),
+            });
+        };
+        let Some(pipeline) = self.pipelines.get(&key) else {
+            return Err(GpuError::Device {
+                stage: "pipeline creation",
+                message: "no pipeline".to_owned(),
+            });
+        };
+        let ctx = OverlayContext {
+            device: &self.device,
+            queue: &self.queue,
+            color_format: COLOR_FORMAT,
+            depth_format: DEPTH_FORMAT,
+            sample_count: samples,
+            width,
+            height,
+            camera,
+            frame_layout: &self.frame_layout,
+            frame_bind_group: &self.frame_bind_group,
+        };
+        let overlay = match overlay {
+            Some(o) => {
+                o.prepare(&ctx)?;
+                Some(o)
+            }
+            None => None,
+        };
+        let upload = t0.elapsed();
+
+        // The frame's one render pass: mesh, then the overlay (strokes), same attachments.
+        let t1 = Instant::now();
+        let [r, g, b, a] = opts.background.map(|c| c as f64);
+        let clear = wgpu::Color {
+            r: r * a,
+            g: g * a,
+            b: b * a,
+            a,
+        };
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("inkshade frame"),
+            });
+        {
+            let (view, resolve_target) = match &targets.msaa_view {
+                Some(msaa) => (msaa, Some(&targets.color_view)),
+                None => (&targets.color_view, None),
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("inkshade main pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &self.frame_bind_group, &[]);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            for draw in &mesh.draws {
+                pass.set_bind_group(1, &draw.bind_group, &[]);
+                pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+            }
+            if let Some(o) = &overlay {
+                o.draw(&mut pass, &ctx);
+            }
+        }
+        self.queue.submit([encoder.finish()]);
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Device {
+                stage: "rendering",
+                message: e.to_string(),
+            })?;
+        let render = t1.elapsed();
+
+        let t2 = Instant::now();
+        let image = self.read_back(targets)?;
+        self.last_timings = FrameTimings {
+            upload,
+            render,
+            readback: t2.elapsed(),
+        };
+        Ok(image)
+    }
+
+    fn read_back(&self, targets: &Targets) -> Result<Image, GpuError> {
+        let (width, height) = (targets.width, targets.height);
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("inkshade readback"),
+            });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &targets.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &targets.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(targets.padded_row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([encoder.finish()]);
+        let (tx, rx) = mpsc::channel();
+        targets
+            .readback
+            .map_async(wgpu::MapMode::Read, .., move |r| {
+                // The receiver lives until after the poll below; a failed send only means it
+                // is gone, and then nobody needs the result.
+                let _ = tx.send(r);
+            });
+        let map_err = |message: String| GpuError::Device {
+            stage: "readback",
+            message,
+        };
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| map_err(e.to_string()))?;
+        match rx.try_recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(map_err(e.to_string())),
+            Err(e) => return Err(map_err(format!("the map did not complete: {e}"))),
+        }
+        let row = width as usize * 4;
+        let mut rgba8 = Vec::with_capacity(row * height as usize);
+        {
+            let data = targets
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| map_err(e.to_string()))?;
+            for chunk in data.chunks(targets.padded_row as usize).take(height as usize) {
+                rgba8.extend_from_slice(chunk.get(..row).unwrap_or(chunk));
+            }
+        }
+        targets.readback.unmap();
+        unpremultiply(&mut rgba8);
+        Ok(Image {
+            width,
+            height,
+            rgba8,
+        })
+    }
+}
+
+/// Bytes per row of the readback buffer: `width * 4` rounded up to wgpu's copy alignment.
+fn padded_row(width: u32) -> u32 {
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    (width * 4).div_ceil(align) * align
+}
+
+/// The target holds premultiplied colour (the clear colour is premultiplied and MSAA resolves
+/// average coverage); images are straight alpha. Only partly transparent pixels change.
+fn unpremultiply(rgba8: &mut [u8]) {
+    for px in rgba8.chunks_exact_mut(4) {
+        let a = px[3];
+        if a == 0 || a == 255 {
+            continue;
+        }
+        let af = a as f32 / 255.0;
+        for c in &mut px[..3] {
+            let lin = srgb_to_linear(*c as f32 / 255.0) / af;
+            *c = (linear_to_srgb(lin) * 255.0).round() as u8;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_padded_to_256_bytes() {
+        assert_eq!(padded_row(1), 256);
+        assert_eq!(padded_row(64), 256);
+        assert_eq!(padded_row(65), 512);
+        assert_eq!(padded_row(1024), 4096);
+    }
+
+    #[test]
+    fn unpremultiply_restores_straight_colour() {
+        // Linear 0.5 red at alpha 0.5, premultiplied: linear 0.25 -> sRGB 137.
+        let mut px = vec![137, 0, 0, 128, 10, 20, 30, 255, 0, 0, 0, 0];
+        unpremultiply(&mut px);
+        let want = (linear_to_srgb(srgb_to_linear(137.0 / 255.0) / (128.0 / 255.0)) * 255.0)
+            .round() as u8;
+        assert_eq!(px[0], want);
+        assert!((px[0] as i32 - 188).abs() <= 2, "{}", px[0]);
+        assert_eq!(&px[4..], &[10, 20, 30, 255, 0, 0, 0, 0]);
+    }
+
+    #[test]
+    fn frame_uniform_matches_the_wgsl_layout() {
+        // mesh.wgsl: 2 mat4 + 8 vec4<f32> + 2 vec4<u32> + 8 bands.
+        assert_eq!(std::mem::size_of::<FrameUniform>(), 2 * 64 + 8 * 16 + 2 * 16 + 8 * 16);
+    }
+}

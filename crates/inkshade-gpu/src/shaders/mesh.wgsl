@@ -1,0 +1,242 @@
+// Toon illumination model of the paper (Eq. 1-5) and its Phong baseline, exactly as
+// inkshade_core::illum::shade computes it on the CPU. All colour maths is linear; the target is
+// sRGB, so the hardware encodes on write and clamps to [0, 1].
+//
+// Lighting is done in view space: +X right, +Y up, +Z toward the viewer.
+
+const MAX_BANDS: u32 = 8u;
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    // World to view (rigid: its upper 3x3 rotates normals).
+    view: mat4x4<f32>,
+    // xyz: unit direction toward the light, view space.
+    light: vec4<f32>,
+    // a_l
+    ambient_light: vec4<f32>,
+    // d_l
+    diffuse_light: vec4<f32>,
+    // rgb: S_l * S_m; w: shininess n (Phong baseline only).
+    specular: vec4<f32>,
+    // rgb: a_m override; w: 1 when the override is used, 0 for the model's colour.
+    ambient_mat: vec4<f32>,
+    // rgb: d_m override; w as above.
+    diffuse_mat: vec4<f32>,
+    // rgb: rim colour; w: rim threshold on 1 - n.v.
+    rim: vec4<f32>,
+    // x: t_s.
+    thresholds: vec4<f32>,
+    // x: shading (0 Phong, 1 toon); y: specular (0 off, 1 paper L.v, 2 Phong R.v, 3 Blinn n.H);
+    // z: analytic anti-aliasing (0/1); w: band count.
+    mode: vec4<u32>,
+    // x: orthographic (0/1); y: rim (0 off, 1 everywhere, 2 lit side only).
+    mode2: vec4<u32>,
+    // The tone ramp: rgb multiplier of d_l * d_m, w threshold on L.n (increasing).
+    bands: array<vec4<f32>, 8>,
+};
+
+struct Material {
+    // Linear base colour, multiplied with the texture and the vertex colour.
+    color: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var base_texture: texture_2d<f32>;
+@group(1) @binding(2) var base_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+};
+
+struct PixelVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal_view: vec3<f32>,
+    @location(1) pos_view: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+};
+
+struct VertexVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) k0: vec3<f32>,
+    @location(1) k1: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+};
+
+// The three dot products the model needs: x = L.n, y = the specular dot, z = n.v.
+fn dots(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let l = frame.light.xyz;
+    var spec = 0.0;
+    switch frame.mode.y {
+        case 1u: { spec = dot(l, v); }
+        case 2u: { spec = dot(reflect(-l, n), v); }
+        case 3u: { spec = dot(n, normalize(l + v)); }
+        default: { spec = 0.0; }
+    }
+    return vec3<f32>(dot(l, n), spec, dot(n, v));
+}
+
+// Eq. 2 with the paper's flat ends (t >= 1 never, t <= -1 always). With `aa` and a positive
+// width `w` (half a pixel's change of x) the step becomes a smoothstep over about one pixel.
+fn step_at(x: f32, t: f32, aa: bool, w: f32) -> f32 {
+    if t >= 1.0 {
+        return 0.0;
+    }
+    if t <= -1.0 {
+        return 1.0;
+    }
+    if aa && w > 0.0 {
+        return smoothstep(t - w, t + w, x);
+    }
+    return select(0.0, 1.0, x >= t);
+}
+
+// Colour = k0 + k1 * base, where base is the model's colour (material x texture x vertex colour):
+// the terms that use an override or no material at all go to k0, the rest to k1.
+struct Light {
+    k0: vec3<f32>,
+    k1: vec3<f32>,
+};
+
+// `d` from `dots`, `w` the half-widths of their transitions (zero without analytic AA).
+fn lighting(d: vec3<f32>, aa: bool, w: vec3<f32>) -> Light {
+    let ln = d.x;
+    let spec = d.y;
+    var out: Light;
+    out.k0 = vec3<f32>(0.0);
+    out.k1 = vec3<f32>(0.0);
+
+    // Ambient: a_l * a_m.
+    if frame.ambient_mat.w > 0.5 {
+        out.k0 += frame.ambient_light.rgb * frame.ambient_mat.rgb;
+    } else {
+        out.k1 += frame.ambient_light.rgb;
+    }
+
+    // Diffuse factor: max(L.n, 0) (Eq. 1) or the thresholded ramp (Eq. 3 / bands).
+    var fd = vec3<f32>(0.0);
+    var lit = 0.0;
+    let toon = frame.mode.x == 1u;
+    if toon {
+        let count = min(frame.mode.w, MAX_BANDS);
+        for (var i = 0u; i < count; i++) {
+            let band = frame.bands[i];
+            let s = step_at(ln, band.w, aa, w.x);
+            if i == 0u {
+                lit = s;
+            }
+            if aa {
+                fd = mix(fd, band.rgb, s);
+            } else if s > 0.5 {
+                fd = band.rgb;
+            }
+        }
+    } else {
+        fd = vec3<f32>(max(ln, 0.0));
+    }
+    if frame.diffuse_mat.w > 0.5 {
+        out.k0 += fd * frame.diffuse_light.rgb * frame.diffuse_mat.rgb;
+    } else {
+        out.k1 += fd * frame.diffuse_light.rgb;
+    }
+
+    // Highlight (Eq. 4 / Eq. 5): not where L.n <= 0, except for the paper's L.v term.
+    let spec_mode = frame.mode.y;
+    if spec_mode != 0u && (spec_mode == 1u || ln > 0.0) {
+        if toon {
+            out.k0 += step_at(spec, frame.thresholds.x, aa, w.y) * frame.specular.rgb;
+        } else {
+            out.k0 += pow(max(spec, 0.0), frame.specular.w) * frame.specular.rgb;
+        }
+    }
+
+    // Rim light (toon only).
+    if toon && frame.mode2.y != 0u {
+        var r = step_at(1.0 - d.z, frame.rim.w, aa, w.z);
+        if frame.mode2.y == 2u {
+            r *= lit;
+        }
+        out.k0 += r * frame.rim.rgb;
+    }
+    return out;
+}
+
+fn view_dir(pos_view: vec3<f32>) -> vec3<f32> {
+    if frame.mode2.x == 1u {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    let len = length(pos_view);
+    if len > 0.0 {
+        return -pos_view / len;
+    }
+    return vec3<f32>(0.0, 0.0, 1.0);
+}
+
+fn normal_to_view(n: vec3<f32>) -> vec3<f32> {
+    let m = mat3x3<f32>(frame.view[0].xyz, frame.view[1].xyz, frame.view[2].xyz);
+    return m * n;
+}
+
+fn safe_normalize(n: vec3<f32>) -> vec3<f32> {
+    let len = length(n);
+    if len > 0.0 {
+        return n / len;
+    }
+    return vec3<f32>(0.0, 0.0, 1.0);
+}
+
+@vertex
+fn vs_pixel(in: VertexIn) -> PixelVaryings {
+    var out: PixelVaryings;
+    out.clip = frame.view_proj * vec4<f32>(in.position, 1.0);
+    out.normal_view = normal_to_view(in.normal);
+    out.pos_view = (frame.view * vec4<f32>(in.position, 1.0)).xyz;
+    out.uv = in.uv;
+    out.color = in.color;
+    return out;
+}
+
+@fragment
+fn fs_pixel(in: PixelVaryings, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    // Texture sampling and derivatives first, in uniform control flow.
+    let tex = textureSample(base_texture, base_sampler, in.uv);
+    var n = safe_normalize(in.normal_view);
+    // Seen from behind (open meshes), light the side that faces the viewer.
+    n = select(-n, n, front);
+    let v = view_dir(in.pos_view);
+    let d = dots(n, v);
+    let aa = frame.mode.z == 1u;
+    // Half the change per pixel: the smoothstep then spans about one pixel.
+    let w = 0.5 * fwidth(d);
+    let lt = lighting(d, aa, w);
+    let base = material.color.rgb * tex.rgb * in.color.rgb;
+    return vec4<f32>(lt.k0 + lt.k1 * base, 1.0);
+}
+
+@vertex
+fn vs_vertex(in: VertexIn) -> VertexVaryings {
+    var out: VertexVaryings;
+    out.clip = frame.view_proj * vec4<f32>(in.position, 1.0);
+    let n = safe_normalize(normal_to_view(in.normal));
+    let pos_view = (frame.view * vec4<f32>(in.position, 1.0)).xyz;
+    let v = view_dir(pos_view);
+    // The paper's per-vertex colour C_i with hard thresholds, interpolated by the rasterizer.
+    let lt = lighting(dots(n, v), false, vec3<f32>(0.0));
+    out.k0 = lt.k0;
+    out.k1 = lt.k1;
+    out.uv = in.uv;
+    out.color = in.color;
+    return out;
+}
+
+@fragment
+fn fs_vertex(in: VertexVaryings) -> @location(0) vec4<f32> {
+    let tex = textureSample(base_texture, base_sampler, in.uv);
+    let base = material.color.rgb * tex.rgb * in.color.rgb;
+    return vec4<f32>(in.k0 + in.k1 * base, 1.0);
+}

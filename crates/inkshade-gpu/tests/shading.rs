@@ -1,0 +1,578 @@
+//! Analytic checks of the GPU shading against the paper's formulas (Eq. 1-5) and the CPU mirror
+//! `inkshade_core::illum::shade`, on a unit sphere seen head-on through an orthographic camera.
+//!
+//! Orthographic, yaw 0: view space is world space shifted along Z, the view vector is +Z, and
+//! the sphere's normal at a pixel follows from the pixel's position:
+//! `n = (x, y, sqrt(1 - x² - y²))` in units of the sphere's pixel radius.
+
+mod common;
+
+use common::{count, disk_radius, pixels, renderer, srgb8, unit_bounds};
+use glam::{Vec2, Vec3, Vec4};
+use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::illum::{
+    AaMode, Band, Evaluate, LightSpace, Rim, ShadingModel, ShadingParams, SpecularModel, shade,
+};
+use inkshade_core::mesh::{Material, Mesh, Texture};
+use inkshade_core::procedural;
+use inkshade_gpu::{FrameOptions, GpuError, GpuMesh, Image, Renderer};
+
+const SIZE: u32 = 512;
+const BASE: Vec3 = Vec3::new(0.8, 0.3, 0.2);
+
+fn sphere(r: &mut Renderer) -> GpuMesh {
+    let mut mesh = procedural::uv_sphere(128, 256);
+    mesh.materials[0].base_color = BASE.extend(1.0);
+    r.upload(&mesh).expect("upload the sphere")
+}
+
+fn ortho_camera(yaw: f32) -> Camera {
+    let p = CameraParams {
+        ortho: true,
+        yaw_deg: yaw,
+        ..Default::default()
+    };
+    Camera::frame(unit_bounds(), &p, SIZE, SIZE)
+}
+
+fn transparent() -> FrameOptions {
+    FrameOptions {
+        width: SIZE,
+        height: SIZE,
+        background: [0.0; 4],
+        ..Default::default()
+    }
+}
+
+/// Toon, no highlight, no AA, head-on light.
+fn flat_params(t_h: f32) -> ShadingParams {
+    ShadingParams {
+        shading: ShadingModel::Toon,
+        diffuse_threshold: t_h,
+        specular_enabled: false,
+        aa: AaMode::None,
+        light: Vec3::Z,
+        light_space: LightSpace::View,
+        ..ShadingParams::default()
+    }
+}
+
+fn render(r: &mut Renderer, mesh: &GpuMesh, cam: &Camera, p: &ShadingParams) -> Image {
+    r.render(mesh, cam, p, &transparent()).expect("render")
+}
+
+/// Number of pixels the sphere covers (opaque), and their radius.
+fn sphere_radius(img: &Image) -> (usize, f32) {
+    let n = img.rgba8.chunks_exact(4).filter(|p| p[3] == 255).count();
+    (n, disk_radius(n))
+}
+
+#[test]
+fn lit_disk_radius_follows_t_h() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let cam = ortho_camera(0.0);
+    for t_h in [0.5f32, -0.5, 0.0, 0.9] {
+        let p = flat_params(t_h);
+        let img = render(&mut r, &mesh, &cam, &p);
+        let (n_sphere, big_r) = sphere_radius(&img);
+        // The framing puts the unit sphere at pixels_per_unit pixels of radius.
+        assert!(
+            (big_r - cam.pixels_per_unit()).abs() < 1.0,
+            "sphere radius {big_r} px vs camera {}",
+            cam.pixels_per_unit()
+        );
+        let lit = srgb8(shade(&p, Vec3::Z, Vec3::Z, Vec3::Z, BASE));
+        let dark = srgb8(p.ambient_light * BASE);
+        let n_lit = count(&img, lit);
+        let n_dark = count(&img, dark);
+        // Hard thresholds: every sphere pixel has one of the two tones.
+        assert_eq!(n_lit + n_dark, n_sphere, "t_h {t_h}: other colours present");
+        if t_h < 0.0 {
+            // The visible hemisphere has L·n >= 0 > t_h everywhere: all of it is lit.
+            assert_eq!(n_lit, n_sphere, "t_h {t_h}: {n_dark} dark pixels");
+        } else {
+            let want = big_r * (1.0 - t_h * t_h).sqrt();
+            let got = disk_radius(n_lit);
+            assert!(
+                (got - want).abs() <= 1.0,
+                "t_h {t_h}: lit radius {got} px, expected {want} (R = {big_r})"
+            );
+        }
+    }
+}
+
+#[test]
+fn flat_colour_at_threshold_ends() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let cam = ortho_camera(0.0);
+    for (t_h, want_lit) in [(-1.0f32, true), (1.0, false)] {
+        let p = ShadingParams {
+            light: Vec3::new(1.0, 0.3, 0.2),
+            ..flat_params(t_h)
+        };
+        let img = render(&mut r, &mesh, &cam, &p);
+        let (n_sphere, _) = sphere_radius(&img);
+        let want = if want_lit {
+            srgb8((p.ambient_light + p.diffuse_light) * BASE)
+        } else {
+            srgb8(p.ambient_light * BASE)
+        };
+        assert_eq!(count(&img, want), n_sphere, "t_h {t_h}: not one flat colour");
+    }
+}
+
+#[test]
+fn phong_highlight_disk_radius() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let cam = ortho_camera(0.0);
+    for t_s in [0.95f32, 0.5] {
+        let p = ShadingParams {
+            specular_enabled: true,
+            specular: SpecularModel::Phong,
+            specular_threshold: t_s,
+            ..flat_params(-1.0)
+        };
+        let img = render(&mut r, &mesh, &cam, &p);
+        let (_, big_r) = sphere_radius(&img);
+        let white = srgb8(shade(&p, Vec3::Z, Vec3::Z, Vec3::Z, BASE));
+        assert_eq!(white, [255; 3]);
+        // Head-on: R·v = 2(n·L)² - 1 >= t_s  <=>  n_z >= sqrt((1 + t_s) / 2).
+        let want = big_r * ((1.0 - t_s) / 2.0).sqrt();
+        let got = disk_radius(count(&img, white));
+        assert!(
+            (got - want).abs() <= 1.0,
+            "t_s {t_s}: highlight radius {got} px, expected {want}"
+        );
+    }
+}
+
+/// Compares GPU pixels with `shade` at the analytic sphere normal, skipping pixels within
+/// `margin` (in dot-product units) of a band, highlight or rim edge.
+fn compare_with_cpu(r: &mut Renderer, mesh: &GpuMesh, p: &ShadingParams, margin: f32) -> usize {
+    let cam = ortho_camera(0.0);
+    let img = render(r, mesh, &cam, p);
+    let centre = cam.project(Vec3::ZERO);
+    let ppu = cam.pixels_per_unit();
+    let l = cam.light_view(p);
+    let v = Vec3::Z;
+    let mut thresholds: Vec<f32> = p.effective_bands().iter().map(|b| b.threshold).collect();
+    if p.shading == ShadingModel::Phong {
+        thresholds.clear();
+    }
+    let mut checked = 0;
+    for (x, y, rgb) in pixels(&img).filter(|(x, y, _)| x % 5 == 0 && y % 5 == 0) {
+        let q = Vec2::new(
+            (x as f32 + 0.5 - centre.x) / ppu,
+            -(y as f32 + 0.5 - centre.y) / ppu,
+        );
+        if q.length_squared() > 0.81 {
+            continue;
+        }
+        let n = Vec3::new(q.x, q.y, (1.0 - q.length_squared()).sqrt());
+        let ln = l.dot(n);
+        let near_band = thresholds.iter().any(|t| (ln - t).abs() < margin);
+        let spec = inkshade_core::illum::specular_dot(p.specular, n, l, v);
+        let near_spec = p.specular_enabled
+            && (p.shading == ShadingModel::Toon && (spec - p.specular_threshold).abs() < margin
+                || ln.abs() < margin);
+        let near_rim = p
+            .rim
+            .is_some_and(|rim| (1.0 - n.dot(v) - rim.threshold).abs() < margin);
+        if near_band || near_spec || near_rim {
+            continue;
+        }
+        let want = srgb8(shade(p, n, l, v, BASE));
+        for c in 0..3 {
+            assert!(
+                (rgb[c] as i32 - want[c] as i32).abs() <= 2,
+                "{:?} pixel ({x}, {y}) n {n}: GPU {rgb:?} vs CPU {want:?}",
+                p.shading
+            );
+        }
+        checked += 1;
+    }
+    checked
+}
+
+#[test]
+fn gpu_matches_cpu_shade() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let light = Vec3::new(1.0, 1.0, 2.0);
+    let cases = [
+        ShadingParams {
+            aa: AaMode::None,
+            light,
+            ..ShadingParams::default()
+        },
+        ShadingParams {
+            aa: AaMode::All,
+            light,
+            ..ShadingParams::default()
+        },
+        ShadingParams {
+            shading: ShadingModel::Phong,
+            aa: AaMode::None,
+            light,
+            ..ShadingParams::default()
+        },
+        ShadingParams {
+            specular: SpecularModel::Blinn,
+            specular_threshold: 0.97,
+            diffuse_material: Some(Vec3::new(0.1, 0.5, 0.9)),
+            aa: AaMode::None,
+            light: Vec3::new(-1.0, 0.5, 1.0),
+            ..ShadingParams::default()
+        },
+        ShadingParams {
+            bands: vec![
+                Band {
+                    threshold: 0.1,
+                    color: Vec3::splat(0.4),
+                },
+                Band {
+                    threshold: 0.6,
+                    color: Vec3::new(1.0, 0.9, 0.8),
+                },
+            ],
+            rim: Some(Rim {
+                color: Vec3::new(0.0, 0.2, 0.4),
+                threshold: 0.5,
+                lit_only: true,
+            }),
+            ambient_material: Some(Vec3::new(0.2, 0.2, 0.5)),
+            aa: AaMode::None,
+            light,
+            ..ShadingParams::default()
+        },
+        // The paper's per-vertex colour, Gouraud-interpolated: exact away from band edges
+        // (a triangle spans up to about 0.035 in L·n and 0.07 in R·v here).
+        ShadingParams {
+            evaluate: Evaluate::Vertex,
+            aa: AaMode::None,
+            light,
+            ..ShadingParams::default()
+        },
+    ];
+    for p in &cases {
+        let margin = if p.evaluate == Evaluate::Vertex {
+            0.1
+        } else {
+            0.03
+        };
+        let checked = compare_with_cpu(&mut r, &mesh, p, margin);
+        assert!(checked > 1000, "only {checked} pixels compared for {p:?}");
+    }
+}
+
+#[test]
+fn analytic_aa_softens_only_band_edges() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let cam = ortho_camera(0.0);
+    let t_h = 0.5f32;
+    let hard = flat_params(t_h);
+    let lit = srgb8(shade(&hard, Vec3::Z, Vec3::Z, Vec3::Z, BASE));
+    let dark = srgb8(hard.ambient_light * BASE);
+
+    // No AA: exactly three colours in the whole image (background and the two tones).
+    let img = render(&mut r, &mesh, &cam, &hard);
+    let mut distinct: Vec<[u8; 4]> = img
+        .rgba8
+        .chunks_exact(4)
+        .map(|p| [p[0], p[1], p[2], p[3]])
+        .collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    let mut want = vec![[0, 0, 0, 0], [lit[0], lit[1], lit[2], 255], [
+        dark[0], dark[1], dark[2], 255,
+    ]];
+    want.sort_unstable();
+    assert_eq!(distinct, want);
+
+    // Analytic AA only: intermediate tones appear on a ring at the band edge, nowhere else,
+    // and the silhouette stays hard (no MSAA).
+    let soft = ShadingParams {
+        aa: AaMode::Analytic,
+        ..hard.clone()
+    };
+    let img = render(&mut r, &mesh, &cam, &soft);
+    let (_, big_r) = sphere_radius(&img);
+    assert!(img.rgba8.chunks_exact(4).all(|p| p[3] == 0 || p[3] == 255));
+    let centre = cam.project(Vec3::ZERO);
+    let edge = big_r * (1.0 - t_h * t_h).sqrt();
+    let mut between = 0;
+    for (x, y, rgb) in pixels(&img) {
+        if rgb == lit || rgb == dark || rgb == [0; 3] {
+            continue;
+        }
+        between += 1;
+        let d = Vec2::new(x as f32 + 0.5 - centre.x, y as f32 + 0.5 - centre.y).length();
+        assert!(
+            (d - edge).abs() < 2.0,
+            "intermediate colour {rgb:?} at ({x}, {y}), {d} px from the centre; edge at {edge}"
+        );
+        // Between the tones, channel by channel.
+        for c in 0..3 {
+            let (lo, hi) = (dark[c].min(lit[c]), dark[c].max(lit[c]));
+            assert!(rgb[c] >= lo && rgb[c] <= hi, "{rgb:?} outside {dark:?}..{lit:?}");
+        }
+    }
+    let circumference = std::f32::consts::TAU * edge;
+    assert!(
+        between as f32 > 0.5 * circumference,
+        "only {between} blended pixels on an edge of {circumference} px"
+    );
+
+    // MSAA: the silhouette gets partial coverage.
+    let msaa = ShadingParams {
+        aa: AaMode::Msaa,
+        ..hard
+    };
+    let img = render(&mut r, &mesh, &cam, &msaa);
+    let partial = img
+        .rgba8
+        .chunks_exact(4)
+        .filter(|p| p[3] > 0 && p[3] < 255)
+        .count();
+    assert!(
+        partial as f32 > std::f32::consts::TAU * big_r * 0.5,
+        "{partial} partly covered pixels"
+    );
+}
+
+#[test]
+fn world_and_view_light_spaces() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    // Camera on +X looking at the sphere: world +Z is the image's left.
+    let cam = ortho_camera(90.0);
+    let mean_lit_x = |img: &Image, lit: [u8; 3]| {
+        let xs: Vec<f32> = pixels(img)
+            .filter(|(_, _, c)| *c == lit)
+            .map(|(x, _, _)| x as f32)
+            .collect();
+        xs.iter().sum::<f32>() / xs.len().max(1) as f32
+    };
+    let world = ShadingParams {
+        light: Vec3::Z,
+        light_space: LightSpace::World,
+        ..flat_params(0.5)
+    };
+    let lit = srgb8(shade(&world, Vec3::Z, Vec3::Z, Vec3::Z, BASE));
+    let img = render(&mut r, &mesh, &cam, &world);
+    assert!(mean_lit_x(&img, lit) < SIZE as f32 * 0.4);
+    let view = ShadingParams {
+        light: Vec3::X,
+        light_space: LightSpace::View,
+        ..flat_params(0.5)
+    };
+    let img = render(&mut r, &mesh, &cam, &view);
+    assert!(mean_lit_x(&img, lit) > SIZE as f32 * 0.6);
+}
+
+/// Two quads side by side facing +Z: the left one plain, the right one textured.
+fn two_quads() -> Mesh {
+    let texture = Texture {
+        // Two texels of each colour, so the texel-pair centres sample one colour exactly.
+        width: 4,
+        height: 1,
+        rgba8: vec![
+            128, 64, 200, 255, 128, 64, 200, 255, 10, 240, 30, 255, 10, 240, 30, 255,
+        ],
+        source: "test texture".to_owned(),
+    };
+    let p = |x: f32, y: f32| Vec3::new(x, y, 0.0);
+    Mesh {
+        positions: vec![
+            p(-1.0, -1.0),
+            p(0.0, -1.0),
+            p(0.0, 1.0),
+            p(-1.0, 1.0),
+            p(0.0, -1.0),
+            p(1.0, -1.0),
+            p(1.0, 1.0),
+            p(0.0, 1.0),
+        ],
+        normals: Some(vec![Vec3::Z; 8]),
+        uvs: Some(vec![
+            Vec2::new(0.0, 1.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 0.0),
+        ]),
+        colors: Some(vec![Vec4::new(1.0, 0.5, 1.0, 1.0); 8]),
+        indices: vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]],
+        material_ids: vec![0, 0, 1, 1],
+        materials: vec![
+            Material {
+                name: "plain".to_owned(),
+                base_color: Vec4::new(0.2, 0.6, 0.4, 1.0),
+                texture: None,
+            },
+            Material {
+                name: "textured".to_owned(),
+                base_color: Vec4::ONE,
+                texture: Some(texture),
+            },
+        ],
+        objects: vec![],
+    }
+}
+
+#[test]
+fn materials_textures_and_vertex_colours() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.upload(&two_quads()).expect("upload");
+    assert_eq!(mesh.draw_count(), 2);
+    let cam = ortho_camera(0.0);
+    // All lit, head-on: the colour is exactly the base colour (a_l + d_l = 1).
+    let p = flat_params(-1.0);
+    let img = render(&mut r, &mesh, &cam, &p);
+    let vc = Vec3::new(1.0, 0.5, 1.0);
+    let px = |x: f32, y: f32| {
+        let s = cam.project(Vec3::new(x, y, 0.0));
+        img.pixel(s.x as u32, s.y as u32).expect("inside the image")
+    };
+    let near = |got: [u8; 4], want: [u8; 3]| {
+        (0..3).all(|c| (got[c] as i32 - want[c] as i32).abs() <= 1) && got[3] == 255
+    };
+    let plain = srgb8(Vec3::new(0.2, 0.6, 0.4) * vc);
+    assert!(near(px(-0.5, 0.0), plain), "{:?} vs {plain:?}", px(-0.5, 0.0));
+    let texel = |t: [u8; 3]| {
+        let lin = Vec3::from_array(t.map(|c| inkshade_gpu::srgb_to_linear(c as f32 / 255.0)));
+        srgb8(lin * vc)
+    };
+    // u = 0.25 and 0.75 (x = 0.25 and 0.75) lie between two texels of one colour.
+    let left = texel([128, 64, 200]);
+    let right = texel([10, 240, 30]);
+    assert!(near(px(0.25, 0.0), left), "{:?} vs {left:?}", px(0.25, 0.0));
+    assert!(near(px(0.75, 0.0), right), "{:?} vs {right:?}", px(0.75, 0.0));
+}
+
+#[test]
+fn background_and_alpha() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let cam = ortho_camera(0.0);
+    let p = flat_params(0.5);
+    for (bg, want) in [
+        ([0.0, 0.0, 0.0, 0.0], [0, 0, 0, 0]),
+        ([0.5, 0.25, 1.0, 1.0], [188, 137, 255, 255]),
+        // Straight alpha in, straight alpha out.
+        ([1.0, 0.0, 0.0, 0.5], [255, 0, 0, 128]),
+    ] {
+        let opts = FrameOptions {
+            background: bg,
+            ..transparent()
+        };
+        let img = r.render(&mesh, &cam, &p, &opts).expect("render");
+        assert_eq!(img.pixel(0, 0), Some(want), "background {bg:?}");
+        assert_eq!(img.pixel(SIZE / 2, SIZE / 2).map(|c| c[3]), Some(255));
+    }
+}
+
+#[test]
+fn steady_frames_reuse_targets_and_repeat_exactly() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let cam = ortho_camera(0.0);
+    let p = ShadingParams::default();
+    let a = render(&mut r, &mesh, &cam, &p);
+    let b = render(&mut r, &mesh, &cam, &p);
+    assert_eq!(a, b);
+    let t = r.last_timings();
+    assert!(t.render > std::time::Duration::ZERO && t.readback > std::time::Duration::ZERO);
+    // Another size, then back.
+    let small = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 48);
+    let opts = FrameOptions {
+        width: 64,
+        height: 48,
+        ..Default::default()
+    };
+    let img = r.render(&mesh, &small, &p, &opts).expect("render small");
+    assert_eq!((img.width, img.height, img.rgba8.len()), (64, 48, 64 * 48 * 4));
+    assert_eq!(render(&mut r, &mesh, &cam, &p), a);
+}
+
+#[test]
+fn meshes_without_normals_or_triangles() {
+    let Some(mut r) = renderer() else { return };
+    // The procedural cube has no normals: face normals, so the front face is one tone.
+    let cube = procedural::cube();
+    assert!(cube.normals.is_none());
+    let mesh = r.upload(&cube).expect("upload cube");
+    assert!(mesh.flat_normals());
+    let cam = ortho_camera(0.0);
+    let p = flat_params(0.5);
+    let img = render(&mut r, &mesh, &cam, &p);
+    let lit = srgb8(Material::default().base_color.truncate());
+    let front = count(&img, lit);
+    let (n, _) = sphere_radius(&img);
+    assert_eq!(front, n, "the head-on face of the cube is not uniformly lit");
+    // An empty mesh renders the background.
+    let empty = Mesh {
+        materials: vec![Material::default()],
+        ..Default::default()
+    };
+    let mesh = r.upload(&empty).expect("upload empty");
+    let img = render(&mut r, &mesh, &cam, &p);
+    assert!(img.rgba8.iter().all(|&b| b == 0));
+}
+
+#[test]
+fn bad_values_are_refused() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = sphere(&mut r);
+    let cam = ortho_camera(0.0);
+    for bad in [
+        ShadingParams {
+            diffuse_threshold: 1.5,
+            ..Default::default()
+        },
+        ShadingParams {
+            diffuse_threshold: -1.5,
+            ..Default::default()
+        },
+        ShadingParams {
+            specular_threshold: f32::NAN,
+            ..Default::default()
+        },
+    ] {
+        match r.render(&mesh, &cam, &bad, &transparent()) {
+            Err(GpuError::InvalidParams(msg)) => assert!(msg.contains("threshold"), "{msg}"),
+            other => panic!("expected InvalidParams, got {other:?}"),
+        }
+    }
+    let max = r.max_image_side();
+    for (w, h) in [(0, 10), (10, 0), (max + 1, 10)] {
+        let opts = FrameOptions {
+            width: w,
+            height: h,
+            ..Default::default()
+        };
+        match r.render(&mesh, &cam, &ShadingParams::default(), &opts) {
+            Err(e @ GpuError::InvalidSize { .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains(&format!("{w}x{h}")), "{msg}");
+            }
+            other => panic!("expected InvalidSize for {w}x{h}, got {other:?}"),
+        }
+    }
+    // A mesh that breaks its invariants is refused at upload.
+    let broken = Mesh {
+        positions: vec![Vec3::ZERO],
+        indices: vec![[0, 1, 2]],
+        material_ids: vec![0],
+        materials: vec![Material::default()],
+        ..Default::default()
+    };
+    assert!(matches!(r.upload(&broken), Err(GpuError::InvalidMesh(_))));
+}
