@@ -4,8 +4,10 @@
 
 pub mod io;
 pub mod mesh;
+pub mod procedural;
 pub mod topology;
 
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
+pub use procedural::Builtin;
 pub use topology::Topology;

@@ -1,0 +1,152 @@
+//! `inkshade info MODEL`: what a model holds and what its topology looks like.
+
+use anyhow::Result;
+use clap::Args;
+use inkshade_core::topology::PrepareOptions;
+use serde::Serialize;
+
+use crate::model::load_model;
+
+/// Arguments of `inkshade info`.
+#[derive(Args, Debug)]
+pub struct InfoArgs {
+    /// A model file (.obj, .ply, .stl, .gltf, .glb) or a built-in: sphere, torus, cube,
+    /// cube-unwelded, knot, blob (add `:N` for the resolution, e.g. `sphere:128`).
+    #[arg(value_name = "MODEL")]
+    pub model: String,
+    /// Print the same fields as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Weld tolerance for adjacency, relative to the bounding-box diagonal.
+    #[arg(long, value_name = "REL", default_value_t = PrepareOptions::default().weld_tolerance)]
+    pub weld_tolerance: f32,
+}
+
+#[derive(Serialize)]
+struct Info {
+    model: String,
+    format: String,
+    vertices: usize,
+    triangles: usize,
+    objects: usize,
+    object_names: Vec<String>,
+    materials: usize,
+    textured_materials: usize,
+    has_normals: bool,
+    has_uvs: bool,
+    has_colors: bool,
+    bbox_min: [f32; 3],
+    bbox_max: [f32; 3],
+    welded_vertices: usize,
+    edges: usize,
+    components: usize,
+    boundary_edges: usize,
+    non_manifold_edges: usize,
+    dropped_degenerate: usize,
+    dropped_invalid: usize,
+    flipped_faces: usize,
+    normals_generated: bool,
+    render_vertices: usize,
+    render_triangles: usize,
+    warnings: Vec<String>,
+    load_ms: f64,
+    topology_ms: f64,
+}
+
+/// Runs `inkshade info`.
+pub fn run(args: &InfoArgs) -> Result<()> {
+    if !(args.weld_tolerance.is_finite() && (0.0..0.1).contains(&args.weld_tolerance)) {
+        anyhow::bail!(
+            "--weld-tolerance {} must be a number in [0, 0.1) (a fraction of the bounding-box \
+             diagonal; the default is {})",
+            args.weld_tolerance,
+            PrepareOptions::default().weld_tolerance
+        );
+    }
+    let opts = PrepareOptions {
+        weld_tolerance: args.weld_tolerance,
+        ..PrepareOptions::default()
+    };
+    let m = load_model(&args.model, &opts)?;
+    let mesh = &m.prepared.mesh;
+    let r = &m.prepared.report;
+    let bounds = mesh.bounds();
+    let info = Info {
+        model: m.spec.clone(),
+        format: m.format.clone(),
+        vertices: m.file_vertices,
+        triangles: m.file_triangles,
+        objects: mesh.objects.len(),
+        object_names: mesh.objects.clone(),
+        materials: mesh.materials.len(),
+        textured_materials: mesh.materials.iter().filter(|m| m.texture.is_some()).count(),
+        has_normals: mesh.normals.is_some() && !r.normals_generated,
+        has_uvs: mesh.uvs.is_some(),
+        has_colors: mesh.colors.is_some(),
+        bbox_min: bounds.map_or([0.0; 3], |b| b.min.to_array()),
+        bbox_max: bounds.map_or([0.0; 3], |b| b.max.to_array()),
+        welded_vertices: r.welded_vertices,
+        edges: r.edges,
+        components: r.components,
+        boundary_edges: r.boundary_edges,
+        non_manifold_edges: r.non_manifold_edges,
+        dropped_degenerate: r.dropped_degenerate,
+        dropped_invalid: r.dropped_invalid,
+        flipped_faces: r.flipped_faces,
+        normals_generated: r.normals_generated,
+        render_vertices: mesh.vertex_count(),
+        render_triangles: mesh.triangle_count(),
+        warnings: m.warnings.clone(),
+        load_ms: m.load_time.as_secs_f64() * 1e3,
+        topology_ms: m.topology_time.as_secs_f64() * 1e3,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(());
+    }
+    for w in &info.warnings {
+        eprintln!("warning: {}: {w}", info.model);
+    }
+    let yes_no = |b: bool| if b { "yes" } else { "no" };
+    let [x0, y0, z0] = info.bbox_min;
+    let [x1, y1, z1] = info.bbox_max;
+    println!("model:              {}", info.model);
+    println!("format:             {}", info.format);
+    println!("vertices:           {}", info.vertices);
+    println!("triangles:          {}", info.triangles);
+    println!("objects:            {}", info.objects);
+    println!(
+        "materials:          {} ({} textured)",
+        info.materials, info.textured_materials
+    );
+    println!(
+        "attributes:         normals {}, uvs {}, colours {}",
+        yes_no(info.has_normals),
+        yes_no(info.has_uvs),
+        yes_no(info.has_colors)
+    );
+    println!("bounding box:       [{x0:.4}, {y0:.4}, {z0:.4}] .. [{x1:.4}, {y1:.4}, {z1:.4}]");
+    println!("welded vertices:    {}", info.welded_vertices);
+    println!("edges:              {}", info.edges);
+    println!("components:         {}", info.components);
+    println!("boundary edges:     {}", info.boundary_edges);
+    println!("non-manifold edges: {}", info.non_manifold_edges);
+    println!("dropped degenerate: {}", info.dropped_degenerate);
+    if info.dropped_invalid > 0 {
+        println!("dropped invalid:    {}", info.dropped_invalid);
+    }
+    println!("flipped faces:      {}", info.flipped_faces);
+    println!(
+        "normals:            {}",
+        if info.normals_generated {
+            "generated (angle-weighted, crease-split)"
+        } else if info.has_normals {
+            "from the file"
+        } else {
+            "none"
+        }
+    );
+    println!("load time:          {:.1} ms", info.load_ms);
+    println!("topology time:      {:.1} ms", info.topology_ms);
+    Ok(())
+}

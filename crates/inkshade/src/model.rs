@@ -1,0 +1,89 @@
+//! Turning a MODEL argument (a file path or a built-in name) into a prepared mesh.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use inkshade_core::Builtin;
+use inkshade_core::topology::{PrepareOptions, Prepared, prepare};
+
+/// A model ready to render, with what loading it took and found.
+pub struct Model {
+    /// What the user typed.
+    pub spec: String,
+    /// The format name, or `built-in NAME`.
+    pub format: String,
+    /// Triangles and vertices as the file holds them (before clean-up).
+    pub file_triangles: usize,
+    /// Vertices as the file holds them.
+    pub file_vertices: usize,
+    /// The prepared mesh with its topology.
+    pub prepared: Prepared,
+    /// Warnings from the loader.
+    pub warnings: Vec<String>,
+    /// Time to read and parse.
+    pub load_time: Duration,
+    /// Time to weld, build adjacency, orient and make normals.
+    pub topology_time: Duration,
+}
+
+/// The names of the built-in models, for messages.
+pub fn builtin_names() -> String {
+    Builtin::ALL
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Loads `spec`: an existing file wins; otherwise a built-in name such as `sphere` or `knot:96`.
+pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
+    let start = Instant::now();
+    let path = Path::new(spec);
+    let (mesh, format, warnings) = if path.exists() {
+        let loaded = catch_panic(spec, || inkshade_core::load(path))??;
+        (loaded.mesh, loaded.format, loaded.warnings)
+    } else if let Some(b) = Builtin::parse(spec) {
+        let (b, res) = b.map_err(anyhow::Error::msg)?;
+        (b.build(res), format!("built-in {}", b.name()), Vec::new())
+    } else {
+        // Give the loader's own message for a missing file (it names the path), plus the
+        // built-ins.
+        bail!(
+            "{spec}: no such file, and not a built-in model (built-ins: {}; add `:N` for the \
+             resolution, e.g. `sphere:128`)",
+            builtin_names()
+        );
+    };
+    let load_time = start.elapsed();
+    let (file_triangles, file_vertices) = (mesh.triangle_count(), mesh.vertex_count());
+    let start = Instant::now();
+    let prepared = catch_panic(spec, || prepare(mesh, opts))?
+        .with_context(|| format!("{spec}: the mesh cannot be used"))?;
+    Ok(Model {
+        spec: spec.to_owned(),
+        format,
+        file_triangles,
+        file_vertices,
+        prepared,
+        warnings,
+        load_time,
+        topology_time: start.elapsed(),
+    })
+}
+
+/// Runs `f`, turning a panic (a bug in inkshade, never the user's fault) into an error that
+/// names the input, so one bad file in a batch cannot take the process down with code 101.
+fn catch_panic<T>(spec: &str, f: impl FnOnce() -> T) -> Result<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_owned());
+        anyhow::anyhow!(
+            "{spec}: internal error while reading this model ({what}); this is a bug in \
+             inkshade, please report it with the file"
+        )
+    })
+}
