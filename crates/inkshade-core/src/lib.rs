@@ -5,6 +5,7 @@
 pub mod io;
 pub mod mesh;
 pub mod procedural;
+pub mod style;
 pub mod topology;
 
 pub use io::{LoadError, Loaded, Location, load};

@@ -1,7 +1,11 @@
 //! `inkshade`: a cartoon renderer. Toon shading and stylized ink lines for 3D models.
 
+mod args;
 mod info;
 mod model;
+mod output;
+mod render;
+mod render_args;
 
 use std::process::ExitCode;
 
@@ -24,12 +28,15 @@ enum Command {
     /// Print what a model holds: counts, bounds, topology (welded vertices, components,
     /// boundary and non-manifold edges), and the load time.
     Info(info::InfoArgs),
+    /// Render a model to an image with toon or Phong shading and optional stylized lines.
+    Render(Box<render::RenderCmd>),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
+        Command::Render(cmd) => render::run(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
