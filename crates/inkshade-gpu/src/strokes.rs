@@ -1,0 +1,404 @@
+//! The stroke layer: draws the CPU-tessellated strokes of `inkshade_core::stroke` over the
+//! shaded image.
+//!
+//! Two passes after the mesh pass:
+//! 1. strokes into an offscreen `Rgba16Float` layer cleared to zero, with **max** blending, so
+//!    where stroke pieces overlap (round joins, crossings) coverage counts once and a
+//!    transparent line colour never darkens at joins; visibility is tested per fragment at the
+//!    stroke's centre line against the scene depth (see `stroke.wgsl`);
+//! 2. the layer composited over the resolved colour image with premultiplied "over" blending.
+
+use std::collections::HashMap;
+
+use bytemuck::{Pod, Zeroable};
+use inkshade_core::stroke::{StrokeMesh, StrokeVertex};
+
+use crate::renderer::COLOR_FORMAT;
+
+const STROKE_WGSL: &str = include_str!("shaders/stroke.wgsl");
+const COMPOSITE_WGSL: &str = include_str!("shaders/composite.wgsl");
+const LAYER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// How strokes are tested against the surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrokeDepth {
+    /// Test each stroke's centre line against the scene depth (hidden lines stay hidden).
+    /// `false` draws every stroke, e.g. for lines-only output without a surface.
+    pub test: bool,
+    /// Tolerance in NDC depth added to the scene depth before comparing. The caller also moves
+    /// stroke points toward the eye before projecting them; this only absorbs rounding.
+    pub epsilon: f32,
+}
+
+impl Default for StrokeDepth {
+    fn default() -> Self {
+        Self {
+            test: true,
+            epsilon: 1e-5,
+        }
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct StrokeUniform {
+    viewport: [f32; 2],
+    depth_eps: f32,
+    depth_test: f32,
+}
+
+/// The stroke shader for a depth buffer with `samples` samples per pixel.
+pub(crate) fn stroke_shader_source(samples: u32) -> String {
+    if samples > 1 {
+        STROKE_WGSL.replace("texture_depth_2d", "texture_depth_multisampled_2d")
+    } else {
+        STROKE_WGSL.to_owned()
+    }
+}
+
+struct StrokePipeline {
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::RenderPipeline,
+}
+
+/// GPU resources of the stroke layer, reused between frames.
+pub(crate) struct StrokeLayer {
+    pipelines: HashMap<u32, StrokePipeline>,
+    composite_layout: wgpu::BindGroupLayout,
+    composite: wgpu::RenderPipeline,
+    uniform: wgpu::Buffer,
+    vertices: Option<(wgpu::Buffer, u64)>,
+    indices: Option<(wgpu::Buffer, u64)>,
+    layer: Option<(u32, u32, wgpu::TextureView)>,
+}
+
+impl StrokeLayer {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("inkshade composite layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("composite.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(COMPOSITE_WGSL.into()),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("inkshade composite"),
+            bind_group_layouts: &[Some(&composite_layout)],
+            immediate_size: 0,
+        });
+        let over = wgpu::BlendState {
+            color: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::One,
+                dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                operation: wgpu::BlendOperation::Add,
+            },
+            alpha: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::One,
+                dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                operation: wgpu::BlendOperation::Add,
+            },
+        };
+        let composite = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("inkshade composite"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: COLOR_FORMAT,
+                    blend: Some(over),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("inkshade stroke uniform"),
+            size: std::mem::size_of::<StrokeUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            pipelines: HashMap::new(),
+            composite_layout,
+            composite,
+            uniform,
+            vertices: None,
+            indices: None,
+            layer: None,
+        }
+    }
+
+    fn pipeline(&mut self, device: &wgpu::Device, samples: u32) -> &StrokePipeline {
+        self.pipelines.entry(samples).or_insert_with(|| {
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("inkshade stroke layout"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::VERTEX,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    },
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Depth,
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: samples > 1,
+                        },
+                        count: None,
+                    },
+                ],
+            });
+            let source = stroke_shader_source(samples);
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("stroke.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("inkshade stroke"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            const ATTRS: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+                0 => Float32x2, // pos
+                1 => Float32,   // depth
+                2 => Float32,   // dist
+                3 => Float32,   // half_width
+                4 => Float32x4, // color
+                5 => Float32x2, // center (after stroke_id, see below)
+            ];
+            // StrokeVertex: pos 0, depth 8, dist 12, half_width 16, color 20, stroke_id 36,
+            // center 40; 48 bytes.
+            let mut attrs = ATTRS;
+            attrs[5].offset = std::mem::offset_of!(StrokeVertex, center) as u64;
+            let max = wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::One,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Max,
+            };
+            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("inkshade strokes"),
+                layout: Some(&pl),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<StrokeVertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attrs,
+                    }],
+                },
+                // The tessellator does not keep a consistent winding.
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: LAYER_FORMAT,
+                        blend: Some(wgpu::BlendState {
+                            color: max,
+                            alpha: max,
+                        }),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            StrokePipeline { layout, pipeline }
+        })
+    }
+
+    fn upload<T: Pod>(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        slot: &mut Option<(wgpu::Buffer, u64)>,
+        data: &[T],
+        usage: wgpu::BufferUsages,
+    ) {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let size = bytes.len() as u64;
+        match slot {
+            Some((buf, cap)) if *cap >= size => queue.write_buffer(buf, 0, bytes),
+            _ => {
+                // Grow geometrically so a turntable or viewer stops reallocating.
+                let cap = size.next_power_of_two().max(4096);
+                let buf = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("inkshade stroke geometry"),
+                    size: cap,
+                    usage: usage | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                queue.write_buffer(&buf, 0, bytes);
+                *slot = Some((buf, cap));
+            }
+        }
+    }
+
+    /// Records the stroke and composite passes into `encoder`.
+    #[allow(clippy::too_many_arguments, reason = "one call site, in the renderer's frame")]
+    pub(crate) fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        strokes: &StrokeMesh,
+        depth: StrokeDepth,
+        scene_depth: &wgpu::TextureView,
+        samples: u32,
+        color_view: &wgpu::TextureView,
+        (width, height): (u32, u32),
+    ) {
+        if strokes.indices.is_empty() {
+            return;
+        }
+        queue.write_buffer(
+            &self.uniform,
+            0,
+            bytemuck::bytes_of(&StrokeUniform {
+                viewport: [width as f32, height as f32],
+                depth_eps: depth.epsilon,
+                depth_test: if depth.test { 1.0 } else { 0.0 },
+            }),
+        );
+        Self::upload(
+            device,
+            queue,
+            &mut self.vertices,
+            &strokes.vertices,
+            wgpu::BufferUsages::VERTEX,
+        );
+        Self::upload(
+            device,
+            queue,
+            &mut self.indices,
+            &strokes.indices,
+            wgpu::BufferUsages::INDEX,
+        );
+        if !matches!(&self.layer, Some((w, h, _)) if *w == width && *h == height) {
+            let tex = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("inkshade stroke layer"),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: LAYER_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            self.layer = Some((width, height, tex.create_view(&Default::default())));
+        }
+        let uniform = self.uniform.as_entire_binding();
+        let sp = self.pipeline(device, samples);
+        let stroke_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("inkshade stroke bind group"),
+            layout: &sp.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniform,
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(scene_depth),
+                },
+            ],
+        });
+        let pipeline = sp.pipeline.clone();
+        let (Some((_, _, layer)), Some((vb, _)), Some((ib, _))) =
+            (&self.layer, &self.vertices, &self.indices)
+        else {
+            return;
+        };
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("inkshade stroke pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: layer,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &stroke_bg, &[]);
+            pass.set_vertex_buffer(0, vb.slice(..));
+            pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..strokes.indices.len() as u32, 0, 0..1);
+        }
+        let composite_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("inkshade composite bind group"),
+            layout: &self.composite_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(layer),
+            }],
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("inkshade composite pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.composite);
+        pass.set_bind_group(0, &composite_bg, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

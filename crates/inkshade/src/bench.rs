@@ -1,0 +1,231 @@
+//! `inkshade bench`: per-stage timings on real models.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use clap::Args;
+use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::illum::ShadingParams;
+use inkshade_core::linework::Linework;
+use inkshade_core::style::LineStyle;
+use inkshade_core::topology::PrepareOptions;
+use inkshade_gpu::{FrameOptions, Renderer, StrokeDepth};
+use serde::Serialize;
+
+use crate::model::load_model;
+use crate::render::gpu_options;
+use crate::render_args::BackendArg;
+
+/// Arguments of `inkshade bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Models to time (files or built-ins). Default: bunny, Armadillo and armadillo-loop1 from
+    /// $INKSHADE_MODELS (default ../shared/models), or built-ins when those are missing.
+    #[arg(value_name = "MODEL")]
+    pub models: Vec<String>,
+    /// Frame size.
+    #[arg(long, value_name = "WxH", default_value = "1024x1024", value_parser = crate::args::size)]
+    pub size: (u32, u32),
+    /// Steady frames to time per model (the median is reported).
+    #[arg(long, default_value_t = 10)]
+    pub frames: usize,
+    /// Also time lines (extraction, chaining, tessellation) and draw them.
+    #[arg(long)]
+    pub lines: bool,
+    /// Which wgpu backend to use.
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize, Default)]
+struct Row {
+    model: String,
+    triangles: usize,
+    load_ms: f64,
+    topology_ms: f64,
+    upload_ms: f64,
+    first_frame_ms: f64,
+    steady_render_ms: f64,
+    steady_readback_ms: f64,
+    steady_frame_ms: f64,
+    png_ms: f64,
+    line_edges: usize,
+    strokes: usize,
+    extract_ms: f64,
+    chain_ms: f64,
+    tessellate_ms: f64,
+    edges_per_s: f64,
+    process_ms: f64,
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn default_models() -> Vec<String> {
+    let dir = std::env::var_os("INKSHADE_MODELS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("../shared/models"));
+    let files = ["stanford-bunny.obj", "Armadillo.ply", "armadillo-loop1.ply"];
+    let found: Vec<String> = files
+        .iter()
+        .map(|f| dir.join(f))
+        .filter(|p| p.exists())
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    if found.is_empty() {
+        eprintln!(
+            "note: no models in {} (set INKSHADE_MODELS); timing built-ins instead",
+            dir.display()
+        );
+        vec!["sphere:128".into(), "knot:256".into(), "sphere:600".into()]
+    } else {
+        found
+    }
+}
+
+/// Runs `inkshade bench`.
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let models = if args.models.is_empty() {
+        default_models()
+    } else {
+        args.models.clone()
+    };
+    let (width, height) = args.size;
+    let t_init = Instant::now();
+    let mut renderer = Renderer::new(&gpu_options(args.backend))?;
+    let init = t_init.elapsed();
+    if !args.json {
+        println!("adapter: {}", renderer.adapter_summary());
+        println!("gpu init (instance + adapter + device): {:.1} ms", ms(init));
+        println!("size: {width}x{height}, {} steady frames", args.frames);
+    }
+    let shading = ShadingParams::default();
+    let lines = LineStyle {
+        enabled: true,
+        ..LineStyle::default()
+    };
+    let mut rows = Vec::new();
+    for spec in &models {
+        let model = load_model(spec, &PrepareOptions::default())?;
+        let mesh = &model.prepared.mesh;
+        let topo = &model.prepared.topology;
+        let Some(bounds) = mesh.bounds() else { continue };
+        let mut row = Row {
+            model: spec.clone(),
+            triangles: mesh.triangle_count(),
+            load_ms: ms(model.load_time),
+            topology_ms: ms(model.topology_time),
+            ..Row::default()
+        };
+        let gpu_mesh = renderer.upload(mesh)?;
+        row.upload_ms = ms(gpu_mesh.upload_time());
+        let camera = Camera::frame(bounds, &CameraParams::default(), width, height);
+        let opts = FrameOptions {
+            width,
+            height,
+            background: [1.0; 4],
+        };
+        let mut linework = Linework::new();
+        let mut frame = |renderer: &mut Renderer, linework: &mut Linework| -> Result<_> {
+            let strokes = if args.lines {
+                Some(linework.frame(mesh, topo, &camera, &shading, &lines)?)
+            } else {
+                None
+            };
+            let t = Instant::now();
+            let image = renderer.render_lines(
+                &gpu_mesh,
+                &camera,
+                &shading,
+                &opts,
+                strokes,
+                StrokeDepth::default(),
+            )?;
+            Ok((image, t.elapsed()))
+        };
+        let (image, first) = frame(&mut renderer, &mut linework)?;
+        row.first_frame_ms = ms(first);
+        let (mut render, mut readback, mut total) = (vec![], vec![], vec![]);
+        let (mut extract, mut chain, mut tess) = (vec![], vec![], vec![]);
+        for _ in 0..args.frames.max(1) {
+            let (_, t) = frame(&mut renderer, &mut linework)?;
+            let timings = renderer.last_timings();
+            render.push(ms(timings.render));
+            readback.push(ms(timings.readback));
+            total.push(ms(t));
+            let s = linework.stats();
+            extract.push(ms(s.extract));
+            chain.push(ms(s.chain));
+            tess.push(ms(s.tessellate));
+        }
+        row.steady_render_ms = median(render);
+        row.steady_readback_ms = median(readback);
+        row.steady_frame_ms = median(total);
+        let t_png = Instant::now();
+        let mut png = Vec::new();
+        crate::output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
+        row.png_ms = ms(t_png.elapsed());
+        if args.lines {
+            let s = linework.stats();
+            row.line_edges = s.edges;
+            row.strokes = s.strokes;
+            row.extract_ms = median(extract);
+            row.chain_ms = median(chain);
+            row.tessellate_ms = median(tess);
+            row.edges_per_s = topo.edges.len() as f64 / (row.extract_ms / 1e3).max(1e-9);
+        }
+        row.process_ms = row.load_ms
+            + row.topology_ms
+            + ms(init)
+            + row.upload_ms
+            + row.first_frame_ms
+            + row.png_ms
+            + row.extract_ms
+            + row.chain_ms
+            + row.tessellate_ms;
+        if !args.json {
+            println!();
+            println!("{} ({} triangles)", row.model, row.triangles);
+            println!("  load            {:8.1} ms", row.load_ms);
+            println!("  topology        {:8.1} ms", row.topology_ms);
+            println!("  upload          {:8.1} ms", row.upload_ms);
+            println!("  first frame     {:8.1} ms", row.first_frame_ms);
+            println!(
+                "  steady frame    {:8.1} ms (render {:.1}, readback {:.1})",
+                row.steady_frame_ms, row.steady_render_ms, row.steady_readback_ms
+            );
+            println!("  png encode      {:8.1} ms", row.png_ms);
+            if args.lines {
+                println!(
+                    "  lines           {} edges, {} strokes; extract {:.2} ms ({:.0} M edges/s), \
+                     chain {:.2} ms, tessellate {:.2} ms",
+                    row.line_edges,
+                    row.strokes,
+                    row.extract_ms,
+                    row.edges_per_s / 1e6,
+                    row.chain_ms,
+                    row.tessellate_ms
+                );
+            }
+            println!("  whole process   {:8.1} ms (sum of stages, incl. gpu init)", row.process_ms);
+        }
+        rows.push(row);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    }
+    Ok(())
+}
