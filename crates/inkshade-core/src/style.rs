@@ -139,7 +139,7 @@ pub struct Style {
 /// The built-in presets: name, one-line description, TOML text.
 ///
 /// Each is a style file, so `inkshade styles show NAME` can print it for users to copy.
-pub const PRESETS: [(&str, &str, &str); 2] = [
+pub const PRESETS: [(&str, &str, &str); 6] = [
     (
         "default",
         "toon shading, phong highlight, silhouette and boundary lines",
@@ -149,6 +149,26 @@ pub const PRESETS: [(&str, &str, &str); 2] = [
         "paper",
         "the paper's model exactly: 2 tones plus highlight, per pixel, no AA extras",
         include_str!("presets/paper.toml"),
+    ),
+    (
+        "bands3",
+        "three tones (shadow, half-tone, lit) plus highlight and lines",
+        include_str!("presets/bands3.toml"),
+    ),
+    (
+        "ink",
+        "black-and-white manga: white fill, one black shadow band, bold lines",
+        include_str!("presets/ink.toml"),
+    ),
+    (
+        "gooch",
+        "warm-to-cool tones after Gooch et al., thin dark lines",
+        include_str!("presets/gooch.toml"),
+    ),
+    (
+        "rim",
+        "two tones plus a rim light near the silhouette",
+        include_str!("presets/rim.toml"),
     ),
 ];
 
