@@ -6,6 +6,8 @@ mod model;
 mod output;
 mod render;
 mod render_args;
+mod styles;
+mod bench;
 
 use std::process::ExitCode;
 
@@ -30,6 +32,10 @@ enum Command {
     Info(info::InfoArgs),
     /// Render a model to an image with toon or Phong shading and optional stylized lines.
     Render(Box<render::RenderCmd>),
+    /// Time each stage (load, topology, upload, render, readback, PNG, lines) on real models.
+    Bench(bench::BenchArgs),
+    /// List the built-in style presets, or print one as TOML.
+    Styles(styles::StylesArgs),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +43,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
         Command::Render(cmd) => render::run(cmd),
+        Command::Bench(args) => bench::run(args),
+        Command::Styles(args) => styles::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
