@@ -7,7 +7,12 @@ mod output;
 mod render;
 mod render_args;
 mod styles;
+mod batch;
 mod bench;
+mod caption;
+mod compare;
+mod scene;
+mod turntable;
 
 use std::process::ExitCode;
 
@@ -32,6 +37,10 @@ enum Command {
     Info(info::InfoArgs),
     /// Render a model to an image with toon or Phong shading and optional stylized lines.
     Render(Box<render::RenderCmd>),
+    /// The paper's comparison figure: Phong, toon, and toon with stylized lines, side by side.
+    Compare(Box<compare::CompareArgs>),
+    /// Render the model spinning about its vertical axis to a GIF, an animated PNG or frames.
+    Turntable(Box<turntable::TurntableArgs>),
     /// Time each stage (load, topology, upload, render, readback, PNG, lines) on real models.
     Bench(bench::BenchArgs),
     /// List the built-in style presets, or print one as TOML.
@@ -44,6 +53,8 @@ fn main() -> ExitCode {
         Command::Info(args) => info::run(args),
         Command::Render(cmd) => render::run(cmd),
         Command::Bench(args) => bench::run(args),
+        Command::Compare(args) => compare::run(args),
+        Command::Turntable(args) => turntable::run(args),
         Command::Styles(args) => styles::run(args),
     };
     match result {

@@ -3,15 +3,15 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
-use inkshade_core::camera::Camera;
 use inkshade_core::topology::PrepareOptions;
-use inkshade_gpu::{BackendChoice, FrameOptions, GpuOptions, Renderer};
+use inkshade_gpu::{BackendChoice, GpuOptions, Renderer};
 
 use crate::model::{Model, load_model};
 use crate::output;
 use crate::render_args::{BackendArg, RenderArgs};
+use crate::scene::Scene;
 
 /// The model `render` uses when none is given.
 pub const DEFAULT_MODEL: &str = "knot";
@@ -19,12 +19,14 @@ pub const DEFAULT_MODEL: &str = "knot";
 /// Arguments of `inkshade render`.
 #[derive(Args, Debug)]
 pub struct RenderCmd {
-    /// A model file (.obj, .ply, .stl, .gltf, .glb) or a built-in: sphere, torus, cube,
-    /// cube-unwelded, knot, blob (`NAME:N` sets the resolution). Default: knot.
+    /// Model files (.obj, .ply, .stl, .gltf, .glb), globs (`models/*.ply`), or built-ins:
+    /// sphere, torus, cube, cube-unwelded, knot, blob (`NAME:N` sets the resolution).
+    /// Default: knot. Several models render in a batch into the folder given by `-o DIR/`.
     #[arg(value_name = "MODEL")]
-    pub model: Option<String>,
-    /// Output image; the format follows the extension (.png).
-    #[arg(short, long, value_name = "OUT.png", default_value = "inkshade.png")]
+    pub models: Vec<String>,
+    /// Output image; the format follows the extension (.png). For a batch, a folder (ending
+    /// in `/`) that receives one `NAME.png` per model.
+    #[arg(short, long, value_name = "OUT.png|DIR/", default_value = "inkshade.png")]
     pub output: PathBuf,
     /// Print per-stage timings.
     #[arg(long)]
@@ -48,7 +50,7 @@ pub fn gpu_options(backend: BackendArg) -> GpuOptions {
 }
 
 /// Checks that `path` has an extension this command can write.
-fn check_output(path: &Path) -> Result<()> {
+pub fn check_output(path: &Path) -> Result<()> {
     match path
         .extension()
         .and_then(|e| e.to_str())
@@ -85,14 +87,26 @@ pub fn apply_texture(model: &mut Model, texture: Option<&Path>) -> Result<()> {
     Ok(())
 }
 
-/// Runs `inkshade render`.
+/// Runs `inkshade render`: one model, or a batch.
 pub fn run(cmd: &RenderCmd) -> Result<()> {
+    let out = cmd.output.to_string_lossy();
+    let is_dir = out.ends_with('/') || out.ends_with(std::path::MAIN_SEPARATOR) || cmd.output.is_dir();
+    if cmd.models.len() > 1 || is_dir || cmd.models.iter().any(|m| is_glob(m)) {
+        return crate::batch::run(cmd);
+    }
+    run_one(cmd, cmd.models.first().map_or(DEFAULT_MODEL, String::as_str))
+}
+
+/// Whether a MODEL argument is a glob pattern rather than a path.
+pub fn is_glob(s: &str) -> bool {
+    s.contains(['*', '?', '[']) && !Path::new(s).exists()
+}
+
+fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
     let start = Instant::now();
     check_output(&cmd.output)?;
     let style = cmd.render.style()?;
-    let cam_params = cmd.render.camera()?;
-    let (width, height) = cmd.render.size;
-    let spec = cmd.model.as_deref().unwrap_or(DEFAULT_MODEL);
+    let view = cmd.render.view()?;
     let mut model = load_model(spec, &PrepareOptions::default())?;
     apply_texture(&mut model, cmd.render.texture.as_deref())?;
     for w in &model.warnings {
@@ -101,38 +115,45 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     let t_gpu = Instant::now();
     let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
     let init = t_gpu.elapsed();
-    let mesh = &model.prepared.mesh;
-    let bounds = mesh
-        .bounds()
-        .with_context(|| format!("{spec}: the model has no triangles"))?;
-    let gpu_mesh = renderer.upload(mesh)?;
-    let camera = Camera::frame(bounds, &cam_params, width, height);
-    let opts = FrameOptions {
-        width,
-        height,
-        background: cmd.render.background.to_array(),
-    };
-    let image = renderer.render(&gpu_mesh, &camera, &style.shading, &opts)?;
+    let (load_time, topology_time) = (model.load_time, model.topology_time);
+    let mut scene = Scene::new(model, &mut renderer)?;
+    let image = scene.frame(&mut renderer, &style, &view)?;
     let t_png = Instant::now();
     output::write_png(&cmd.output, image.width, image.height, &image.rgba8)?;
     let png = t_png.elapsed();
+    let triangles = scene.model.prepared.mesh.triangle_count();
     if cmd.timings {
         let t = renderer.last_timings();
-        eprintln!("adapter:   {}", renderer.adapter_summary());
-        eprintln!("load:      {:8.1} ms", model.load_time.as_secs_f64() * 1e3);
-        eprintln!("topology:  {:8.1} ms", model.topology_time.as_secs_f64() * 1e3);
-        eprintln!("gpu init:  {:8.1} ms", init.as_secs_f64() * 1e3);
-        eprintln!("upload:    {:8.1} ms", gpu_mesh.upload_time().as_secs_f64() * 1e3);
-        eprintln!("render:    {:8.1} ms", t.render.as_secs_f64() * 1e3);
-        eprintln!("readback:  {:8.1} ms", t.readback.as_secs_f64() * 1e3);
-        eprintln!("png:       {:8.1} ms", png.as_secs_f64() * 1e3);
-        eprintln!("total:     {:8.1} ms", start.elapsed().as_secs_f64() * 1e3);
+        let l = scene.line_stats();
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        eprintln!("adapter:    {}", renderer.adapter_summary());
+        eprintln!("load:       {:8.1} ms", ms(load_time));
+        eprintln!("topology:   {:8.1} ms", ms(topology_time));
+        eprintln!("gpu init:   {:8.1} ms", ms(init));
+        eprintln!("upload:     {:8.1} ms", ms(scene.upload_time()));
+        if style.lines.enabled {
+            eprintln!(
+                "lines:      {:8.1} ms ({} edges, {} strokes; extract {:.2}, chain {:.2}, \
+                 tessellate {:.2})",
+                ms(l.extract + l.chain + l.tessellate),
+                l.edges,
+                l.strokes,
+                ms(l.extract),
+                ms(l.chain),
+                ms(l.tessellate)
+            );
+        }
+        eprintln!("render:     {:8.1} ms", ms(t.render));
+        eprintln!("readback:   {:8.1} ms", ms(t.readback));
+        eprintln!("png:        {:8.1} ms", ms(png));
+        eprintln!("total:      {:8.1} ms", ms(start.elapsed()));
     }
     if !cmd.quiet {
         eprintln!(
-            "wrote {} ({width}x{height}, {} triangles) in {:.0} ms",
+            "wrote {} ({}x{}, {triangles} triangles) in {:.0} ms",
             cmd.output.display(),
-            mesh.triangle_count(),
+            image.width,
+            image.height,
             start.elapsed().as_secs_f64() * 1e3
         );
     }

@@ -9,6 +9,7 @@ use inkshade_core::illum::{AaMode, Band, Evaluate, LightSpace, Rim, ShadingModel
 use inkshade_core::style::{LineDarkness, Style};
 
 use crate::args;
+use crate::scene::View;
 
 /// `--shading`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -347,6 +348,16 @@ impl RenderArgs {
     /// Whether the surface is shaded at all (`--shading none` draws lines only).
     pub fn draws_surface(&self) -> bool {
         self.shading != Some(ShadingArg::None)
+    }
+
+    /// Camera, size, background and surface as one [`View`].
+    pub fn view(&self) -> anyhow::Result<View> {
+        Ok(View {
+            camera: self.camera()?,
+            size: self.size,
+            background: self.background,
+            surface: self.draws_surface(),
+        })
     }
 
     /// The camera flags.

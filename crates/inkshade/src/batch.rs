@@ -1,0 +1,194 @@
+//! `inkshade render` with several models: load in parallel, render on one GPU device, report
+//! every failure at the end without stopping at the first.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use inkshade_core::topology::PrepareOptions;
+use inkshade_gpu::Renderer;
+use rayon::prelude::*;
+
+use crate::model::load_model;
+use crate::output;
+use crate::render::{DEFAULT_MODEL, RenderCmd, apply_texture, gpu_options, is_glob};
+use crate::scene::Scene;
+
+/// Expands globs; other arguments pass through unchanged.
+fn expand(models: &[String]) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for m in models {
+        if is_glob(m) {
+            let paths = glob::glob(m).with_context(|| format!("`{m}` is not a valid glob"))?;
+            let mut found: Vec<String> = paths
+                .filter_map(|p| p.ok())
+                .filter(|p| p.is_file())
+                .map(|p| p.to_string_lossy().into_owned())
+                .collect();
+            if found.is_empty() {
+                bail!("`{m}` matches no files");
+            }
+            found.sort();
+            out.extend(found);
+        } else {
+            out.push(m.clone());
+        }
+    }
+    if out.is_empty() {
+        out.push(DEFAULT_MODEL.to_owned());
+    }
+    Ok(out)
+}
+
+/// `DIR/NAME.png` for each model, unique even when two models share a file stem.
+fn output_names(dir: &Path, specs: &[String]) -> Vec<PathBuf> {
+    let mut used = HashSet::new();
+    specs
+        .iter()
+        .map(|s| {
+            let p = Path::new(s);
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| s.clone())
+                .replace([':', '/', '\\'], "_");
+            let mut name = stem.clone();
+            if !used.insert(name.clone()) {
+                let ext = p
+                    .extension()
+                    .map(|e| e.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                name = format!("{stem}_{ext}");
+                let mut k = 2;
+                while !used.insert(name.clone()) {
+                    name = format!("{stem}_{ext}_{k}");
+                    k += 1;
+                }
+            }
+            dir.join(format!("{name}.png"))
+        })
+        .collect()
+}
+
+/// Runs a batch render.
+pub fn run(cmd: &RenderCmd) -> Result<()> {
+    let start = Instant::now();
+    let specs = expand(&cmd.models)?;
+    let dir = cmd.output.clone();
+    if dir.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) && !dir.is_dir() {
+        bail!(
+            "{} models need an output folder: write -o DIR/ (with the trailing slash)",
+            specs.len()
+        );
+    }
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
+    let style = cmd.render.style()?;
+    let view = cmd.render.view()?;
+    let outputs = output_names(&dir, &specs);
+    let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
+
+    let bar = if cmd.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(Some(specs.len() as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} models  {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    };
+    // Loading and topology run on every core; the one GPU device renders as models arrive, and
+    // PNG encoding goes back to the pool.
+    let (tx, rx) = std::sync::mpsc::sync_channel(2);
+    let texture = cmd.render.texture.clone();
+    let mut failures: Vec<(String, String)> = Vec::new();
+    let mut written = 0usize;
+    std::thread::scope(|s| {
+        let specs_ref = &specs;
+        s.spawn(move || {
+            specs_ref.par_iter().enumerate().for_each_with(tx, |tx, (i, spec)| {
+                let model = load_model(spec, &PrepareOptions::default()).and_then(|mut m| {
+                    apply_texture(&mut m, texture.as_deref())?;
+                    Ok(m)
+                });
+                let _ = tx.send((i, model));
+            });
+        });
+        rayon::scope(|pool| {
+            for (i, model) in rx.iter() {
+                let spec = &specs[i];
+                bar.set_message(spec.clone());
+                let result = model.and_then(|model| {
+                    let mut scene = Scene::new(model, &mut renderer)?;
+                    scene.frame(&mut renderer, &style, &view)
+                });
+                match result {
+                    Ok(image) => {
+                        let path = outputs[i].clone();
+                        let bar = bar.clone();
+                        let spec = spec.clone();
+                        pool.spawn(move |_| {
+                            if let Err(e) =
+                                output::write_png(&path, image.width, image.height, &image.rgba8)
+                            {
+                                bar.println(format!("error: {spec}: {e:#}"));
+                            }
+                            bar.inc(1);
+                        });
+                        written += 1;
+                    }
+                    Err(e) => {
+                        bar.inc(1);
+                        failures.push((spec.clone(), format!("{e:#}")));
+                    }
+                }
+            }
+        });
+    });
+    bar.finish_and_clear();
+    let missing: Vec<&PathBuf> = outputs
+        .iter()
+        .enumerate()
+        .filter(|(i, p)| !failures.iter().any(|f| f.0 == specs[*i]) && !p.exists())
+        .map(|(_, p)| p)
+        .collect();
+    for p in &missing {
+        failures.push((p.display().to_string(), "the image could not be written".into()));
+    }
+    let ok = written - missing.len().min(written);
+    if !cmd.quiet {
+        eprintln!(
+            "rendered {ok} of {} models into {} in {:.2} s",
+            specs.len(),
+            dir.display(),
+            start.elapsed().as_secs_f64()
+        );
+    }
+    if !failures.is_empty() {
+        eprintln!("{} failed:", failures.len());
+        for (spec, e) in &failures {
+            eprintln!("  {spec}: {e}");
+        }
+        bail!("{} of {} models failed", failures.len(), specs.len());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn output_names_are_unique() {
+        let specs = ["a/bunny.obj", "b/bunny.ply", "sphere:32", "c/bunny.obj"].map(String::from);
+        let names = output_names(Path::new("out"), &specs);
+        let set: HashSet<_> = names.iter().collect();
+        assert_eq!(set.len(), 4, "{names:?}");
+        assert_eq!(names[0], Path::new("out/bunny.png"));
+        assert_eq!(names[1], Path::new("out/bunny_ply.png"));
+        assert_eq!(names[2], Path::new("out/sphere_32.png"));
+    }
+}

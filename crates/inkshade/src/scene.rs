@@ -1,0 +1,103 @@
+//! A loaded model on the GPU, ready to render frames: what `render`, `compare` and `turntable`
+//! share.
+
+use anyhow::{Context, Result};
+use glam::Vec4;
+use inkshade_core::Aabb;
+use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::linework::{LineStats, Linework};
+use inkshade_core::style::Style;
+use inkshade_gpu::{FrameOptions, GpuMesh, Image, Renderer, StrokeDepth};
+
+use crate::model::Model;
+
+/// What a frame looks like, besides the style.
+#[derive(Clone, Copy, Debug)]
+pub struct View {
+    /// The orbit camera.
+    pub camera: CameraParams,
+    /// Image size in pixels.
+    pub size: (u32, u32),
+    /// Linear RGBA background (alpha 0: transparent).
+    pub background: Vec4,
+    /// Whether the surface is shaded; `false` draws lines only (the surface still hides the
+    /// lines behind it).
+    pub surface: bool,
+}
+
+/// A model uploaded to a renderer, with its reusable line pipeline.
+pub struct Scene {
+    /// The prepared model.
+    pub model: Model,
+    gpu_mesh: GpuMesh,
+    linework: Linework,
+    bounds: Aabb,
+}
+
+impl Scene {
+    /// Uploads `model` to `renderer`.
+    pub fn new(model: Model, renderer: &mut Renderer) -> Result<Self> {
+        let bounds = model
+            .prepared
+            .mesh
+            .bounds()
+            .with_context(|| format!("{}: the model has no triangles", model.spec))?;
+        let gpu_mesh = renderer.upload(&model.prepared.mesh)?;
+        Ok(Self {
+            model,
+            gpu_mesh,
+            linework: Linework::new(),
+            bounds,
+        })
+    }
+
+    /// The camera for `view`.
+    pub fn camera(&self, view: &View) -> Camera {
+        Camera::frame(self.bounds, &view.camera, view.size.0, view.size.1)
+    }
+
+    /// Time the mesh upload took.
+    pub fn upload_time(&self) -> std::time::Duration {
+        self.gpu_mesh.upload_time()
+    }
+
+    /// The last frame's line statistics.
+    pub fn line_stats(&self) -> LineStats {
+        self.linework.stats()
+    }
+
+    /// The line pipeline (its last strokes feed the SVG writer).
+    pub fn linework(&self) -> &Linework {
+        &self.linework
+    }
+
+    /// Renders one frame: lines are recomputed for this camera (Eq. 6 every frame).
+    pub fn frame(&mut self, renderer: &mut Renderer, style: &Style, view: &View) -> Result<Image> {
+        let camera = self.camera(view);
+        let mesh = &self.model.prepared.mesh;
+        let topo = &self.model.prepared.topology;
+        let strokes = if style.lines.enabled {
+            Some(
+                self.linework
+                    .frame(mesh, topo, &camera, &style.shading, &style.lines)
+                    .with_context(|| format!("{}: line extraction", self.model.spec))?,
+            )
+        } else {
+            None
+        };
+        let opts = FrameOptions {
+            width: view.size.0,
+            height: view.size.1,
+            background: view.background.to_array(),
+            surface: view.surface,
+        };
+        Ok(renderer.render_lines(
+            &self.gpu_mesh,
+            &camera,
+            &style.shading,
+            &opts,
+            strokes,
+            StrokeDepth::default(),
+        )?)
+    }
+}
