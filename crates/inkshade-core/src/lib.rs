@@ -6,6 +6,6 @@ pub mod io;
 pub mod mesh;
 pub mod topology;
 
-pub use io::{LoadError, Loaded, Location, load};
+pub use io::{Format, LoadError, Loaded, Location, load, load_bytes};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use topology::Topology;
