@@ -82,7 +82,7 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     }
     let format = if is_glb { "glTF binary (.glb)" } else { "glTF" };
     let Builder { mesh, warnings, .. } = b;
-    finish(path, mesh, format.to_owned(), warnings)
+    finish(path, mesh, format.to_owned(), warnings, 0)
 }
 
 fn le32(data: &[u8], at: usize) -> Option<u32> {

@@ -218,12 +218,14 @@ pub(crate) const BAD_INDEX: u32 = u32::MAX;
 
 /// The common last step of every loader: drops triangles with out-of-range indices or
 /// non-finite vertices (one warning per kind), sanitises attributes, makes sure there is a
-/// material, and checks [`Mesh::validate`].
+/// material, and checks [`Mesh::validate`]. `index_base` is added to indices quoted in messages
+/// (1 for OBJ, whose files count from 1).
 pub(crate) fn finish(
     path: &Path,
     mut mesh: Mesh,
     format: String,
     mut warnings: Vec<String>,
+    index_base: u32,
 ) -> Result<Loaded, LoadError> {
     let n = mesh.positions.len();
     let total = mesh.indices.len();
@@ -268,7 +270,7 @@ pub(crate) fn finish(
     let describe_range = || {
         let example = match first_bad {
             Some(BAD_INDEX) | None => "an invalid or negative index".to_owned(),
-            Some(i) => format!("index {i}"),
+            Some(i) => format!("index {}", u64::from(i) + u64::from(index_base)),
         };
         format!(
             "{out_of_range} triangle(s) reference vertices that do not exist (e.g. {example}; \

@@ -595,7 +595,7 @@ impl<'p> Parser<'p> {
                 self.unknown
             ));
         }
-        finish(self.path, mesh, "OBJ".to_owned(), warnings)
+        finish(self.path, mesh, "OBJ".to_owned(), warnings, 1)
     }
 }
 

@@ -855,7 +855,7 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         materials: Vec::new(),
         objects: Vec::new(),
     };
-    finish(path, mesh, format.to_owned(), warnings)
+    finish(path, mesh, format.to_owned(), warnings, 0)
 }
 
 #[cfg(test)]

@@ -34,7 +34,13 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         .and_then(|i| data.get(i..))
         .unwrap_or(&[]);
     if text.starts_with(b"solid") {
-        return load_ascii(data, path);
+        // A binary file whose header starts with "solid" but whose size is off (truncated)
+        // fails as ASCII; NUL bytes tell it apart, and then the size error is the useful one.
+        match load_ascii(data, path) {
+            Err(e) if data.len() < 84 || !data.contains(&0) => return Err(e),
+            Err(_) => {}
+            ok => return ok,
+        }
     }
     match data.get(80..84) {
         Some(&[a, b, c, d]) => {
@@ -83,7 +89,7 @@ fn load_binary(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         indices,
         ..Mesh::default()
     };
-    finish(path, mesh, "STL binary".to_owned(), Vec::new())
+    finish(path, mesh, "STL binary".to_owned(), Vec::new(), 0)
 }
 
 fn load_ascii(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
@@ -162,5 +168,5 @@ fn load_ascii(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         objects: names,
         ..Mesh::default()
     };
-    finish(path, mesh, "STL ASCII".to_owned(), warnings)
+    finish(path, mesh, "STL ASCII".to_owned(), warnings, 0)
 }
