@@ -8,7 +8,7 @@ pub mod procedural;
 pub mod style;
 pub mod topology;
 
-pub use io::{LoadError, Loaded, Location, load};
+pub use io::{Format, LoadError, Loaded, Location, load, load_bytes};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
 pub use topology::Topology;
