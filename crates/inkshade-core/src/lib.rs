@@ -8,4 +8,4 @@ pub mod topology;
 
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
-pub use topology::Topology;
+pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};

@@ -1,0 +1,144 @@
+//! Connected components and consistent, outward winding.
+//!
+//! A breadth-first search over manifold edges (exactly two faces) visits each component once.
+//! Two faces agree when they traverse their shared edge in opposite directions; each newly reached
+//! face gets the flip that makes it agree with the face it was reached from. A face that is reached
+//! again with a conflicting flip marks the component non-orientable (a Möbius strip): it keeps its
+//! first assignment, so the search still visits each face once and ends.
+//!
+//! Which of a component's two consistent orientations is kept: a closed component (every edge has
+//! exactly two faces) faces outward, i.e. has a positive signed volume; any other one keeps the
+//! orientation the majority of its faces had.
+
+use glam::{DVec3, Vec3};
+
+use super::adjacency::Adjacency;
+
+/// The result of [`orient`].
+pub(crate) struct Orientation {
+    /// Component of each face.
+    pub face_component: Vec<u32>,
+    /// Number of components.
+    pub component_count: usize,
+    /// Whether each face must be flipped (all `false` unless asked to fix the orientation).
+    pub flip: Vec<bool>,
+    /// Number of faces to flip.
+    pub flipped: usize,
+    /// Number of components whose winding cannot be made consistent.
+    pub non_orientable: usize,
+}
+
+/// Whether triangle `t` traverses its edge `k` from the smaller welded id to the larger.
+fn forward(t: &[u32; 3], k: usize) -> bool {
+    t[k] <= t[(k + 1) % 3]
+}
+
+/// Computes components of the triangles `wf` (welded ids into `positions`) and, when `fix`, the
+/// flips that make each component consistently and outward wound.
+pub(crate) fn orient(wf: &[[u32; 3]], adj: &Adjacency, positions: &[Vec3], fix: bool) -> Orientation {
+    let nf = wf.len();
+    let mut comp = vec![u32::MAX; nf];
+    let mut flip = vec![false; nf];
+    let mut queue: Vec<u32> = Vec::new();
+    let mut component_count = 0usize;
+    let mut flipped = 0usize;
+    let mut non_orientable = 0usize;
+    for seed in 0..nf {
+        if comp[seed] != u32::MAX {
+            continue;
+        }
+        let c = component_count as u32;
+        component_count += 1;
+        comp[seed] = c;
+        queue.clear();
+        queue.push(seed as u32);
+        let mut head = 0;
+        let mut closed = true;
+        let mut orientable = true;
+        while head < queue.len() {
+            let f = queue[head] as usize;
+            head += 1;
+            for k in 0..3 {
+                let e = adj.face_edges[f][k] as usize;
+                let (s, t) = (
+                    adj.edge_face_start[e] as usize,
+                    adj.edge_face_start[e + 1] as usize,
+                );
+                if t - s != 2 {
+                    closed = false;
+                    continue;
+                }
+                let h = (3 * f + k) as u32;
+                let other = if adj.halfedges[s] == h {
+                    adj.halfedges[s + 1]
+                } else {
+                    adj.halfedges[s]
+                };
+                let (g, kg) = ((other / 3) as usize, (other % 3) as usize);
+                // Agreement after flips: f's direction along e (with its flip) is opposite to g's.
+                let want = !(forward(&wf[f], k) ^ flip[f] ^ forward(&wf[g], kg));
+                if comp[g] == u32::MAX {
+                    comp[g] = c;
+                    flip[g] = want;
+                    queue.push(g as u32);
+                } else if flip[g] != want {
+                    orientable = false;
+                }
+            }
+        }
+        if !orientable {
+            non_orientable += 1;
+        }
+        if !fix {
+            continue;
+        }
+        let members = &queue[..];
+        let n_flip = members.iter().filter(|&&f| flip[f as usize]).count();
+        let invert = if closed && orientable {
+            let volume = signed_volume(members, wf, &flip, positions);
+            if volume != 0.0 {
+                volume < 0.0
+            } else {
+                2 * n_flip > members.len()
+            }
+        } else {
+            2 * n_flip > members.len()
+        };
+        if invert {
+            for &f in members {
+                flip[f as usize] = !flip[f as usize];
+            }
+            flipped += members.len() - n_flip;
+        } else {
+            flipped += n_flip;
+        }
+    }
+    if !fix {
+        flip.iter_mut().for_each(|f| *f = false);
+    }
+    Orientation {
+        face_component: comp,
+        component_count,
+        flip,
+        flipped,
+        non_orientable,
+    }
+}
+
+/// Six times the signed volume enclosed by `members` with `flip` applied, relative to the first
+/// member's first vertex (which keeps the sum's rounding error small).
+fn signed_volume(members: &[u32], wf: &[[u32; 3]], flip: &[bool], positions: &[Vec3]) -> f64 {
+    let pos = |i: u32| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO).as_dvec3();
+    let origin = members
+        .first()
+        .map(|&f| pos(wf[f as usize][0]))
+        .unwrap_or(DVec3::ZERO);
+    members
+        .iter()
+        .map(|&f| {
+            let [a, b, c] = wf[f as usize].map(|i| pos(i) - origin);
+            let v = a.dot(b.cross(c));
+            if flip[f as usize] { -v } else { v }
+        })
+        .sum()
+}

@@ -1,0 +1,238 @@
+//! Welding by position: vertices closer than a tolerance share one welded id.
+//!
+//! Points are hashed to a grid whose cell is the tolerance and sorted by cell, so every pair
+//! closer than the tolerance lies in the same or a neighbouring cell; a sweep with one monotone
+//! pointer per neighbouring cell row finds those pairs in linear time. Pairs are joined
+//! transitively (union-find), so the result does not depend on the vertex order, and ids are then
+//! numbered in the order each group's first vertex appears.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Relative tolerances below this are raised to it: f32 positions cannot be told apart more
+/// finely, and grid cell coordinates then always fit 32 bits.
+pub(crate) const MIN_RELATIVE_TOLERANCE: f32 = 1e-9;
+/// Relative tolerances above this are lowered to it: a coarser grid would put many points in one
+/// cell and make the pair search quadratic, and would weld visible detail anyway.
+pub(crate) const MAX_RELATIVE_TOLERANCE: f32 = 1e-3;
+
+/// Sites (distinct positions) per parallel block of the pair search.
+const PAIR_BLOCK: usize = 1 << 13;
+
+/// The result of welding.
+pub(crate) struct Welded {
+    /// Welded id of each vertex.
+    pub weld: Vec<u32>,
+    /// Position of each welded vertex (its first vertex's position).
+    pub positions: Vec<Vec3>,
+}
+
+#[derive(Clone, Copy)]
+struct Rec {
+    key: u128,
+    bits: [u32; 3],
+    v: u32,
+}
+
+/// Bit patterns of a position, with -0.0 folded into +0.0 so that they compare like the values.
+fn bits(p: Vec3) -> [u32; 3] {
+    [
+        (p.x + 0.0).to_bits(),
+        (p.y + 0.0).to_bits(),
+        (p.z + 0.0).to_bits(),
+    ]
+}
+
+fn pack(x: u32, y: u32, z: u32) -> u128 {
+    ((x as u128) << 64) | ((y as u128) << 32) | z as u128
+}
+
+fn unpack(k: u128) -> (u32, u32, u32) {
+    ((k >> 64) as u32, (k >> 32) as u32, k as u32)
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let gp = parent[parent[x as usize] as usize];
+        parent[x as usize] = gp;
+        x = gp;
+    }
+    x
+}
+
+/// Welds the vertices marked in `candidate` (which must have finite positions) with a
+/// tolerance of `relative_tolerance` times the diagonal of their bounding box. A tolerance that
+/// is zero, negative or NaN welds only identical positions; positive ones are clamped to
+/// [`MIN_RELATIVE_TOLERANCE`, `MAX_RELATIVE_TOLERANCE`].
+///
+/// Candidates get ids `0..k` in first-seen order; every other vertex gets its own id after them.
+pub(crate) fn weld(positions: &[Vec3], candidate: &[bool], relative_tolerance: f32) -> Welded {
+    let n = positions.len();
+    let bbox = positions
+        .par_iter()
+        .zip(candidate.par_iter())
+        .filter(|(_, c)| **c)
+        .map(|(p, _)| (*p, *p))
+        .reduce_with(|a, b| (a.0.min(b.0), a.1.max(b.1)));
+
+    let mut recs: Vec<Rec> = Vec::new();
+    let mut tol = 0.0f64;
+    if let Some((min, max)) = bbox {
+        let diag = (max.as_dvec3() - min.as_dvec3()).length();
+        if relative_tolerance > 0.0 && diag > 0.0 && diag.is_finite() {
+            let rel = relative_tolerance.clamp(MIN_RELATIVE_TOLERANCE, MAX_RELATIVE_TOLERANCE);
+            tol = rel as f64 * diag;
+        }
+        let exact = tol <= 0.0;
+        let inv = if exact { 0.0 } else { 1.0 / tol };
+        let min = min.as_dvec3();
+        // `as u32` saturates; +1 keeps `cell - 1` representable for the neighbour search.
+        let cell = |x: f32, m: f64| (((x as f64 - m) * inv).floor() as u32).saturating_add(1);
+        recs = positions
+            .par_iter()
+            .zip(candidate.par_iter())
+            .enumerate()
+            .filter(|(_, (_, c))| **c)
+            .map(|(v, (p, _))| {
+                let b = bits(*p);
+                let key = if exact {
+                    pack(b[0], b[1], b[2])
+                } else {
+                    pack(cell(p.x, min.x), cell(p.y, min.y), cell(p.z, min.z))
+                };
+                Rec {
+                    key,
+                    bits: b,
+                    v: v as u32,
+                }
+            })
+            .collect();
+        recs.par_sort_unstable_by_key(|r| (r.key, r.bits, r.v));
+    }
+
+    // Sites: runs of identical positions.
+    let mut site_of_vertex = vec![u32::MAX; n];
+    let mut site_first: Vec<u32> = Vec::new();
+    let mut keys: Vec<u128> = Vec::new();
+    for (i, r) in recs.iter().enumerate() {
+        let new_site = i == 0 || {
+            let q = &recs[i - 1];
+            q.key != r.key || q.bits != r.bits
+        };
+        if new_site {
+            site_first.push(r.v);
+            keys.push(r.key);
+        }
+        site_of_vertex[r.v as usize] = (site_first.len() - 1) as u32;
+    }
+    let ns = site_first.len();
+
+    let mut parent: Vec<u32> = (0..ns as u32).collect();
+    if tol > 0.0 && ns > 1 {
+        let pos: Vec<Vec3> = site_first
+            .iter()
+            .map(|&v| positions[v as usize])
+            .collect();
+        let pairs = close_pairs(&keys, &pos, tol * tol);
+        for (a, b) in pairs {
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra != rb {
+                // Root at the smaller site: keeps the forest shallow enough with path halving.
+                let (lo, hi) = (ra.min(rb), ra.max(rb));
+                parent[hi as usize] = lo;
+            }
+        }
+    }
+
+    let mut site_id = vec![u32::MAX; ns];
+    let mut weld = vec![0u32; n];
+    let mut out = Vec::with_capacity(ns + (n - recs.len()));
+    for v in 0..n {
+        let s = site_of_vertex[v];
+        if s == u32::MAX {
+            continue;
+        }
+        let root = find(&mut parent, s) as usize;
+        if site_id[root] == u32::MAX {
+            site_id[root] = out.len() as u32;
+            out.push(positions[v]);
+        }
+        weld[v] = site_id[root];
+    }
+    for v in 0..n {
+        if site_of_vertex[v] == u32::MAX {
+            weld[v] = out.len() as u32;
+            out.push(positions[v]);
+        }
+    }
+    Welded {
+        weld,
+        positions: out,
+    }
+}
+
+/// All pairs of sites `(s, t)`, `s < t` in key order, closer than `sqrt(tol2)`.
+///
+/// `keys` are sorted packed cells `(x, y, z)`; a close pair lies in cells that differ by at most
+/// one in each coordinate. Looking only "forward" (cells after this one in key order), the
+/// candidates lie in five runs of consecutive keys: this cell and `z + 1` in the same `(x, y)`
+/// row, and `z - 1 ..= z + 1` in rows `(x, y + 1)`, `(x + 1, y - 1)`, `(x + 1, y)`,
+/// `(x + 1, y + 1)`. The start of each run only moves forward as the sweep does.
+fn close_pairs(keys: &[u128], pos: &[Vec3], tol2: f64) -> Vec<(u32, u32)> {
+    const ROWS: [(i32, i32); 4] = [(0, 1), (1, -1), (1, 0), (1, 1)];
+    let shift = |c: u32, d: i32| {
+        if d < 0 {
+            c.saturating_sub(1)
+        } else {
+            c.saturating_add(d as u32)
+        }
+    };
+    let close = |a: usize, b: usize| (pos[a].as_dvec3() - pos[b].as_dvec3()).length_squared() <= tol2;
+    let lower = |k: u128, (dx, dy): (i32, i32)| {
+        let (x, y, z) = unpack(k);
+        pack(shift(x, dx), shift(y, dy), z.saturating_sub(1))
+    };
+    let blocks: Vec<Vec<(u32, u32)>> = keys
+        .par_chunks(PAIR_BLOCK)
+        .enumerate()
+        .map(|(bi, chunk)| {
+            let base = bi * PAIR_BLOCK;
+            let mut out = Vec::new();
+            let first = chunk[0];
+            let mut ptr = ROWS.map(|row| {
+                let lo = lower(first, row);
+                keys.partition_point(|&k| k < lo)
+            });
+            for (i, &k) in chunk.iter().enumerate() {
+                let s = base + i;
+                let (x, y, z) = unpack(k);
+                let same_row_end = pack(x, y, z.saturating_add(1));
+                let mut t = s + 1;
+                while t < keys.len() && keys[t] <= same_row_end {
+                    if close(s, t) {
+                        out.push((s as u32, t as u32));
+                    }
+                    t += 1;
+                }
+                for (j, &row) in ROWS.iter().enumerate() {
+                    let lo = lower(k, row);
+                    let hi = pack(shift(x, row.0), shift(y, row.1), z.saturating_add(1));
+                    while ptr[j] < keys.len() && keys[ptr[j]] < lo {
+                        ptr[j] += 1;
+                    }
+                    let mut t = ptr[j];
+                    while t < keys.len() && keys[t] <= hi {
+                        // Saturated coordinates can make a row coincide with this cell's own
+                        // row; pairs are only taken forward so none is reported twice.
+                        if t > s && keys[t] > same_row_end && close(s, t) {
+                            out.push((s as u32, t as u32));
+                        }
+                        t += 1;
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    blocks.concat()
+}
