@@ -11,4 +11,4 @@ pub mod topology;
 pub use io::{Format, LoadError, Loaded, Location, load, load_bytes};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
-pub use topology::Topology;
+pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};
