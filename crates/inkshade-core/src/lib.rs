@@ -2,12 +2,16 @@
 //! and SVG. Nothing here depends on a GPU.
 #![warn(missing_docs)]
 
+pub mod camera;
+pub mod illum;
 pub mod io;
 pub mod mesh;
 pub mod procedural;
 pub mod style;
 pub mod topology;
 
+pub use camera::{Camera, CameraParams};
+pub use illum::{ShadingParams, paper_preset, shade};
 pub use io::{Format, LoadError, Loaded, Location, load, load_bytes};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
