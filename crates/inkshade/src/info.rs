@@ -44,6 +44,9 @@ struct Info {
     non_manifold_edges: usize,
     dropped_degenerate: usize,
     dropped_invalid: usize,
+    unreferenced_vertices: usize,
+    non_orientable_components: usize,
+    split_vertices: usize,
     flipped_faces: usize,
     normals_generated: bool,
     render_vertices: usize,
@@ -92,6 +95,9 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         non_manifold_edges: r.non_manifold_edges,
         dropped_degenerate: r.dropped_degenerate,
         dropped_invalid: r.dropped_invalid,
+        unreferenced_vertices: r.unreferenced_vertices,
+        non_orientable_components: r.non_orientable_components,
+        split_vertices: r.split_vertices,
         flipped_faces: r.flipped_faces,
         normals_generated: r.normals_generated,
         render_vertices: mesh.vertex_count(),
@@ -136,6 +142,12 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         println!("dropped invalid:    {}", info.dropped_invalid);
     }
     println!("flipped faces:      {}", info.flipped_faces);
+    if info.non_orientable_components > 0 {
+        println!("non-orientable:     {} components", info.non_orientable_components);
+    }
+    if info.unreferenced_vertices > 0 {
+        println!("unreferenced verts: {}", info.unreferenced_vertices);
+    }
     println!(
         "normals:            {}",
         if info.normals_generated {
