@@ -6,10 +6,13 @@ pub mod camera;
 pub mod illum;
 pub mod io;
 pub mod mesh;
+pub mod procedural;
+pub mod style;
 pub mod topology;
 
 pub use camera::{Camera, CameraParams};
 pub use illum::{ShadingParams, paper_preset, shade};
-pub use io::{LoadError, Loaded, Location, load};
+pub use io::{Format, LoadError, Loaded, Location, load, load_bytes};
 pub use mesh::{Aabb, Material, Mesh, Texture};
-pub use topology::Topology;
+pub use procedural::Builtin;
+pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};
