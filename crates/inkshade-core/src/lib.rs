@@ -3,7 +3,9 @@
 #![warn(missing_docs)]
 
 pub mod io;
+pub mod lines;
 pub mod mesh;
+pub mod stroke;
 pub mod topology;
 
 pub use io::{LoadError, Loaded, Location, load};

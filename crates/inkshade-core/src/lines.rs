@@ -1,0 +1,834 @@
+//! Object-space feature lines (paper Section III.B, Eq. 6) and their chaining into strokes.
+//!
+//! [`LineExtractor`] finds, every frame, the mesh edges that are silhouettes for a
+//! [`Viewpoint`], and merges them with the view-independent lines (boundaries, creases, material
+//! borders) it computes once per mesh. [`Chainer`] joins the extracted edges into long polylines
+//! ([`StrokeSet`]) over welded vertices, ready for stylization ([`crate::stroke`]).
+//!
+//! # Facing and the `= 0` case of Eq. 6
+//!
+//! The paper marks an edge as a silhouette when `(N1·E)(N2·E) <= 0`. Taken literally, a face with
+//! `N·E = 0` would make every edge around it a silhouette, so a grazing strip of such faces would
+//! yield two contours (one on each side of the strip). Instead each face is classified once:
+//!
+//! - **front** when `d = N_f · (eye - p_f) > 0` (perspective, `p_f` any point of the face's plane,
+//!   which makes the test exact for a planar triangle) or `d = N_f · dir_to_eye > 0`
+//!   (orthographic);
+//! - **back** when `d <= 0`, so a face seen exactly edge-on belongs to the back side;
+//! - **neither** when the face is degenerate (zero normal) or `d` is NaN (a non-finite view).
+//!
+//! An edge is a silhouette iff its faces include at least one front and one back face. For a
+//! two-face edge that is Eq. 6 with the `= 0` case resolved consistently: a grazing strip of
+//! `d = 0` faces yields exactly one contour (on its border with the front faces), never two, and
+//! never none. A non-manifold edge (3+ faces) is a silhouette when any pair of its faces
+//! disagrees. Degenerate faces never create a silhouette.
+//!
+//! # Line types
+//!
+//! - *boundary*: an edge with exactly one face, or a non-manifold edge (3+ faces) — both are
+//!   places where the surface is not a closed 2-manifold;
+//! - *crease*: two of the edge's faces meet at a dihedral angle (angle between their unit
+//!   normals) above [`LineOptions::crease_angle_deg`];
+//! - *material*: two of the edge's faces have different [`Mesh::material_ids`].
+//!
+//! An edge may have several types at once ([`LineKinds`] is a bit set).
+
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
+
+use crate::mesh::Mesh;
+use crate::topology::Topology;
+
+/// Where the viewer is, in the mesh's (object or world) space, independent of any camera type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Viewpoint {
+    /// A pinhole camera at `eye`.
+    Perspective {
+        /// Eye position.
+        eye: Vec3,
+    },
+    /// A parallel projection looking along `-dir_to_eye`.
+    Orthographic {
+        /// Direction from the scene towards the viewer (need not be unit length).
+        dir_to_eye: Vec3,
+    },
+}
+
+/// A set of line types, as bits (an edge can be a silhouette and a crease at once).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LineKinds(u8);
+
+impl LineKinds {
+    /// No type.
+    pub const NONE: Self = Self(0);
+    /// A silhouette: the edge separates a front face from a back face (Eq. 6).
+    pub const SILHOUETTE: Self = Self(1);
+    /// A boundary: an edge with one face, or a non-manifold edge.
+    pub const BOUNDARY: Self = Self(2);
+    /// A crease: the dihedral angle across the edge exceeds the crease angle.
+    pub const CREASE: Self = Self(4);
+    /// A material border: the edge's faces have different materials.
+    pub const MATERIAL: Self = Self(8);
+
+    /// The raw bits (`SILHOUETTE = 1`, `BOUNDARY = 2`, `CREASE = 4`, `MATERIAL = 8`).
+    pub const fn bits(self) -> u8 {
+        self.0
+    }
+
+    /// Builds a set from raw bits; bits above `MATERIAL` are dropped.
+    pub const fn from_bits_truncate(bits: u8) -> Self {
+        Self(bits & 0x0f)
+    }
+
+    /// Whether every type in `other` is in `self`.
+    pub const fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// Whether the set is empty.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The highest-priority single type in the set, in the order silhouette, boundary, crease,
+    /// material ([`LineKinds::NONE`] for an empty set). Chaining groups edges by this class.
+    pub const fn primary(self) -> Self {
+        // The lowest set bit is the highest priority.
+        Self(self.0 & self.0.wrapping_neg())
+    }
+}
+
+impl std::ops::BitOr for LineKinds {
+    type Output = Self;
+    fn bitor(self, rhs: Self) -> Self {
+        Self(self.0 | rhs.0)
+    }
+}
+
+impl std::ops::BitOrAssign for LineKinds {
+    fn bitor_assign(&mut self, rhs: Self) {
+        self.0 |= rhs.0;
+    }
+}
+
+/// Which line types to extract.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct LineTypes {
+    /// View-dependent silhouettes (Eq. 6). Default: `true`.
+    pub silhouette: bool,
+    /// Open borders and non-manifold edges. Default: `true`.
+    pub boundary: bool,
+    /// Sharp edges (see [`LineOptions::crease_angle_deg`]). Default: `false`.
+    pub crease: bool,
+    /// Borders between materials. Default: `false`.
+    pub material: bool,
+}
+
+impl Default for LineTypes {
+    fn default() -> Self {
+        Self {
+            silhouette: true,
+            boundary: true,
+            crease: false,
+            material: false,
+        }
+    }
+}
+
+impl LineTypes {
+    /// The enabled types as a [`LineKinds`] mask.
+    pub fn mask(&self) -> LineKinds {
+        let mut k = LineKinds::NONE;
+        for (on, bit) in [
+            (self.silhouette, LineKinds::SILHOUETTE),
+            (self.boundary, LineKinds::BOUNDARY),
+            (self.crease, LineKinds::CREASE),
+            (self.material, LineKinds::MATERIAL),
+        ] {
+            if on {
+                k |= bit;
+            }
+        }
+        k
+    }
+}
+
+/// Options of [`LineExtractor::extract`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineOptions {
+    /// Which line types to extract. Default: [`LineTypes::default`] (silhouettes and boundaries).
+    pub types: LineTypes,
+    /// An edge is a crease when the angle between its faces' unit normals is strictly above this
+    /// many degrees (0..180; a cube's edges are 90°, a flat quad's diagonal 0°). Default: `60`.
+    pub crease_angle_deg: f32,
+}
+
+impl Default for LineOptions {
+    fn default() -> Self {
+        Self {
+            types: LineTypes::default(),
+            crease_angle_deg: 60.0,
+        }
+    }
+}
+
+/// One extracted line edge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LineEdge {
+    /// Index into [`Topology::edges`].
+    pub edge: u32,
+    /// Its types (never empty), restricted to the enabled [`LineOptions::types`].
+    pub kinds: LineKinds,
+}
+
+/// Why lines could not be extracted or chained: the topology does not match the mesh, or the
+/// input refers to edges that do not exist.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LinesError {
+    /// The topology was built for another mesh, or is internally inconsistent.
+    #[error("topology does not match the mesh: {0} (rebuild it with Topology::build for this mesh)")]
+    TopologyMismatch(String),
+    /// A line edge names an edge id that the topology does not have.
+    #[error(
+        "line edge {index} refers to edge {edge}, but the topology has {count} edges (pass lines \
+         extracted from this topology)"
+    )]
+    EdgeOutOfRange {
+        /// Position of the offending entry in the input slice.
+        index: usize,
+        /// The edge id it names.
+        edge: u32,
+        /// How many edges the topology has.
+        count: usize,
+    },
+}
+
+/// Facing codes: OR-ing the codes of an edge's faces gives `FRONT | BACK == 3` exactly for a
+/// silhouette; `NONMANIFOLD` marks an edge whose faces are looked up in the topology.
+const FRONT: u8 = 1;
+const BACK: u8 = 2;
+const NONMANIFOLD: u8 = 4;
+
+/// Faces per parallel task for the facing pass.
+const FACE_CHUNK: usize = 1 << 15;
+/// Edges per parallel task for the silhouette pass.
+const EDGE_CHUNK: usize = 1 << 15;
+
+/// What the view-independent cache was built from; a mismatch triggers a rebuild.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StaticKey {
+    positions: (usize, usize),
+    indices: (usize, usize),
+    materials: (usize, usize),
+    normals: (usize, usize),
+    edges: (usize, usize),
+    edge_faces: (usize, usize),
+    crease_angle_bits: u32,
+    mask: LineKinds,
+}
+
+impl StaticKey {
+    fn new(mesh: &Mesh, topo: &Topology, opts: &LineOptions) -> Self {
+        fn id<T>(v: &[T]) -> (usize, usize) {
+            (v.as_ptr() as usize, v.len())
+        }
+        Self {
+            positions: id(&mesh.positions),
+            indices: id(&mesh.indices),
+            materials: id(&mesh.material_ids),
+            normals: id(&topo.face_normals),
+            edges: id(&topo.edges),
+            edge_faces: id(&topo.edge_faces),
+            crease_angle_bits: opts.crease_angle_deg.to_bits(),
+            mask: opts.types.mask(),
+        }
+    }
+}
+
+/// Reusable per-frame silhouette extractor (and cache of the view-independent lines).
+///
+/// After the first frame on a mesh, [`LineExtractor::extract`] allocates nothing: it keeps its
+/// facing buffer, per-task buffers and output vector.
+///
+/// The view-independent data (face planes, per-edge face pairs, boundaries, creases, material
+/// borders) is computed by [`LineExtractor::prepare_static`], called automatically when the mesh
+/// or topology buffers (their addresses and lengths) or the options change. **Call it yourself
+/// after editing positions or topology in place** (e.g. a deforming mesh), which the automatic
+/// check cannot see.
+#[derive(Debug, Default)]
+pub struct LineExtractor {
+    key: Option<StaticKey>,
+    /// Per face `(N, -N·p)`; `w` is NaN for a degenerate face so its facing is "neither".
+    planes: Vec<Vec4>,
+    /// Per edge, two indices into `facing`: the faces of a manifold edge; `[f, F]` for a
+    /// boundary (`facing[F] == 0`); `[F + 1, F]` for a non-manifold edge
+    /// (`facing[F + 1] == NONMANIFOLD`).
+    pairs: Vec<[u32; 2]>,
+    /// View-independent lines, sorted by edge id.
+    static_lines: Vec<LineEdge>,
+    facing: Vec<u8>,
+    chunk_out: Vec<Vec<u32>>,
+    out: Vec<LineEdge>,
+}
+
+impl LineExtractor {
+    /// An empty extractor; buffers grow on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Computes the view-independent data for `mesh`/`topo` under `opts` (see the type's docs).
+    ///
+    /// # Errors
+    /// [`LinesError::TopologyMismatch`] when `topo` was not built for `mesh` (face counts differ,
+    /// CSR offsets are inconsistent, or a face id is out of range).
+    pub fn prepare_static(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        opts: &LineOptions,
+    ) -> Result<(), LinesError> {
+        self.key = None;
+        let nf = mesh.indices.len();
+        check_topology(mesh, topo)?;
+        let faces = u32::try_from(nf)
+            .ok()
+            .filter(|&f| f < u32::MAX - 1)
+            .ok_or_else(|| LinesError::TopologyMismatch(format!("{nf} triangles is too many")))?;
+
+        // Face planes.
+        self.planes.clear();
+        self.planes.par_extend(
+            mesh.indices
+                .par_iter()
+                .zip(topo.face_normals.par_iter())
+                .map(|(tri, &n)| {
+                    let p = mesh.positions.get(tri[0] as usize).copied();
+                    match p {
+                        Some(p) if n != Vec3::ZERO && n.is_finite() && p.is_finite() => {
+                            n.extend(-n.dot(p))
+                        }
+                        _ => Vec4::new(0.0, 0.0, 0.0, f32::NAN),
+                    }
+                }),
+        );
+
+        // Per-edge face pairs and view-independent kinds.
+        let mask = opts.types.mask();
+        let cos_crease = opts.crease_angle_deg.clamp(0.0, 180.0).to_radians().cos();
+        let ne = topo.edges.len();
+        self.pairs.clear();
+        self.pairs.par_extend((0..ne).into_par_iter().map(|e| {
+            let f = faces_of(topo, e);
+            match f.len() {
+                2 => [f[0], f[1]],
+                1 => [f[0], faces],
+                0 => [faces, faces],
+                _ => [faces + 1, faces],
+            }
+        }));
+        let static_mask = LineKinds(mask.0 & !LineKinds::SILHOUETTE.0);
+        self.static_lines.clear();
+        if !static_mask.is_empty() {
+            self.static_lines.par_extend((0..ne).into_par_iter().filter_map(|e| {
+                let kinds =
+                    LineKinds(static_kinds(mesh, topo, e, cos_crease).0 & static_mask.0);
+                (!kinds.is_empty()).then_some(LineEdge {
+                    edge: e as u32,
+                    kinds,
+                })
+            }));
+        }
+
+        self.facing.clear();
+        self.facing.resize(nf + 2, 0);
+        if let Some(m) = self.facing.get_mut(nf + 1) {
+            *m = NONMANIFOLD;
+        }
+        self.key = Some(StaticKey::new(mesh, topo, opts));
+        Ok(())
+    }
+
+    /// Extracts this frame's lines: the silhouettes for `view` (if enabled) merged with the
+    /// cached view-independent lines, sorted by edge id, each edge once.
+    ///
+    /// Runs in parallel (facing per face, then classification per edge in chunks whose results
+    /// are concatenated in order, so the output is deterministic).
+    ///
+    /// # Errors
+    /// [`LinesError::TopologyMismatch`] when `topo` was not built for `mesh`.
+    pub fn extract(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        view: &Viewpoint,
+        opts: &LineOptions,
+    ) -> Result<&[LineEdge], LinesError> {
+        if self.key != Some(StaticKey::new(mesh, topo, opts)) {
+            self.prepare_static(mesh, topo, opts)?;
+        }
+        self.out.clear();
+        if !opts.types.silhouette {
+            self.out.extend_from_slice(&self.static_lines);
+            return Ok(&self.out);
+        }
+
+        // Facing per face: d = N·v + w·s, with (v, s) = (eye, 1) or (dir, 0); NaN w → neither.
+        let (v, s) = match *view {
+            Viewpoint::Perspective { eye } => (eye, 1.0),
+            Viewpoint::Orthographic { dir_to_eye } => (dir_to_eye, 0.0),
+        };
+        let q = v.extend(s);
+        let nf = self.planes.len();
+        let (faces_facing, _) = self.facing.split_at_mut(nf);
+        faces_facing
+            .par_chunks_mut(FACE_CHUNK)
+            .zip(self.planes.par_chunks(FACE_CHUNK))
+            .for_each(|(out, planes)| {
+                for (o, p) in out.iter_mut().zip(planes) {
+                    let d = p.dot(q);
+                    *o = u8::from(d > 0.0) * FRONT | u8::from(d <= 0.0) * BACK;
+                }
+            });
+
+        // Silhouette edges, per chunk, in edge order.
+        let chunks = self.pairs.len().div_ceil(EDGE_CHUNK);
+        if self.chunk_out.len() != chunks {
+            self.chunk_out.resize_with(chunks, Vec::new);
+        }
+        let facing = &self.facing;
+        self.pairs
+            .par_chunks(EDGE_CHUNK)
+            .zip(self.chunk_out.par_iter_mut())
+            .enumerate()
+            .for_each(|(ci, (pairs, out))| {
+                out.clear();
+                let base = ci * EDGE_CHUNK;
+                for (i, &[a, b]) in pairs.iter().enumerate() {
+                    let fa = facing.get(a as usize).copied().unwrap_or(0);
+                    let fb = facing.get(b as usize).copied().unwrap_or(0);
+                    let m = fa | fb;
+                    let e = base + i;
+                    let sil = if m & NONMANIFOLD == 0 {
+                        m == FRONT | BACK
+                    } else {
+                        let m = faces_of(topo, e)
+                            .iter()
+                            .fold(0, |m, &f| m | facing.get(f as usize).copied().unwrap_or(0));
+                        m & (FRONT | BACK) == FRONT | BACK
+                    };
+                    if sil {
+                        out.push(e as u32);
+                    }
+                }
+            });
+
+        // Merge the sorted silhouettes with the sorted static lines.
+        let mut st = self.static_lines.iter().peekable();
+        for &e in self.chunk_out.iter().flatten() {
+            while let Some(s) = st.next_if(|s| s.edge < e) {
+                self.out.push(*s);
+            }
+            let mut kinds = LineKinds::SILHOUETTE;
+            if let Some(s) = st.next_if(|s| s.edge == e) {
+                kinds |= s.kinds;
+            }
+            self.out.push(LineEdge { edge: e, kinds });
+        }
+        self.out.extend(st);
+        Ok(&self.out)
+    }
+
+    /// The lines of the last [`LineExtractor::extract`] call (empty before the first).
+    pub fn lines(&self) -> &[LineEdge] {
+        &self.out
+    }
+}
+
+/// The faces of edge `e`, empty when the CSR offsets are out of range (never panics).
+fn faces_of(topo: &Topology, e: usize) -> &[u32] {
+    let s = topo.edge_face_start.get(e).copied().unwrap_or(0) as usize;
+    let t = topo.edge_face_start.get(e + 1).copied().unwrap_or(0) as usize;
+    topo.edge_faces.get(s..t).unwrap_or(&[])
+}
+
+/// Checks the parts of `topo` that extraction indexes.
+fn check_topology(mesh: &Mesh, topo: &Topology) -> Result<(), LinesError> {
+    let nf = mesh.indices.len();
+    let mismatch = |m: String| Err(LinesError::TopologyMismatch(m));
+    if topo.face_normals.len() != nf {
+        return mismatch(format!(
+            "{} face normals for {nf} triangles",
+            topo.face_normals.len()
+        ));
+    }
+    if topo.edge_face_start.len() != topo.edges.len() + 1 {
+        return mismatch(format!(
+            "{} edge offsets for {} edges (expected edges + 1)",
+            topo.edge_face_start.len(),
+            topo.edges.len()
+        ));
+    }
+    if topo.edge_face_start.first().copied().unwrap_or(0) != 0
+        || topo.edge_face_start.windows(2).any(|w| w[0] > w[1])
+        || topo.edge_face_start.last().map(|&l| l as usize) != Some(topo.edge_faces.len())
+    {
+        return mismatch("edge offsets are not a valid CSR over edge_faces".to_owned());
+    }
+    if let Some(f) = topo.edge_faces.iter().find(|&&f| f as usize >= nf) {
+        return mismatch(format!("edge_faces names face {f}, but the mesh has {nf}"));
+    }
+    Ok(())
+}
+
+/// The view-independent kinds of edge `e` (before masking).
+fn static_kinds(mesh: &Mesh, topo: &Topology, e: usize, cos_crease: f32) -> LineKinds {
+    let f = faces_of(topo, e);
+    let mut k = LineKinds::NONE;
+    if f.len() == 1 || f.len() > 2 {
+        k |= LineKinds::BOUNDARY;
+    }
+    for (i, &a) in f.iter().enumerate() {
+        for &b in &f[i + 1..] {
+            let na = topo.face_normals.get(a as usize).copied().unwrap_or(Vec3::ZERO);
+            let nb = topo.face_normals.get(b as usize).copied().unwrap_or(Vec3::ZERO);
+            if na != Vec3::ZERO && nb != Vec3::ZERO && na.dot(nb) < cos_crease {
+                k |= LineKinds::CREASE;
+            }
+            let ma = mesh.material_ids.get(a as usize);
+            let mb = mesh.material_ids.get(b as usize);
+            if ma != mb {
+                k |= LineKinds::MATERIAL;
+            }
+        }
+    }
+    k
+}
+
+/// Area-weighted average of the face normals around each welded vertex (unit length, zero for a
+/// vertex without non-degenerate faces): the normal at which stroke darkness is sampled.
+///
+/// `out` is resized to `topo.welded_positions.len()`. Vertices that `topo.weld` or the mesh
+/// index out of range are skipped.
+pub fn welded_vertex_normals(mesh: &Mesh, topo: &Topology, out: &mut Vec<Vec3>) {
+    out.clear();
+    out.resize(topo.welded_positions.len(), Vec3::ZERO);
+    for (t, tri) in mesh.indices.iter().enumerate() {
+        let Some(&n) = topo.face_normals.get(t) else {
+            continue;
+        };
+        let w = tri.map(|i| topo.weld.get(i as usize).copied());
+        let p = tri.map(|i| mesh.positions.get(i as usize).copied());
+        let (Some(a), Some(b), Some(c)) = (p[0], p[1], p[2]) else {
+            continue;
+        };
+        let area = (b - a).cross(c - a).length();
+        for id in w.into_iter().flatten() {
+            if let Some(o) = out.get_mut(id as usize) {
+                *o += n * area;
+            }
+        }
+    }
+    for n in out.iter_mut() {
+        *n = n.normalize_or_zero();
+    }
+}
+
+/// One stroke of a [`StrokeSet`]: a run of welded vertex ids and of the edges between them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct StrokeRange {
+    /// First point, an index into [`StrokeSet::vertices`].
+    pub start: u32,
+    /// Number of points (at least 2; a closed stroke does not repeat its first point).
+    pub len: u32,
+    /// First segment, an index into [`StrokeSet::edges`]; there are `len - 1` segments for an
+    /// open stroke and `len` for a closed one (the last joins the last point to the first).
+    pub edge_start: u32,
+    /// Whether the stroke returns to its first point.
+    pub closed: bool,
+    /// The chaining class: the [`LineKinds::primary`] type shared by all its edges.
+    pub kind: LineKinds,
+}
+
+impl StrokeRange {
+    /// Number of segments (`len - 1` when open, `len` when closed).
+    pub fn segment_count(&self) -> usize {
+        if self.closed {
+            self.len as usize
+        } else {
+            (self.len as usize).saturating_sub(1)
+        }
+    }
+}
+
+/// Chained strokes in flat buffers (reused by [`Chainer::chain`]).
+///
+/// 3D positions of a stroke's points are `topo.welded_positions[v]` for each `v` of
+/// [`StrokeSet::points`]; [`StrokeSet::segment_edges`] gives the topology edge of each segment,
+/// so a later pass can split strokes at visibility changes along edges.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StrokeSet {
+    /// Welded vertex ids of all strokes, stroke after stroke.
+    pub vertices: Vec<u32>,
+    /// Topology edge id of every segment, stroke after stroke.
+    pub edges: Vec<u32>,
+    /// The strokes.
+    pub strokes: Vec<StrokeRange>,
+}
+
+impl StrokeSet {
+    /// Empties the set, keeping its capacity.
+    pub fn clear(&mut self) {
+        self.vertices.clear();
+        self.edges.clear();
+        self.strokes.clear();
+    }
+
+    /// The welded vertex ids of stroke `s` (empty when `s` is out of range).
+    pub fn points(&self, s: usize) -> &[u32] {
+        self.strokes
+            .get(s)
+            .and_then(|r| {
+                self.vertices
+                    .get(r.start as usize..r.start as usize + r.len as usize)
+            })
+            .unwrap_or(&[])
+    }
+
+    /// The topology edge ids of stroke `s`'s segments (empty when `s` is out of range).
+    pub fn segment_edges(&self, s: usize) -> &[u32] {
+        self.strokes
+            .get(s)
+            .and_then(|r| {
+                let a = r.edge_start as usize;
+                self.edges.get(a..a + r.segment_count())
+            })
+            .unwrap_or(&[])
+    }
+}
+
+/// Reusable chainer: joins line edges into polylines through vertices where exactly two edges of
+/// the same class ([`LineKinds::primary`]) meet.
+///
+/// Chains stop at vertices where 1 or 3+ edges of their class meet; a chain that comes back to
+/// its start is closed. Grouping by class lets a silhouette run straight through a vertex where a
+/// crease ends. The output depends only on the set of input edges (not their order): open chains
+/// start, in increasing edge id order, from their smallest-id edge's end vertex; the remaining
+/// loops start at their smallest edge id's first vertex.
+#[derive(Debug, Default)]
+pub struct Chainer {
+    /// Welded vertex → local vertex id (`u32::MAX` when unused); reset after each call.
+    local: Vec<u32>,
+    /// Welded ids of local vertices.
+    touched: Vec<u32>,
+    /// CSR offsets of incident line edges per local vertex.
+    offsets: Vec<u32>,
+    /// Incident line-edge slots (indices into `order`), grouped by local vertex.
+    adj: Vec<u32>,
+    /// Local endpoints per slot.
+    ends: Vec<[u32; 2]>,
+    /// Input indices sorted by edge id, deduplicated.
+    order: Vec<(u32, LineKinds)>,
+    visited: Vec<bool>,
+}
+
+impl Chainer {
+    /// An empty chainer; buffers grow on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Chains `lines` (edges of `topo`) into `out`, replacing its contents.
+    ///
+    /// Every distinct input edge ends up in exactly one stroke; duplicates in `lines` are merged
+    /// (their kinds OR-ed). An edge whose two welded ends coincide becomes its own open stroke.
+    ///
+    /// # Errors
+    /// [`LinesError::EdgeOutOfRange`] when an entry names an edge the topology does not have;
+    /// `out` is then left empty.
+    pub fn chain(
+        &mut self,
+        lines: &[LineEdge],
+        topo: &Topology,
+        out: &mut StrokeSet,
+    ) -> Result<(), LinesError> {
+        out.clear();
+        self.order.clear();
+        for (index, l) in lines.iter().enumerate() {
+            if l.edge as usize >= topo.edges.len() {
+                return Err(LinesError::EdgeOutOfRange {
+                    index,
+                    edge: l.edge,
+                    count: topo.edges.len(),
+                });
+            }
+            self.order.push((l.edge, l.kinds));
+        }
+        self.order.sort_unstable_by_key(|&(e, _)| e);
+        self.order.dedup_by(|b, a| {
+            if a.0 == b.0 {
+                a.1 |= b.1;
+                true
+            } else {
+                false
+            }
+        });
+
+        // Local vertex ids and CSR adjacency.
+        self.touched.clear();
+        self.ends.clear();
+        for &(e, _) in &self.order {
+            let [a, b] = topo.edges[e as usize];
+            let mut loc = |v: u32| {
+                let v = v as usize;
+                if v >= self.local.len() {
+                    self.local.resize(v + 1, u32::MAX);
+                }
+                if self.local[v] == u32::MAX {
+                    self.local[v] = self.touched.len() as u32;
+                    self.touched.push(v as u32);
+                }
+                self.local[v]
+            };
+            let la = loc(a);
+            let lb = loc(b);
+            self.ends.push([la, lb]);
+        }
+        let nv = self.touched.len();
+        self.offsets.clear();
+        self.offsets.resize(nv + 1, 0);
+        for &[a, b] in &self.ends {
+            if a != b {
+                self.offsets[a as usize + 1] += 1;
+                self.offsets[b as usize + 1] += 1;
+            }
+        }
+        for i in 0..nv {
+            self.offsets[i + 1] += self.offsets[i];
+        }
+        self.adj.clear();
+        self.adj.resize(self.offsets[nv] as usize, 0);
+        // Fill using offsets[v] as a cursor, then shift back.
+        for (slot, &[a, b]) in self.ends.iter().enumerate() {
+            if a != b {
+                for v in [a, b] {
+                    let c = &mut self.offsets[v as usize];
+                    self.adj[*c as usize] = slot as u32;
+                    *c += 1;
+                }
+            }
+        }
+        for i in (1..=nv).rev() {
+            self.offsets[i] = self.offsets[i - 1];
+        }
+        self.offsets[0] = 0;
+
+        self.visited.clear();
+        self.visited.resize(self.order.len(), false);
+
+        // Self-loop edges: their own strokes.
+        for slot in 0..self.order.len() {
+            let [a, b] = self.ends[slot];
+            if a == b {
+                self.visited[slot] = true;
+                let w = self.touched[a as usize];
+                push_stroke(out, &[w, w], &[self.order[slot].0], false, self.class(slot));
+            }
+        }
+        // Open chains from vertices whose class degree is not 2.
+        for slot in 0..self.order.len() {
+            if self.visited[slot] {
+                continue;
+            }
+            let class = self.class(slot);
+            for v in self.ends[slot] {
+                if !self.visited[slot] && self.class_degree(v, class) != 2 {
+                    self.walk(v, slot, out);
+                }
+            }
+        }
+        // What is left are loops through degree-2 vertices.
+        for slot in 0..self.order.len() {
+            if !self.visited[slot] {
+                self.walk(self.ends[slot][0], slot, out);
+            }
+        }
+
+        for &w in &self.touched {
+            self.local[w as usize] = u32::MAX;
+        }
+        Ok(())
+    }
+
+    fn class(&self, slot: usize) -> LineKinds {
+        self.order[slot].1.primary()
+    }
+
+    fn incident(&self, v: u32) -> &[u32] {
+        &self.adj[self.offsets[v as usize] as usize..self.offsets[v as usize + 1] as usize]
+    }
+
+    fn class_degree(&self, v: u32, class: LineKinds) -> usize {
+        self.incident(v)
+            .iter()
+            .filter(|&&s| self.class(s as usize) == class)
+            .count()
+    }
+
+    /// Walks from local vertex `start` along `slot`, appending one stroke.
+    fn walk(&mut self, start: u32, first: usize, out: &mut StrokeSet) {
+        let class = self.class(first);
+        let start_idx = out.vertices.len() as u32;
+        let edge_start = out.edges.len() as u32;
+        out.vertices.push(self.touched[start as usize]);
+        let (mut cur, mut slot) = (start, first);
+        let mut closed = false;
+        loop {
+            self.visited[slot] = true;
+            out.edges.push(self.order[slot].0);
+            let [a, b] = self.ends[slot];
+            let next = if a == cur { b } else { a };
+            if next == start {
+                closed = true;
+                break;
+            }
+            out.vertices.push(self.touched[next as usize]);
+            if self.class_degree(next, class) != 2 {
+                break;
+            }
+            let other = self
+                .incident(next)
+                .iter()
+                .copied()
+                .find(|&s| s as usize != slot && self.class(s as usize) == class);
+            match other {
+                Some(s) if !self.visited[s as usize] => {
+                    cur = next;
+                    slot = s as usize;
+                }
+                _ => break,
+            }
+        }
+        out.strokes.push(StrokeRange {
+            start: start_idx,
+            len: out.vertices.len() as u32 - start_idx,
+            edge_start,
+            closed,
+            kind: class,
+        });
+    }
+}
+
+fn push_stroke(out: &mut StrokeSet, pts: &[u32], edges: &[u32], closed: bool, kind: LineKinds) {
+    let start = out.vertices.len() as u32;
+    let edge_start = out.edges.len() as u32;
+    out.vertices.extend_from_slice(pts);
+    out.edges.extend_from_slice(edges);
+    out.strokes.push(StrokeRange {
+        start,
+        len: pts.len() as u32,
+        edge_start,
+        closed,
+        kind,
+    });
+}
