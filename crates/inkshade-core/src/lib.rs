@@ -5,9 +5,11 @@
 pub mod io;
 pub mod lines;
 pub mod mesh;
+pub mod procedural;
 pub mod stroke;
 pub mod topology;
 
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
+pub use procedural::Builtin;
 pub use topology::Topology;
