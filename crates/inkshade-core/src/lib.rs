@@ -12,4 +12,4 @@ pub mod topology;
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
-pub use topology::Topology;
+pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};
