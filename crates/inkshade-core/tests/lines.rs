@@ -71,7 +71,10 @@ fn check_chains(lines: &[LineEdge], topo: &Topology, set: &StrokeSet) {
     let mut expected: Vec<u32> = lines.iter().map(|l| l.edge).collect();
     expected.sort_unstable();
     expected.dedup();
-    assert_eq!(seen, expected, "each line edge must be in exactly one stroke");
+    assert_eq!(
+        seen, expected,
+        "each line edge must be in exactly one stroke"
+    );
 }
 
 #[test]
@@ -90,13 +93,24 @@ fn sphere_ortho_silhouette_is_the_equator_in_one_loop() {
     );
     assert!(!lines.is_empty());
     for l in &lines {
-        assert_eq!(l.kinds, LineKinds::SILHOUETTE, "a closed sphere has only silhouettes");
+        assert_eq!(
+            l.kinds,
+            LineKinds::SILHOUETTE,
+            "a closed sphere has only silhouettes"
+        );
         for p in ends(&topo, l.edge) {
             assert!(p.z.abs() < tri, "silhouette point {p} is off the equator");
-            assert!((p.x * p.x + p.y * p.y - 1.0).abs() < tri, "point {p} is off the circle");
+            assert!(
+                (p.x * p.x + p.y * p.y - 1.0).abs() < tri,
+                "point {p} is off the circle"
+            );
         }
     }
-    assert_eq!(lines.len(), slices as usize, "one edge per slice along the equator");
+    assert_eq!(
+        lines.len(),
+        slices as usize,
+        "one edge per slice along the equator"
+    );
     let set = chain(&lines, &topo);
     check_chains(&lines, &topo, &set);
     assert_eq!(set.strokes.len(), 1, "the silhouette is one loop");
@@ -121,7 +135,10 @@ fn sphere_perspective_silhouette_is_the_small_circle() {
         for l in &lines {
             for p in ends(&topo, l.edge) {
                 let off = p.dot(dir) - 1.0 / dist;
-                assert!(off.abs() < tri, "eye {eye}: point {p} is {off} off the contour plane");
+                assert!(
+                    off.abs() < tri,
+                    "eye {eye}: point {p} is {off} off the contour plane"
+                );
             }
         }
         let set = chain(&lines, &topo);
@@ -162,10 +179,13 @@ fn cube_along_its_diagonal_has_a_hexagon_silhouette() {
             let mut key = BTreeSet::new();
             for l in &lines {
                 let e = ends(&topo, l.edge);
-                assert!(is_cube_edge(e), "{name}: a quad diagonal {e:?} is a silhouette");
                 assert!(
-                    e.iter().all(|p| (*p - corner).length() > 1e-3
-                        && (*p + corner).length() > 1e-3),
+                    is_cube_edge(e),
+                    "{name}: a quad diagonal {e:?} is a silhouette"
+                );
+                assert!(
+                    e.iter()
+                        .all(|p| (*p - corner).length() > 1e-3 && (*p + corner).length() > 1e-3),
                     "{name}: edge {e:?} touches a diagonal corner"
                 );
                 key.insert(edge_key(e));
@@ -241,7 +261,11 @@ fn open_grid_boundary_is_one_closed_loop() {
     );
     assert_eq!(lines.len(), 4 * n as usize);
     for l in &lines {
-        assert_eq!(l.kinds, LineKinds::BOUNDARY, "a flat grid seen from above: {l:?}");
+        assert_eq!(
+            l.kinds,
+            LineKinds::BOUNDARY,
+            "a flat grid seen from above: {l:?}"
+        );
         let [a, b] = ends(&topo, l.edge);
         let on_border = |p: Vec3| p.x == 0.0 || p.y == 0.0 || p.x == n as f32 || p.y == n as f32;
         assert!(on_border(a) && on_border(b));
@@ -334,7 +358,10 @@ fn cube_creases_are_its_twelve_edges() {
         .iter()
         .filter(|l| l.kinds == LineKinds::SILHOUETTE | LineKinds::CREASE)
         .count();
-    assert_eq!(both, 6, "the generic-view cube silhouette is a hexagon of creases");
+    assert_eq!(
+        both, 6,
+        "the generic-view cube silhouette is a hexagon of creases"
+    );
 }
 
 #[test]
@@ -344,7 +371,11 @@ fn material_borders_between_two_materials() {
     // Left half (x < 2) material 0, right half material 1.
     mesh.materials.push(Material::default());
     for (t, tri) in mesh.indices.iter().enumerate() {
-        let cx: f32 = tri.iter().map(|&i| mesh.positions[i as usize].x).sum::<f32>() / 3.0;
+        let cx: f32 = tri
+            .iter()
+            .map(|&i| mesh.positions[i as usize].x)
+            .sum::<f32>()
+            / 3.0;
         mesh.material_ids[t] = u32::from(cx > 2.0);
     }
     let topo = build_topology(&mesh);
@@ -369,7 +400,10 @@ fn material_borders_between_two_materials() {
     for l in &lines {
         assert_eq!(l.kinds, LineKinds::MATERIAL);
         let [a, b] = ends(&topo, l.edge);
-        assert!(a.x == 2.0 && b.x == 2.0, "{a} {b} is not on the border x = 2");
+        assert!(
+            a.x == 2.0 && b.x == 2.0,
+            "{a} {b} is not on the border x = 2"
+        );
     }
     let set = chain(&lines, &topo);
     check_chains(&lines, &topo, &set);
@@ -418,7 +452,10 @@ fn parallel_extraction_matches_the_naive_rule() {
             dir_to_eye: Vec3::new(0.2, 0.5, -1.0),
         },
     ] {
-        let lines = ex.extract(&mesh, &topo, &view, &sil_only()).unwrap().to_vec();
+        let lines = ex
+            .extract(&mesh, &topo, &view, &sil_only())
+            .unwrap()
+            .to_vec();
         let got: Vec<u32> = lines.iter().map(|l| l.edge).collect();
         assert_eq!(got, reference_silhouettes(&mesh, &topo, &view), "{view:?}");
         assert!(got.windows(2).all(|w| w[0] < w[1]), "sorted, no duplicates");
@@ -472,9 +509,16 @@ fn extractor_reuses_its_buffers_after_warm_up() {
         let v = &views[i % 2];
         let out = ex.extract(&mesh, &topo, v, &opts).unwrap();
         assert_eq!(out, reference[i % 2].as_slice());
-        assert_eq!(out.as_ptr(), ptr, "frame {i}: the output vector was reallocated");
+        assert_eq!(
+            out.as_ptr(),
+            ptr,
+            "frame {i}: the output vector was reallocated"
+        );
     }
-    assert_eq!(ex.extract(&mesh, &topo, &views[0], &opts).unwrap().len(), len);
+    assert_eq!(
+        ex.extract(&mesh, &topo, &views[0], &opts).unwrap().len(),
+        len
+    );
     assert!(!reference[0].is_empty() && reference[0] != reference[1]);
 }
 
@@ -493,7 +537,10 @@ fn mismatched_topology_is_an_error_not_a_panic() {
     assert!(err.to_string().contains("Topology::build"));
     let mut broken = build_topology(&mesh);
     broken.edge_faces[0] = 999;
-    assert!(ex.extract(&mesh, &broken, &view, &LineOptions::default()).is_err());
+    assert!(
+        ex.extract(&mesh, &broken, &view, &LineOptions::default())
+            .is_err()
+    );
     // Chaining an edge id the topology does not have.
     let topo = build_topology(&mesh);
     let mut set = StrokeSet::default();
@@ -508,7 +555,11 @@ fn mismatched_topology_is_an_error_not_a_panic() {
     // An empty mesh extracts nothing.
     let empty = Mesh::default();
     let t = build_topology(&empty);
-    assert!(ex.extract(&empty, &t, &view, &LineOptions::default()).unwrap().is_empty());
+    assert!(
+        ex.extract(&empty, &t, &view, &LineOptions::default())
+            .unwrap()
+            .is_empty()
+    );
 }
 
 #[test]
@@ -596,14 +647,33 @@ fn tessellation_survives_awkward_polylines() {
     let mut tess = StrokeTessellator::new();
     let cases: Vec<(Vec<ScreenPoint>, bool)> = vec![
         (vec![sp(5.0, 5.0, 2.0)], false),
-        (vec![sp(5.0, 5.0, 2.0), sp(5.0, 5.0, 2.0), sp(5.0, 5.0, 2.0)], true),
-        (vec![sp(0.0, 0.0, 2.0), sp(10.0, 0.0, 2.0), sp(0.0, 0.0, 2.0)], false),
-        (vec![sp(0.0, 0.0, 0.0), sp(10.0, 0.0, 0.0), sp(10.0, 10.0, 0.0)], false),
-        (vec![sp(0.0, 0.0, 2.0), sp(0.0, 0.0, 2.0), sp(3.0, 4.0, 2.0)], false),
-        (vec![sp(0.0, 0.0, 3.0), sp(10.0, 0.0, 1.0), sp(10.0, 10.0, 2.0)], true),
+        (
+            vec![sp(5.0, 5.0, 2.0), sp(5.0, 5.0, 2.0), sp(5.0, 5.0, 2.0)],
+            true,
+        ),
+        (
+            vec![sp(0.0, 0.0, 2.0), sp(10.0, 0.0, 2.0), sp(0.0, 0.0, 2.0)],
+            false,
+        ),
+        (
+            vec![sp(0.0, 0.0, 0.0), sp(10.0, 0.0, 0.0), sp(10.0, 10.0, 0.0)],
+            false,
+        ),
+        (
+            vec![sp(0.0, 0.0, 2.0), sp(0.0, 0.0, 2.0), sp(3.0, 4.0, 2.0)],
+            false,
+        ),
+        (
+            vec![sp(0.0, 0.0, 3.0), sp(10.0, 0.0, 1.0), sp(10.0, 10.0, 2.0)],
+            true,
+        ),
         (vec![sp(0.0, 0.0, 2.0), sp(1e-5, 0.0, 2.0)], false),
         (
-            vec![sp(f32::NAN, 0.0, 2.0), sp(1.0, 1.0, f32::INFINITY), sp(4.0, 1.0, -3.0)],
+            vec![
+                sp(f32::NAN, 0.0, 2.0),
+                sp(1.0, 1.0, f32::INFINITY),
+                sp(4.0, 1.0, -3.0),
+            ],
             false,
         ),
         (vec![], false),
@@ -632,12 +702,21 @@ fn tessellated_straight_stroke_covers_its_width() {
     );
     check_mesh(&m);
     // Half width 2 plus the 1 px fringe, round caps at both ends.
-    let (lo, hi) = m.vertices.iter().fold((Vec2::MAX, Vec2::MIN), |(lo, hi), v| {
-        (lo.min(v.pos), hi.max(v.pos))
-    });
+    let (lo, hi) = m
+        .vertices
+        .iter()
+        .fold((Vec2::MAX, Vec2::MIN), |(lo, hi), v| {
+            (lo.min(v.pos), hi.max(v.pos))
+        });
     // The caps' polygons stay within the 0.1 px arc tolerance of the true circle.
-    assert!((lo - Vec2::new(-3.0, -3.0)).abs().max_element() < 0.1 + 1e-3, "{lo}");
-    assert!((hi - Vec2::new(23.0, 3.0)).abs().max_element() < 0.1 + 1e-3, "{hi}");
+    assert!(
+        (lo - Vec2::new(-3.0, -3.0)).abs().max_element() < 0.1 + 1e-3,
+        "{lo}"
+    );
+    assert!(
+        (hi - Vec2::new(23.0, 3.0)).abs().max_element() < 0.1 + 1e-3,
+        "{hi}"
+    );
     assert!(lo.y == -3.0 && hi.y == 3.0, "{lo} {hi}");
     for v in &m.vertices {
         assert!(v.dist == 0.0 || (v.dist.abs() - 3.0).abs() < 1e-5);
@@ -682,16 +761,25 @@ fn outline_matches_the_stroke_shape() {
         &mut rings,
     );
     assert_eq!(rings.len(), 1);
-    let (lo, hi) = rings[0]
-        .iter()
-        .fold((Vec2::MAX, Vec2::MIN), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-    assert!((lo - Vec2::new(-2.0, -2.0)).abs().max_element() < 0.1 + 1e-3, "{lo}");
-    assert!((hi - Vec2::new(22.0, 2.0)).abs().max_element() < 0.1 + 1e-3, "{hi}");
+    let (lo, hi) = rings[0].iter().fold((Vec2::MAX, Vec2::MIN), |(lo, hi), p| {
+        (lo.min(*p), hi.max(*p))
+    });
+    assert!(
+        (lo - Vec2::new(-2.0, -2.0)).abs().max_element() < 0.1 + 1e-3,
+        "{lo}"
+    );
+    assert!(
+        (hi - Vec2::new(22.0, 2.0)).abs().max_element() < 0.1 + 1e-3,
+        "{hi}"
+    );
     assert!(lo.y == -2.0 && hi.y == 2.0, "{lo} {hi}");
     // Every outline point lies at the half width from the centre segment.
     for p in &rings[0] {
         let x = p.x.clamp(0.0, 20.0);
-        assert!(((*p - Vec2::new(x, 0.0)).length() - 2.0).abs() < 1e-3, "{p}");
+        assert!(
+            ((*p - Vec2::new(x, 0.0)).length() - 2.0).abs() < 1e-3,
+            "{p}"
+        );
     }
     // Filled with the nonzero rule, the outline is the set of points within the half width of
     // the polyline (up to the 0.1 px arc tolerance), for a closed loop and for sharp zigzags.
@@ -718,7 +806,11 @@ fn outline_matches_the_stroke_shape() {
     // A dot is a circle.
     stroke_outline(&[Vec2::new(3.0, 3.0)], &[2.0], false, &style, &mut rings);
     assert_eq!(rings.len(), 1);
-    assert!(rings[0].iter().all(|p| ((*p - Vec2::splat(3.0)).length() - 1.0).abs() < 1e-4));
+    assert!(
+        rings[0]
+            .iter()
+            .all(|p| ((*p - Vec2::splat(3.0)).length() - 1.0).abs() < 1e-4)
+    );
 }
 
 #[test]
@@ -848,4 +940,44 @@ fn check_outline_region(pts: &[Vec2], closed: bool, half: f32, rings: &[Vec<Vec2
         }
     }
     assert!(inside > 100);
+}
+
+#[test]
+fn same_lines_with_the_real_topology_builder() {
+    // The test-only builder and `Topology::build` must agree on what the lines are.
+    let view = Viewpoint::Perspective {
+        eye: Vec3::new(2.0, -3.0, 1.5),
+    };
+    for mesh in [
+        uv_sphere(24, 48),
+        cube(),
+        cube_unwelded(),
+        blob(32),
+        grid(6),
+    ] {
+        let ours = build_topology(&mesh);
+        let real = Topology::build(&mesh, 1e-6);
+        let key = |topo: &Topology, lines: &[LineEdge]| {
+            lines
+                .iter()
+                .map(|l| (edge_key(ends(topo, l.edge)), l.kinds))
+                .collect::<BTreeSet<_>>()
+        };
+        let opts = LineOptions {
+            types: LineTypes {
+                silhouette: true,
+                boundary: true,
+                crease: true,
+                material: false,
+            },
+            ..LineOptions::default()
+        };
+        let a = extract(&mesh, &ours, view, &opts);
+        let b = extract(&mesh, &real, view, &opts);
+        assert!(!a.is_empty());
+        assert_eq!(key(&ours, &a), key(&real, &b));
+        let set = chain(&b, &real);
+        check_chains(&b, &real, &set);
+        assert_eq!(set.strokes.len(), chain(&a, &ours).strokes.len());
+    }
 }

@@ -42,7 +42,8 @@ pub fn build_topology(mesh: &Mesh) -> Topology {
         }
         topo.face_edges.push(fe);
         let [a, b, c] = w.map(|i| topo.welded_positions[i as usize]);
-        topo.face_normals.push((b - a).cross(c - a).normalize_or_zero());
+        topo.face_normals
+            .push((b - a).cross(c - a).normalize_or_zero());
         topo.face_component.push(0);
     }
     pairs.sort_unstable();
@@ -96,7 +97,11 @@ pub fn max_edge_length(mesh: &Mesh) -> f32 {
         .iter()
         .flat_map(|t| {
             let p = t.map(|i| mesh.positions[i as usize]);
-            [p[0].distance(p[1]), p[1].distance(p[2]), p[2].distance(p[0])]
+            [
+                p[0].distance(p[1]),
+                p[1].distance(p[2]),
+                p[2].distance(p[0]),
+            ]
         })
         .fold(0.0, f32::max)
 }
