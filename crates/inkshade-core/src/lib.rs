@@ -5,8 +5,10 @@
 pub mod camera;
 pub mod illum;
 pub mod io;
+pub mod lines;
 pub mod mesh;
 pub mod procedural;
+pub mod stroke;
 pub mod style;
 pub mod topology;
 
