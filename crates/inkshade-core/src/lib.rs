@@ -6,6 +6,7 @@ pub mod camera;
 pub mod illum;
 pub mod io;
 pub mod lines;
+pub mod linework;
 pub mod mesh;
 pub mod procedural;
 pub mod stroke;

@@ -252,10 +252,10 @@ pub fn project_strokes(
     }
 }
 
-/// One vertex of tessellated stroke geometry (`#[repr(C)]`, 40 bytes, no padding: ready to
+/// One vertex of tessellated stroke geometry (`#[repr(C)]`, 48 bytes, no padding: ready to
 /// copy into a GPU vertex buffer).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct StrokeVertex {
     /// Position in pixels.
     pub pos: Vec2,
@@ -270,6 +270,10 @@ pub struct StrokeVertex {
     pub color: [f32; 4],
     /// Which stroke the vertex belongs to (as passed to the tessellator).
     pub stroke_id: u32,
+    /// The centre-line point this vertex was offset from, in pixels. Interpolated across a
+    /// triangle it gives each fragment its stroke's centre point, where the GPU tests the
+    /// stroke's visibility (so a silhouette keeps its full width on both sides).
+    pub center: Vec2,
 }
 
 /// Where a [`StrokeTessellator`] writes its triangles.
@@ -481,6 +485,7 @@ impl StrokeTessellator {
                 half_width: p.half,
                 color,
                 stroke_id,
+                center: p.pos,
             })
         };
         let fan = |sink: &mut S, p: &Pt, from: Vec2, sweep: f32| {

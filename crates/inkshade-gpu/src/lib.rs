@@ -23,6 +23,7 @@ mod error;
 mod gpu_mesh;
 mod renderer;
 mod srgb;
+mod strokes;
 
 pub use error::GpuError;
 pub use gpu_mesh::GpuMesh;
@@ -31,6 +32,11 @@ pub use renderer::{
     Overlay, OverlayContext, Renderer,
 };
 pub use srgb::{linear_to_srgb, srgb_to_linear};
+pub use strokes::StrokeDepth;
 
 /// The WGSL sources of the renderer, by file name (for validation and tools).
-pub const SHADERS: &[(&str, &str)] = &[("mesh.wgsl", include_str!("shaders/mesh.wgsl"))];
+pub const SHADERS: &[(&str, &str)] = &[
+    ("mesh.wgsl", include_str!("shaders/mesh.wgsl")),
+    ("stroke.wgsl", include_str!("shaders/stroke.wgsl")),
+    ("composite.wgsl", include_str!("shaders/composite.wgsl")),
+];

@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::GpuError;
 use crate::gpu_mesh::{self, GpuMesh, UploadContext, VERTEX_ATTRIBUTES, Vertex};
 use crate::srgb::{linear_to_srgb, srgb_to_linear};
+use crate::strokes::{StrokeDepth, StrokeLayer};
+use inkshade_core::stroke::StrokeMesh;
 
 /// Format of the colour target: sRGB, so the shaders' linear output is encoded on write.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -54,6 +56,10 @@ pub struct FrameOptions {
     /// Background as linear RGBA with straight (not premultiplied) alpha; alpha 0 gives a
     /// transparent background. Default: opaque white `[1, 1, 1, 1]`.
     pub background: [f32; 4],
+    /// Whether the shaded surface appears. `false` still draws the mesh into the depth buffer
+    /// (so it hides the lines behind it) but leaves the background in the image: lines only.
+    /// Default: true.
+    pub surface: bool,
 }
 
 impl Default for FrameOptions {
@@ -62,6 +68,7 @@ impl Default for FrameOptions {
             width: 512,
             height: 512,
             background: [1.0; 4],
+            surface: true,
         }
     }
 }
@@ -250,6 +257,7 @@ pub struct Renderer {
     white: wgpu::TextureView,
     msaa_supported: bool,
     targets: Option<Targets>,
+    stroke_layer: Option<StrokeLayer>,
     init_time: Duration,
     last_timings: FrameTimings,
 }
@@ -473,6 +481,7 @@ impl Renderer {
             white,
             msaa_supported,
             targets: None,
+            stroke_layer: None,
             init_time: start.elapsed(),
             last_timings: FrameTimings::default(),
         }
@@ -670,7 +679,8 @@ impl Renderer {
         let depth_view = view(&texture(
             "inkshade depth",
             DEPTH_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
+            // Sampled by the stroke pass's centre-line visibility test.
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             samples,
         ));
         let padded = padded_row(width);
@@ -738,13 +748,57 @@ impl Renderer {
         }
         let t0 = Instant::now();
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.frame(mesh, camera, params, opts, overlay.as_deref_mut(), t0);
+        let result = self.frame(mesh, camera, params, opts, overlay.as_deref_mut(), None, t0);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_error("rendering", e));
         }
         result
     }
 
+    /// Renders one frame with stylized strokes: the mesh, then `strokes` (screen-space
+    /// triangles from `inkshade_core::stroke`, in pixels of this frame) drawn through the
+    /// stroke layer (max-blended coverage, centre-line depth test, composited over the image).
+    ///
+    /// With `opts.surface == false` the mesh only fills the depth buffer, so the image shows
+    /// the lines on the background with hidden lines still removed.
+    ///
+    /// # Errors
+    /// As [`Renderer::render_with`].
+    pub fn render_lines(
+        &mut self,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+        strokes: Option<&StrokeMesh>,
+        depth: StrokeDepth,
+    ) -> Result<Image, GpuError> {
+        params.validate().map_err(GpuError::InvalidParams)?;
+        self.check_size(opts.width, opts.height)?;
+        if opts.background.iter().any(|c| !c.is_finite()) {
+            return Err(GpuError::InvalidParams(format!(
+                "background {:?} must be four finite numbers",
+                opts.background
+            )));
+        }
+        let t0 = Instant::now();
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let result = self.frame(
+            mesh,
+            camera,
+            params,
+            opts,
+            None,
+            strokes.map(|s| (s, depth)),
+            t0,
+        );
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(device_error("rendering", e));
+        }
+        result
+    }
+
+    #[allow(clippy::too_many_arguments, reason = "private; the public entry points are narrow")]
     fn frame(
         &mut self,
         mesh: &GpuMesh,
@@ -752,6 +806,7 @@ impl Renderer {
         params: &ShadingParams,
         opts: &FrameOptions,
         overlay: Option<&mut dyn Overlay>,
+        strokes: Option<(&StrokeMesh, StrokeDepth)>,
         t0: Instant,
     ) -> Result<Image, GpuError> {
         let (width, height) = (opts.width, opts.height);
@@ -856,6 +911,41 @@ impl Renderer {
             if let Some(o) = &overlay {
                 o.draw(&mut pass, &ctx);
             }
+        }
+        if !opts.surface {
+            // Lines only: the mesh has filled the depth buffer; put the background back.
+            encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("inkshade clear surface"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &targets.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+        }
+        if let Some((stroke_mesh, depth)) = strokes {
+            let layer = self
+                .stroke_layer
+                .get_or_insert_with(|| StrokeLayer::new(&self.device));
+            layer.encode(
+                &self.device,
+                &self.queue,
+                &mut encoder,
+                stroke_mesh,
+                depth,
+                &targets.depth_view,
+                samples,
+                &targets.color_view,
+                (width, height),
+            );
         }
         self.queue.submit([encoder.finish()]);
         self.device
