@@ -33,8 +33,32 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     if is_glb {
         check_glb(data, path)?;
     }
-    let mut doc = ::gltf::Gltf::from_slice(data).map_err(|e| parse_error(e, path, is_glb))?;
-    let blob = doc.blob.take();
+    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice_without_validation(data)
+        .map_err(|e| parse_error(e, path, is_glb))?;
+    let root = document.into_json();
+    // gltf-json's validation indexes the accessor list with each POSITION index unchecked (and
+    // panics on a bad one), so check those indices before validating.
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            if let Some((_, bad)) = prim
+                .attributes
+                .iter()
+                .find(|(_, a)| a.value() >= root.accessors.len())
+            {
+                return Err(LoadError::new(
+                    path,
+                    Location::None,
+                    format!(
+                        "mesh {mi} primitive {pi} names accessor {}, but the file has only {}; \
+                         the file is corrupt - re-export it",
+                        bad.value(),
+                        root.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    let doc = ::gltf::Document::from_json(root).map_err(|e| parse_error(e, path, is_glb))?;
     let dir = path.parent().unwrap_or(Path::new(""));
     let buffers = resolve_buffers(&doc, blob.as_deref(), dir, path)?;
     let mut b = Builder {
@@ -261,7 +285,7 @@ fn uri_bytes(uri: &str, dir: &Path) -> Result<Vec<u8>, String> {
 }
 
 fn resolve_buffers<'b>(
-    doc: &::gltf::Gltf,
+    doc: &::gltf::Document,
     blob: Option<&'b [u8]>,
     dir: &Path,
     path: &Path,
