@@ -656,3 +656,31 @@ fn every_loaded_mesh_is_valid() {
     m.validate().unwrap();
     assert!(m.normals.as_ref().unwrap().iter().all(|n| n.is_finite()));
 }
+
+#[test]
+fn lying_counts_fail_fast_without_huge_allocations() {
+    let e = ply(
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\n\
+                 property float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0",
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e.location, Location::Byte(_)) && e.message.contains("truncated"),
+        "{e}"
+    );
+    // An element without properties takes no bytes, whatever its count.
+    let mut data = b"ply\nformat ascii 1.0\nelement nothing 18446744073709551615\nelement vertex 3\n\
+                     property float x\nproperty float y\nproperty float z\nelement face 1\n\
+                     property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+        .to_vec();
+    assert_eq!(ply(&data).unwrap().mesh.triangle_count(), 1);
+    data.truncate(data.len() - 3);
+    assert_eq!(ply(&data).unwrap_err().location, Location::Line(14));
+    let b64 = base64::engine::general_purpose::STANDARD.encode(gltf_buffer());
+    let json = gltf_json(&format!(
+        r#", "uri": "data:application/octet-stream;base64,{b64}""#
+    ))
+    .replace(r#""count": 6,"#, r#""count": 4000000000,"#);
+    let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
+    assert!(e.message.contains("4000000000"), "{e}");
+}

@@ -434,7 +434,22 @@ fn visit(
     Ok(())
 }
 
+/// The accessor's element count, refused when its data cannot hold that many elements (checked
+/// before anything is allocated for them).
 fn check_count(acc: &::gltf::Accessor) -> Result<usize, String> {
+    let elem = (acc.dimensions().multiplicity() * acc.data_type().size()).max(1);
+    if let Some(view) = acc.view()
+        && acc.count() > view.length() / elem + 1
+    {
+        return Err(format!(
+            "accessor {} has {} elements of {elem} bytes, more than buffer view {} ({} bytes) \
+             holds",
+            acc.index(),
+            acc.count(),
+            view.index(),
+            view.length()
+        ));
+    }
     if acc.view().is_none() && acc.count() > MAX_VIEWLESS_COUNT {
         return Err(format!(
             "accessor {} has {} elements but no data; the file is corrupt",

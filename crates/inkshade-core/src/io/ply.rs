@@ -520,7 +520,7 @@ fn read_vertices(cur: &mut Cursor, el: &Element) -> Result<Vertices, LoadError> 
     if let (Some(stride), true) = (el.fixed_size(), cur.encoding != Encoding::Ascii) {
         // Fixed-size binary records: check the length once, then decode without a cursor.
         let be = cur.encoding == Encoding::Be;
-        let need = stride as u64 * el.count;
+        let need = (stride as u64).saturating_mul(el.count);
         let have = remaining as u64;
         if need > have {
             cur.record = have / stride.max(1) as u64;
@@ -627,8 +627,12 @@ fn skip_list(cur: &mut Cursor, ct: Scalar, it: Scalar) -> Result<(), LoadError> 
 
 fn skip_element(cur: &mut Cursor, el: &Element) -> Result<(), LoadError> {
     cur.count = el.count;
+    if el.props.is_empty() {
+        // Records without properties occupy no bytes, however many the header declares.
+        return Ok(());
+    }
     if let (Some(size), true) = (el.fixed_size(), cur.encoding != Encoding::Ascii) {
-        let need = size as u64 * el.count;
+        let need = (size as u64).saturating_mul(el.count);
         if need > cur.data.len().saturating_sub(cur.pos) as u64 {
             cur.record = (cur.data.len().saturating_sub(cur.pos) / size.max(1)) as u64;
             return Err(cur.truncated());
