@@ -80,6 +80,13 @@ fn shared_model_attributes() {
         assert!(l.mesh.materials.iter().any(|m| m.texture.is_some()));
         assert!(l.mesh.uvs.is_some() && l.mesh.normals.is_some());
     }
+    if let Some(l) = model("DamagedHelmet.glb") {
+        // The base colour texture is an embedded JPEG.
+        let tex = l.mesh.materials.iter().find_map(|m| m.texture.as_ref());
+        let tex = tex.expect("DamagedHelmet has a base colour texture");
+        assert_eq!(tex.rgba8.len(), (tex.width * tex.height * 4) as usize);
+        assert!(l.mesh.uvs.is_some() && l.mesh.normals.is_some());
+    }
     if let Some(l) = model("spot/spot_triangulated.obj") {
         let uvs = l.mesh.uvs.as_ref().expect("spot has uvs");
         // The file's UVs lie in about [-0.05, 1.0] (a little outside the unit square).

@@ -179,6 +179,80 @@ fn decode_jpeg(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
 mod tests {
     use super::*;
 
+    fn encode(w: u32, h: u32, color: png::ColorType, depth: png::BitDepth, data: &[u8]) -> Vec<u8> {
+        encode_with(w, h, color, depth, data, |_| {})
+    }
+
+    fn encode_with(
+        w: u32,
+        h: u32,
+        color: png::ColorType,
+        depth: png::BitDepth,
+        data: &[u8],
+        extra: impl FnOnce(&mut png::Encoder<&mut Vec<u8>>),
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut out, w, h);
+            enc.set_color(color);
+            enc.set_depth(depth);
+            extra(&mut enc);
+            let mut writer = enc.write_header().unwrap();
+            writer.write_image_data(data).unwrap();
+            writer.finish().unwrap();
+        }
+        out
+    }
+
+    #[test]
+    fn png_grey_16bit_and_palette_expand_to_rgba8() {
+        let grey = encode(
+            2,
+            1,
+            png::ColorType::Grayscale,
+            png::BitDepth::Eight,
+            &[10, 200],
+        );
+        let t = decode_texture(&grey, "g.png").unwrap();
+        assert_eq!(t.rgba8, vec![10, 10, 10, 255, 200, 200, 200, 255]);
+        let rgb16 = encode(
+            1,
+            1,
+            png::ColorType::Rgb,
+            png::BitDepth::Sixteen,
+            &[1, 2, 3, 4, 5, 6],
+        );
+        assert_eq!(
+            decode_texture(&rgb16, "c.png").unwrap().rgba8,
+            vec![1, 3, 5, 255]
+        );
+        let ga = encode(
+            1,
+            1,
+            png::ColorType::GrayscaleAlpha,
+            png::BitDepth::Eight,
+            &[7, 9],
+        );
+        assert_eq!(
+            decode_texture(&ga, "ga.png").unwrap().rgba8,
+            vec![7, 7, 7, 9]
+        );
+        let pal = encode_with(
+            2,
+            1,
+            png::ColorType::Indexed,
+            png::BitDepth::Eight,
+            &[1, 0],
+            |e| {
+                e.set_palette(vec![0, 0, 0, 255, 0, 0]);
+                e.set_trns(vec![255, 128]);
+            },
+        );
+        let t = decode_texture(&pal, "p.png").unwrap();
+        assert_eq!((t.width, t.height), (2, 1));
+        assert_eq!(t.rgba8, vec![255, 0, 0, 128, 0, 0, 0, 255]);
+    }
+
     #[test]
     fn rejects_unknown_and_corrupt_images() {
         assert!(decode_texture(b"GIF89a....", "x.gif").is_err());

@@ -273,7 +273,7 @@ pub(crate) fn finish(
             Some(i) => format!("index {}", u64::from(i) + u64::from(index_base)),
         };
         format!(
-            "{out_of_range} triangle(s) reference vertices that do not exist (e.g. {example}; \
+            "{out_of_range} triangle(s) that reference vertices that do not exist (e.g. {example}; \
              the file has {n} vertices)"
         )
     };
