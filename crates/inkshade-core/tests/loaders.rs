@@ -691,3 +691,29 @@ fn lying_counts_fail_fast_without_huge_allocations() {
     let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
     assert!(e.message.contains("4000000000"), "{e}");
 }
+
+#[test]
+fn obj_bom_and_inline_comments() {
+    let l = obj("\u{feff}v 0 0 0\nv 1 0 0 # right\nv 0 1 0\nf 1 2 3 # the face\n").unwrap();
+    assert_eq!(l.mesh.vertex_count(), 3);
+    assert_eq!(l.mesh.indices, vec![[0, 1, 2]]);
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+}
+
+#[test]
+fn stl_ascii_upper_case_keywords() {
+    let text = "SOLID part\nFACET NORMAL 0 0 1\nOUTER LOOP\nVERTEX 0 0 0\nVERTEX 1 0 0\nVERTEX 0 1 0\n\
+                ENDLOOP\nENDFACET\nENDSOLID part\n";
+    let l = load_bytes(text.as_bytes(), Path::new("a.stl"), Format::Stl).unwrap();
+    assert_eq!(l.mesh.triangle_count(), 1);
+    assert_eq!(l.mesh.objects, vec!["part"]);
+}
+
+#[test]
+fn gltf_unsupported_required_extension_is_named() {
+    let b64 = base64::engine::general_purpose::STANDARD.encode(gltf_buffer());
+    let json = gltf_json(&format!(r#", "uri": "data:application/octet-stream;base64,{b64}""#))
+        .replacen('{', r#"{"extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"],"#, 1);
+    let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
+    assert!(e.message.contains("KHR_draco_mesh_compression"), "{e}");
+}

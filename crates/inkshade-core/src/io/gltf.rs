@@ -23,6 +23,15 @@ use crate::mesh::{Material, Mesh, Texture};
 const MAX_VIEWLESS_COUNT: usize = 1 << 24;
 /// Most mesh instances placed by the node hierarchy (guards against exponential DAGs).
 const MAX_INSTANCES: usize = 100_000;
+/// Extensions a file may require that this loader handles: quantized attributes are decoded by
+/// the generic accessor reader; the others only refine materials, whose base colour still
+/// applies.
+const SUPPORTED_REQUIRED: &[&str] = &[
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+];
 /// Deepest node nesting followed.
 const MAX_DEPTH: usize = 256;
 
@@ -59,6 +68,21 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         }
     }
     let doc = ::gltf::Document::from_json(root).map_err(|e| parse_error(e, path, is_glb))?;
+    let unsupported: Vec<&str> = doc
+        .extensions_required()
+        .filter(|e| !SUPPORTED_REQUIRED.contains(e))
+        .collect();
+    if !unsupported.is_empty() {
+        return Err(LoadError::new(
+            path,
+            Location::None,
+            format!(
+                "the file requires the glTF extension(s) {}, which inkshade does not support; \
+                 re-export the model without them (e.g. without Draco or meshopt compression)",
+                unsupported.join(", ")
+            ),
+        ));
+    }
     let dir = path.parent().unwrap_or(Path::new(""));
     let buffers = resolve_buffers(&doc, blob.as_deref(), dir, path)?;
     let mut b = Builder {

@@ -214,6 +214,11 @@ impl<'p> Parser<'p> {
     }
 
     fn statement(&mut self, lineno: usize, line: &[u8]) -> Result<(), LoadError> {
+        // A `#` starts a comment anywhere on the line (some writers annotate faces).
+        let line = match line.iter().position(|&b| b == b'#') {
+            Some(i) => &line[..i],
+            None => line,
+        };
         let mut toks = tokens(line);
         let Some(key) = toks.next() else {
             return Ok(());
@@ -264,7 +269,6 @@ impl<'p> Parser<'p> {
                     .to_owned();
                 self.usemtl(name);
             }
-            k if k.starts_with(b"#") => {}
             k if KNOWN_IGNORED.contains(&k) => {}
             k => {
                 self.unknown += 1;
@@ -683,6 +687,7 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         short_faces: 0,
         missing_materials: Vec::new(),
     };
+    let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
     for_each_line(data, |lineno, line| p.statement(lineno, line))?;
     p.into_mesh()
 }

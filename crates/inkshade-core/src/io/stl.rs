@@ -33,7 +33,10 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         .position(|b| !b.is_ascii_whitespace())
         .and_then(|i| data.get(i..))
         .unwrap_or(&[]);
-    if text.starts_with(b"solid") {
+    if text
+        .get(..5)
+        .is_some_and(|t| t.eq_ignore_ascii_case(b"solid"))
+    {
         // A binary file whose header starts with "solid" but whose size is off (truncated)
         // fails as ASCII; NUL bytes tell it apart, and then the size error is the useful one.
         match load_ascii(data, path) {
@@ -112,7 +115,9 @@ fn load_ascii(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         let line = i + 1;
         let text = String::from_utf8_lossy(raw);
         let mut toks = text.split_whitespace();
-        match toks.next() {
+        // Keywords are matched case-insensitively: some CAD writers use upper case.
+        let key = toks.next().map(str::to_ascii_lowercase);
+        match key.as_deref() {
             Some("vertex") => {
                 let mut c = [0.0f32; 3];
                 for (k, slot) in c.iter_mut().enumerate() {
@@ -135,7 +140,7 @@ fn load_ascii(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
             Some("endloop" | "endfacet" | "facet" | "endsolid") => close(&mut poly, &mut indices),
             Some("solid") => {
                 close(&mut poly, &mut indices);
-                let name = text.trim().strip_prefix("solid").unwrap_or("").trim();
+                let name = text.trim().get(5..).unwrap_or("").trim();
                 if !name.is_empty() {
                     names.push(name.to_owned());
                 }
