@@ -717,3 +717,16 @@ fn gltf_unsupported_required_extension_is_named() {
     let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
     assert!(e.message.contains("KHR_draco_mesh_compression"), "{e}");
 }
+
+#[test]
+fn side_files_must_be_regular_files() {
+    let json = gltf_json(r#", "uri": "/dev/zero""#);
+    let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
+    assert!(e.message.contains("/dev/zero"), "{e}");
+    let l = obj("mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    assert!(
+        l.warnings.iter().any(|w| w.contains("/dev/zero")),
+        "{:?}",
+        l.warnings
+    );
+}

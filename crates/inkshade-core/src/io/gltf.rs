@@ -300,7 +300,7 @@ fn uri_bytes(uri: &str, dir: &Path) -> Result<Vec<u8>, String> {
     };
     let decoded = String::from_utf8_lossy(&percent_decode(local)).into_owned();
     let file = dir.join(&decoded);
-    std::fs::read(&file).map_err(|e| {
+    super::read_side_file(&file).map_err(|e| {
         format!(
             "cannot read {} ({e}); put it next to the glTF file",
             file.display()

@@ -17,8 +17,8 @@ pub const MAX_TEXTURE_SIZE: u32 = 16384;
 /// # Errors
 /// A message saying why the file could not be read or decoded.
 pub fn load_texture_file(path: &Path) -> Result<Texture, String> {
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("cannot read texture {}: {e}", path.display()))?;
+    let bytes = super::read_side_file(path)
+        .map_err(|e| format!("cannot read texture {}: {e}", path.display()))?;
     decode_texture(&bytes, &path.display().to_string())
 }
 

@@ -348,6 +348,19 @@ pub(crate) fn finish(
     })
 }
 
+/// Reads a side file (`.mtl`, `.bin`, texture) named by a model: only regular files, so a
+/// hostile model cannot point the loader at `/dev/zero` or a FIFO.
+pub(crate) fn read_side_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        ));
+    }
+    std::fs::read(path)
+}
+
 /// Converts one sRGB-encoded channel in `[0, 1]` to linear.
 pub(crate) fn srgb_to_linear(c: f32) -> f32 {
     if c <= 0.040_45 {

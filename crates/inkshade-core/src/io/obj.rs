@@ -368,7 +368,7 @@ impl<'p> Parser<'p> {
         };
         for file in files {
             let mtl_path = self.dir.join(file.replace('\\', "/"));
-            match std::fs::read(&mtl_path) {
+            match super::read_side_file(&mtl_path) {
                 Ok(bytes) => self.parse_mtl(&bytes, &mtl_path),
                 Err(e) => self.warnings.push(format!(
                     "material library {} cannot be read ({e}); using the default material - put \
