@@ -80,6 +80,13 @@ fn shared_model_attributes() {
         assert!(l.mesh.materials.iter().any(|m| m.texture.is_some()));
         assert!(l.mesh.uvs.is_some() && l.mesh.normals.is_some());
     }
+    if let Some(l) = model("DamagedHelmet.glb") {
+        // The base colour texture is an embedded JPEG.
+        let tex = l.mesh.materials.iter().find_map(|m| m.texture.as_ref());
+        let tex = tex.expect("DamagedHelmet has a base colour texture");
+        assert_eq!(tex.rgba8.len(), (tex.width * tex.height * 4) as usize);
+        assert!(l.mesh.uvs.is_some() && l.mesh.normals.is_some());
+    }
     if let Some(l) = model("spot/spot_triangulated.obj") {
         let uvs = l.mesh.uvs.as_ref().expect("spot has uvs");
         // The file's UVs lie in about [-0.05, 1.0] (a little outside the unit square).
@@ -559,11 +566,11 @@ fn gltf_data_uri_sparse_strip_fan_hierarchy() {
 
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let mut j = json.as_bytes().to_vec();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let mut b = bin.to_vec();
-    while b.len() % 4 != 0 {
+    while !b.len().is_multiple_of(4) {
         b.push(0);
     }
     let total = 12 + 8 + j.len() + 8 + b.len();
@@ -655,4 +662,71 @@ fn every_loaded_mesh_is_valid() {
     let m: &Mesh = &l.mesh;
     m.validate().unwrap();
     assert!(m.normals.as_ref().unwrap().iter().all(|n| n.is_finite()));
+}
+
+#[test]
+fn lying_counts_fail_fast_without_huge_allocations() {
+    let e = ply(
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\n\
+                 property float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0",
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e.location, Location::Byte(_)) && e.message.contains("truncated"),
+        "{e}"
+    );
+    // An element without properties takes no bytes, whatever its count.
+    let mut data = b"ply\nformat ascii 1.0\nelement nothing 18446744073709551615\nelement vertex 3\n\
+                     property float x\nproperty float y\nproperty float z\nelement face 1\n\
+                     property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+        .to_vec();
+    assert_eq!(ply(&data).unwrap().mesh.triangle_count(), 1);
+    data.truncate(data.len() - 3);
+    assert_eq!(ply(&data).unwrap_err().location, Location::Line(14));
+    let b64 = base64::engine::general_purpose::STANDARD.encode(gltf_buffer());
+    let json = gltf_json(&format!(
+        r#", "uri": "data:application/octet-stream;base64,{b64}""#
+    ))
+    .replace(r#""count": 6,"#, r#""count": 4000000000,"#);
+    let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
+    assert!(e.message.contains("4000000000"), "{e}");
+}
+
+#[test]
+fn obj_bom_and_inline_comments() {
+    let l = obj("\u{feff}v 0 0 0\nv 1 0 0 # right\nv 0 1 0\nf 1 2 3 # the face\n").unwrap();
+    assert_eq!(l.mesh.vertex_count(), 3);
+    assert_eq!(l.mesh.indices, vec![[0, 1, 2]]);
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+}
+
+#[test]
+fn stl_ascii_upper_case_keywords() {
+    let text = "SOLID part\nFACET NORMAL 0 0 1\nOUTER LOOP\nVERTEX 0 0 0\nVERTEX 1 0 0\nVERTEX 0 1 0\n\
+                ENDLOOP\nENDFACET\nENDSOLID part\n";
+    let l = load_bytes(text.as_bytes(), Path::new("a.stl"), Format::Stl).unwrap();
+    assert_eq!(l.mesh.triangle_count(), 1);
+    assert_eq!(l.mesh.objects, vec!["part"]);
+}
+
+#[test]
+fn gltf_unsupported_required_extension_is_named() {
+    let b64 = base64::engine::general_purpose::STANDARD.encode(gltf_buffer());
+    let json = gltf_json(&format!(r#", "uri": "data:application/octet-stream;base64,{b64}""#))
+        .replacen('{', r#"{"extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"],"#, 1);
+    let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
+    assert!(e.message.contains("KHR_draco_mesh_compression"), "{e}");
+}
+
+#[test]
+fn side_files_must_be_regular_files() {
+    let json = gltf_json(r#", "uri": "/dev/zero""#);
+    let e = load_bytes(json.as_bytes(), Path::new("a.gltf"), Format::Gltf).unwrap_err();
+    assert!(e.message.contains("/dev/zero"), "{e}");
+    let l = obj("mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    assert!(
+        l.warnings.iter().any(|w| w.contains("/dev/zero")),
+        "{:?}",
+        l.warnings
+    );
 }
