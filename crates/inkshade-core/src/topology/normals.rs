@@ -25,7 +25,12 @@ pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3
                 positions.get(t[1] as usize),
                 positions.get(t[2] as usize),
             ) {
-                (Some(&a), Some(&b), Some(&c)) => (b - a).cross(c - a).normalize_or_zero(),
+                // f64: the cross product of f32 edges overflows or underflows for coordinates
+                // beyond about 1e19 or below 1e-19.
+                (Some(&a), Some(&b), Some(&c)) => {
+                    let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+                    (b - a).cross(c - a).normalize_or_zero().as_vec3()
+                }
                 _ => Vec3::ZERO,
             }
         })
@@ -34,8 +39,9 @@ pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3
 
 /// Interior angle of triangle `[a, b, c]` at `a`, in radians.
 fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
-    let (u, v) = (b - a, c - a);
-    u.cross(v).length().atan2(u.dot(v))
+    // f64 for the same reason as in `face_normals`.
+    let (u, v) = (b.as_dvec3() - a.as_dvec3(), c.as_dvec3() - a.as_dvec3());
+    u.cross(v).length().atan2(u.dot(v)) as f32
 }
 
 /// Generates angle-weighted vertex normals for a valid `mesh` (all indices in range) whose faces

@@ -432,7 +432,7 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
     let Some(bounds) = mesh.bounds() else {
         return Err(MeshError::Empty);
     };
-    let diag = bounds.diagonal() as f64;
+    let diag = (bounds.max.as_dvec3() - bounds.min.as_dvec3()).length();
     let min_double_area = 2.0 * DEGENERATE_RELATIVE_AREA * diag * diag;
     let keep: Vec<bool> = mesh
         .indices

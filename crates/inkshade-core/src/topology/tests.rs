@@ -668,3 +668,20 @@ fn prepare_is_deterministic() {
     assert_eq!(a.topology.edge_faces, b.topology.edge_faces);
     assert_eq!(a.report.flipped_faces, a.mesh.indices.len().div_ceil(7));
 }
+
+#[test]
+fn extreme_scales_give_the_same_topology_and_unit_normals() {
+    for scale in [1e-25f32, 1e-12, 1e12, 1e25] {
+        let mut m = merge_exact(&cube_quads());
+        for p in &mut m.positions {
+            *p = *p * scale + Vec3::splat(3.0 * scale);
+        }
+        m.indices[2].swap(0, 1);
+        let p = prepare(m, &PrepareOptions::default()).unwrap();
+        assert_eq!(p.report.welded_vertices, 8, "scale {scale}");
+        assert_eq!(p.report.edges, 18);
+        assert_eq!(p.report.flipped_faces, 1);
+        assert_eq!(p.mesh.positions.len(), 24);
+        assert_flat_normals(&p);
+    }
+}
