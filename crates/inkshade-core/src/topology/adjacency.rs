@@ -5,6 +5,8 @@
 //! `(larger vertex, half-edge id)` in parallel. Equal larger vertices in a bucket form one edge, so
 //! edges come out sorted by `[smaller, larger]` and each edge's faces by triangle id.
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use rayon::prelude::*;
 
 use super::buckets::{par_buckets, prefix};
@@ -17,10 +19,12 @@ pub(crate) struct Adjacency {
     pub edge_face_start: Vec<u32>,
     /// Triangle of each CSR entry.
     pub edge_faces: Vec<u32>,
-    /// Half-edge `3 * triangle + k` of each CSR entry (`k`: the edge from corner `k` to `k + 1`).
-    pub halfedges: Vec<u32>,
     /// Edge ids of each triangle's edges `(a,b)`, `(b,c)`, `(c,a)`.
     pub face_edges: Vec<[u32; 3]>,
+    /// For each half-edge of a manifold edge: `other half-edge << 1 | same direction`, where
+    /// "same direction" means both triangles traverse the edge the same way; `u32::MAX` for a
+    /// boundary or non-manifold edge. Read with relaxed loads (filled in parallel).
+    pub opposite: Vec<AtomicU32>,
 }
 
 /// The undirected key of edge `k` of triangle `t`: `(smaller, larger)` welded id.
@@ -75,6 +79,7 @@ pub(crate) fn build(wf: &[[u32; 3]], nw: usize) -> Adjacency {
     vertex_edge_start.push(edges.len() as u32);
     edge_face_start.push(entries.len() as u32);
 
+    // Half-edge `3 * triangle + k` of each CSR entry (`k`: the edge from corner `k` to `k + 1`).
     let halfedges: Vec<u32> = entries.par_iter().map(|&x| x as u32).collect();
     drop(entries);
     let edge_faces: Vec<u32> = halfedges.par_iter().map(|&h| h / 3).collect();
@@ -91,11 +96,28 @@ pub(crate) fn build(wf: &[[u32; 3]], nw: usize) -> Adjacency {
             })
         })
         .collect();
+    let opposite: Vec<AtomicU32> = (0..halfedges.len())
+        .into_par_iter()
+        .map(|_| AtomicU32::new(u32::MAX))
+        .collect();
+    let forward = |h: u32| {
+        let t = &wf[h as usize / 3];
+        let k = h as usize % 3;
+        t[k] <= t[(k + 1) % 3]
+    };
+    edge_face_start.par_windows(2).for_each(|w| {
+        if w[1] - w[0] == 2 {
+            let (h0, h1) = (halfedges[w[0] as usize], halfedges[w[0] as usize + 1]);
+            let same = (forward(h0) == forward(h1)) as u32;
+            opposite[h0 as usize].store((h1 << 1) | same, Ordering::Relaxed);
+            opposite[h1 as usize].store((h0 << 1) | same, Ordering::Relaxed);
+        }
+    });
     Adjacency {
+        opposite,
         edges,
         edge_face_start,
         edge_faces,
-        halfedges,
         face_edges,
     }
 }

@@ -24,9 +24,9 @@ use crate::mesh::Mesh;
 
 pub use prepare::{MeshError, PrepareOptions, PrepareReport, Prepared, prepare};
 
-/// The largest number of triangles the topology supports: half-edge ids `3 * triangle + corner`
-/// must fit in 32 bits.
-pub const MAX_TRIANGLES: usize = (u32::MAX / 3) as usize;
+/// The largest number of triangles the topology supports: half-edge ids `3 * triangle + corner`,
+/// with one flag bit, must fit in 32 bits.
+pub const MAX_TRIANGLES: usize = (u32::MAX / 6) as usize;
 
 /// Edge -> faces adjacency over welded vertices.
 ///
@@ -121,7 +121,7 @@ impl Topology {
         for (c, p) in candidate.iter_mut().zip(&mesh.positions) {
             *c &= p.is_finite();
         }
-        let welded = weld::weld(&mesh.positions, &candidate, weld_tolerance);
+        let welded = weld::weld(&mesh.positions, &candidate, weld_tolerance, &mesh.indices);
         let mut welded_positions = welded.positions;
         let phantom = welded_positions.len() as u32;
         if out_of_range {

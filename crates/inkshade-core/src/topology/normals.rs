@@ -37,65 +37,94 @@ pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3
         .collect()
 }
 
-/// Interior angle of triangle `[a, b, c]` at `a`, in radians.
+/// Interior angle of triangle `[a, b, c]` at `a`, in radians (0 for a degenerate corner).
 fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
-    // f64 for the same reason as in `face_normals`.
-    let (u, v) = (b.as_dvec3() - a.as_dvec3(), c.as_dvec3() - a.as_dvec3());
-    u.cross(v).length().atan2(u.dot(v)) as f32
+    // Scale each edge by its largest component first: the angle does not change, and the f32
+    // products then neither overflow nor underflow at any model scale.
+    let scaled = |e: Vec3| {
+        let m = e.abs().max_element();
+        if m > 0.0 && m.is_finite() {
+            e / m
+        } else {
+            Vec3::ZERO
+        }
+    };
+    let (u, v) = (scaled(b - a), scaled(c - a));
+    u.cross(v).length().atan2(u.dot(v))
 }
 
 /// Generates angle-weighted vertex normals for a valid `mesh` (all indices in range) whose faces
-/// have unit `face_normals`, split at `crease_deg`; appends duplicated vertices to the mesh (copying
-/// uv and colour) and to `weld`. Returns the number of vertices added.
+/// have unit `face_normals` and welded corners `wf` (ids `< nw`), split at `crease_deg`; appends
+/// duplicated vertices to the mesh (copying uv and colour) and to `weld`. Returns the number of
+/// vertices added.
 ///
 /// Each triangle corner averages the normals of the faces around its welded vertex that are within
 /// the crease angle of its own face, weighted by their angle at that vertex (so the result does not
 /// depend on how a surface is triangulated). Corners of one mesh vertex whose normals differ get
 /// separate render vertices.
-pub(crate) fn generate(mesh: &mut Mesh, weld: &mut Vec<u32>, nw: usize, face_normals: &[Vec3], crease_deg: f32) -> usize {
+pub(crate) fn generate(
+    mesh: &mut Mesh,
+    weld: &mut Vec<u32>,
+    wf: &[[u32; 3]],
+    nw: usize,
+    face_normals: &[Vec3],
+    crease_deg: f32,
+) -> usize {
     let nf = mesh.indices.len();
     let n = mesh.positions.len();
-    let crease = if crease_deg.is_nan() { 0.0 } else { crease_deg.clamp(0.0, 180.0) };
+    let crease = if crease_deg.is_nan() {
+        0.0
+    } else {
+        crease_deg.clamp(0.0, 180.0)
+    };
     let cos_crease = crease.to_radians().cos();
 
     // Vertex -> corner CSR over welded vertices; corners of a bucket are in triangle order.
-    let corner_w = |c: usize| weld[mesh.indices[c / 3][c % 3] as usize];
     let mut count = vec![0u32; nw];
-    for c in 0..3 * nf {
-        count[corner_w(c) as usize] += 1;
+    for &w in wf.iter().flatten() {
+        count[w as usize] += 1;
     }
     let start = prefix(&count);
     drop(count);
     let mut slot_corner = vec![0u32; 3 * nf];
     let mut slot_of_corner = vec![0u32; 3 * nf];
     let mut fill: Vec<u32> = start[..nw].to_vec();
-    for c in 0..3 * nf {
-        let slot = &mut fill[corner_w(c) as usize];
+    for (c, &w) in wf.iter().flatten().enumerate() {
+        let slot = &mut fill[w as usize];
         slot_corner[*slot as usize] = c as u32;
         slot_of_corner[c] = *slot;
         *slot += 1;
     }
     drop(fill);
 
+    // Per slot: (face normal, angle weight) gathered once, so the pairwise pass reads contiguously.
     let positions = &mesh.positions;
-    let angles: Vec<[f32; 3]> = mesh
-        .indices
+    let indices = &mesh.indices;
+    // Face data packed per face (normal and corner angles, computed in face order) so each slot
+    // needs one random read.
+    let faces: Vec<(Vec3, [f32; 3])> = indices
         .par_iter()
-        .map(|t| {
+        .zip(face_normals.par_iter())
+        .map(|(t, &nrm)| {
             let [a, b, c] = t.map(|i| positions[i as usize]);
-            [corner_angle(a, b, c), corner_angle(b, c, a), corner_angle(c, a, b)]
+            (
+                nrm,
+                [
+                    corner_angle(a, b, c),
+                    corner_angle(b, c, a),
+                    corner_angle(c, a, b),
+                ],
+            )
         })
         .collect();
-
-    // Per slot: (face normal, angle weight) gathered once, so the pairwise pass reads contiguously.
     let gathered: Vec<(Vec3, f32)> = slot_corner
         .par_iter()
         .map(|&c| {
-            let (f, k) = (c as usize / 3, c as usize % 3);
-            (face_normals[f], angles[f][k])
+            let (nrm, angles) = &faces[c as usize / 3];
+            (*nrm, angles[c as usize % 3])
         })
         .collect();
-    drop(angles);
+    drop(faces);
     let mut slot_normal = vec![Vec3::ZERO; 3 * nf];
     par_buckets(&start, &mut slot_normal, |b, out| {
         let g = &gathered[start[b] as usize..start[b + 1] as usize];

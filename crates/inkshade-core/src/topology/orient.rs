@@ -10,7 +10,10 @@
 //! exactly two faces) faces outward, i.e. has a positive signed volume; any other one keeps the
 //! orientation the majority of its faces had.
 
+use std::sync::atomic::Ordering;
+
 use glam::{DVec3, Vec3};
+use rayon::prelude::*;
 
 use super::adjacency::Adjacency;
 
@@ -28,28 +31,29 @@ pub(crate) struct Orientation {
     pub non_orientable: usize,
 }
 
-/// Whether triangle `t` traverses its edge `k` from the smaller welded id to the larger.
-fn forward(t: &[u32; 3], k: usize) -> bool {
-    t[k] <= t[(k + 1) % 3]
-}
-
 /// Computes components of the triangles `wf` (welded ids into `positions`) and, when `fix`, the
 /// flips that make each component consistently and outward wound.
-pub(crate) fn orient(wf: &[[u32; 3]], adj: &Adjacency, positions: &[Vec3], fix: bool) -> Orientation {
+pub(crate) fn orient(
+    wf: &[[u32; 3]],
+    adj: &Adjacency,
+    positions: &[Vec3],
+    fix: bool,
+) -> Orientation {
     let nf = wf.len();
-    let mut comp = vec![u32::MAX; nf];
-    let mut flip = vec![false; nf];
+    // Per face: `component << 1 | flip`, or `u32::MAX` before the search reaches it. One array
+    // keeps the search's random accesses to one cache line per neighbour.
+    let mut state = vec![u32::MAX; nf];
     let mut queue: Vec<u32> = Vec::new();
     let mut component_count = 0usize;
     let mut flipped = 0usize;
     let mut non_orientable = 0usize;
     for seed in 0..nf {
-        if comp[seed] != u32::MAX {
+        if state[seed] != u32::MAX {
             continue;
         }
         let c = component_count as u32;
         component_count += 1;
-        comp[seed] = c;
+        state[seed] = c << 1;
         queue.clear();
         queue.push(seed as u32);
         let mut head = 0;
@@ -58,30 +62,21 @@ pub(crate) fn orient(wf: &[[u32; 3]], adj: &Adjacency, positions: &[Vec3], fix: 
         while head < queue.len() {
             let f = queue[head] as usize;
             head += 1;
+            let flip_f = state[f] & 1;
             for k in 0..3 {
-                let e = adj.face_edges[f][k] as usize;
-                let (s, t) = (
-                    adj.edge_face_start[e] as usize,
-                    adj.edge_face_start[e + 1] as usize,
-                );
-                if t - s != 2 {
+                let o = adj.opposite[3 * f + k].load(Ordering::Relaxed);
+                if o == u32::MAX {
                     closed = false;
                     continue;
                 }
-                let h = (3 * f + k) as u32;
-                let other = if adj.halfedges[s] == h {
-                    adj.halfedges[s + 1]
-                } else {
-                    adj.halfedges[s]
-                };
-                let (g, kg) = ((other / 3) as usize, (other % 3) as usize);
-                // Agreement after flips: f's direction along e (with its flip) is opposite to g's.
-                let want = !(forward(&wf[f], k) ^ flip[f] ^ forward(&wf[g], kg));
-                if comp[g] == u32::MAX {
-                    comp[g] = c;
-                    flip[g] = want;
+                let g = ((o >> 1) / 3) as usize;
+                // Agreement after flips: f and g traverse the edge in opposite directions, so g
+                // needs f's flip if they run the same way now, and the other one if not.
+                let want = (c << 1) | (flip_f ^ (o & 1));
+                if state[g] == u32::MAX {
+                    state[g] = want;
                     queue.push(g as u32);
-                } else if flip[g] != want {
+                } else if state[g] != want {
                     orientable = false;
                 }
             }
@@ -93,9 +88,12 @@ pub(crate) fn orient(wf: &[[u32; 3]], adj: &Adjacency, positions: &[Vec3], fix: 
             continue;
         }
         let members = &queue[..];
-        let n_flip = members.iter().filter(|&&f| flip[f as usize]).count();
+        let n_flip = members
+            .iter()
+            .filter(|&&f| state[f as usize] & 1 == 1)
+            .count();
         let invert = if closed && orientable {
-            let volume = signed_volume(members, wf, &flip, positions);
+            let volume = signed_volume(members, wf, &state, positions);
             if volume != 0.0 {
                 volume < 0.0
             } else {
@@ -106,18 +104,21 @@ pub(crate) fn orient(wf: &[[u32; 3]], adj: &Adjacency, positions: &[Vec3], fix: 
         };
         if invert {
             for &f in members {
-                flip[f as usize] = !flip[f as usize];
+                state[f as usize] ^= 1;
             }
             flipped += members.len() - n_flip;
         } else {
             flipped += n_flip;
         }
     }
-    if !fix {
-        flip.iter_mut().for_each(|f| *f = false);
-    }
+    let flip = if fix {
+        state.par_iter().map(|s| s & 1 == 1).collect()
+    } else {
+        vec![false; nf]
+    };
+    let face_component = state.into_par_iter().map(|s| s >> 1).collect();
     Orientation {
-        face_component: comp,
+        face_component,
         component_count,
         flip,
         flipped,
@@ -125,10 +126,16 @@ pub(crate) fn orient(wf: &[[u32; 3]], adj: &Adjacency, positions: &[Vec3], fix: 
     }
 }
 
-/// Six times the signed volume enclosed by `members` with `flip` applied, relative to the first
+/// Six times the signed volume enclosed by `members` with their flips applied, relative to the first
 /// member's first vertex (which keeps the sum's rounding error small).
-fn signed_volume(members: &[u32], wf: &[[u32; 3]], flip: &[bool], positions: &[Vec3]) -> f64 {
-    let pos = |i: u32| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO).as_dvec3();
+fn signed_volume(members: &[u32], wf: &[[u32; 3]], state: &[u32], positions: &[Vec3]) -> f64 {
+    let pos = |i: u32| {
+        positions
+            .get(i as usize)
+            .copied()
+            .unwrap_or(Vec3::ZERO)
+            .as_dvec3()
+    };
     let origin = members
         .first()
         .map(|&f| pos(wf[f as usize][0]))
@@ -138,7 +145,7 @@ fn signed_volume(members: &[u32], wf: &[[u32; 3]], flip: &[bool], positions: &[V
         .map(|&f| {
             let [a, b, c] = wf[f as usize].map(|i| pos(i) - origin);
             let v = a.dot(b.cross(c));
-            if flip[f as usize] { -v } else { v }
+            if state[f as usize] & 1 == 1 { -v } else { v }
         })
         .sum()
 }

@@ -8,10 +8,15 @@ use rayon::prelude::*;
 use super::{MAX_TRIANGLES, Topology, adjacency, normals, orient, weld};
 use crate::mesh::{Material, Mesh};
 
-/// A triangle whose area is at most this times the squared bounding-box diagonal is degenerate.
-/// At the default weld tolerance (1e-6) such a triangle is smaller than one weld cell, so it
-/// carries no shape, and its normal would be rounding noise.
-const DEGENERATE_RELATIVE_AREA: f64 = 1e-12;
+/// A triangle whose area is at most this times the squared bounding-box diagonal is degenerate:
+/// its edges would be about `3e-8` diagonals, the f32 resolution of coordinates of the model's
+/// size, so it has no representable shape. (Real scans have triangles of `1e-13` diagonals², so
+/// a larger threshold would tear holes into them.)
+const DEGENERATE_RELATIVE_AREA: f64 = 1e-15;
+
+/// A triangle whose height is at most this fraction of its longest edge is degenerate (collinear
+/// corners, up to the rounding of the area's f64 computation from f32 positions).
+const DEGENERATE_RELATIVE_HEIGHT: f64 = 1e-10;
 
 /// Options for [`prepare`].
 #[derive(Clone, Debug, PartialEq)]
@@ -20,7 +25,9 @@ pub struct PrepareOptions {
     ///
     /// Default `1e-6`: far above f32 rounding of exported coordinates (about `6e-8` relative)
     /// so seams written twice weld, far below any real feature. `0` (or a negative or NaN value)
-    /// welds only identical positions; positive values are clamped to `[1e-9, 1e-3]`.
+    /// welds only identical positions; positive values are clamped to `[1e-9, 1e-3]`. The
+    /// distance is also capped at half the mesh's shortest edge, so welding never collapses an
+    /// edge the model has (scans have triangles smaller than `1e-6` diagonals).
     pub weld_tolerance: f32,
     /// Crease angle in degrees for generated vertex normals: faces around a vertex whose normals
     /// differ by more than this are shaded as separate sides of a hard edge.
@@ -100,10 +107,18 @@ impl fmt::Display for PrepareReport {
             self.flipped_faces
         )?;
         if self.non_orientable_components > 0 {
-            write!(f, ", {} non-orientable components", self.non_orientable_components)?;
+            write!(
+                f,
+                ", {} non-orientable components",
+                self.non_orientable_components
+            )?;
         }
         if self.normals_generated {
-            write!(f, ", normals generated ({} vertices split)", self.split_vertices)?;
+            write!(
+                f,
+                ", normals generated ({} vertices split)",
+                self.split_vertices
+            )?;
         }
         if self.repaired_normals > 0 {
             write!(f, ", {} bad normals replaced", self.repaired_normals)?;
@@ -347,8 +362,8 @@ fn drop_invalid(mesh: &mut Mesh) -> Result<usize, MeshError> {
     Ok(retain_triangles(mesh, &keep))
 }
 
-/// Whether triangle `t` is degenerate: repeated indices, repeated welded vertices, or at most
-/// `min_double_area` twice its area.
+/// Whether triangle `t` is degenerate: repeated indices, repeated welded vertices, twice its
+/// area at most `min_double_area`, or collinear corners.
 fn degenerate(mesh: &Mesh, weld: &[u32], t: &[u32; 3], min_double_area: f64) -> bool {
     let [a, b, c] = *t;
     if a == b || b == c || c == a {
@@ -359,13 +374,24 @@ fn degenerate(mesh: &Mesh, weld: &[u32], t: &[u32; 3], min_double_area: f64) -> 
         return true;
     }
     let [pa, pb, pc] = t.map(|i| mesh.positions[i as usize].as_dvec3());
-    (pb - pa).cross(pc - pa).length() <= min_double_area
+    let double_area = (pb - pa).cross(pc - pa).length();
+    let longest2 = pa
+        .distance_squared(pb)
+        .max(pb.distance_squared(pc))
+        .max(pc.distance_squared(pa));
+    // Twice the area is height * longest edge.
+    double_area <= min_double_area || double_area <= DEGENERATE_RELATIVE_HEIGHT * longest2
 }
 
 /// Renumbers welded ids after triangles were dropped so that ids `0..k` are exactly the welded
 /// vertices the remaining triangles reference, in first-seen order, and every other vertex has an
 /// id of its own after them. Returns `k` and the new welded positions.
-fn renumber(weld: &mut [u32], used: &[bool], positions: &[Vec3], old_count: usize) -> (usize, Vec<Vec3>) {
+fn renumber(
+    weld: &mut [u32],
+    used: &[bool],
+    positions: &[Vec3],
+    old_count: usize,
+) -> (usize, Vec<Vec3>) {
     let mut map = vec![u32::MAX; old_count];
     let mut out = Vec::new();
     for v in 0..weld.len() {
@@ -397,7 +423,8 @@ fn renumber(weld: &mut [u32], used: &[bool], positions: &[Vec3], old_count: usiz
 ///    zero and an empty material list gets [`Material::default`].
 /// 2. Weld positions within [`PrepareOptions::weld_tolerance`] (for adjacency only: the render
 ///    mesh keeps its own vertices), and drop degenerate triangles: repeated indices, two corners
-///    welded together, or an area of at most `1e-12` times the squared bounding-box diagonal
+///    welded together, an area of at most `1e-15` times the squared bounding-box diagonal, or a
+///    height of at most `1e-10` times the longest edge
 ///    (`dropped_degenerate`).
 /// 3. Build the edge adjacency over welded vertices and the connected components.
 /// 4. If [`PrepareOptions::fix_orientation`]: flip triangles so each component is consistently
@@ -427,12 +454,19 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
 
     // Every index is now in range and every referenced position finite.
     let used = referenced(&mesh);
-    let welded = weld::weld(&mesh.positions, &used, opts.weld_tolerance);
+    let welded = weld::weld(&mesh.positions, &used, opts.weld_tolerance, &mesh.indices);
     let mut weld = welded.weld;
-    let Some(bounds) = mesh.bounds() else {
+    let Some((bmin, bmax)) = mesh
+        .positions
+        .par_iter()
+        .zip(used.par_iter())
+        .filter(|(_, u)| **u)
+        .map(|(p, _)| (*p, *p))
+        .reduce_with(|a, b| (a.0.min(b.0), a.1.max(b.1)))
+    else {
         return Err(MeshError::Empty);
     };
-    let diag = (bounds.max.as_dvec3() - bounds.min.as_dvec3()).length();
+    let diag = (bmax.as_dvec3() - bmin.as_dvec3()).length();
     let min_double_area = 2.0 * DEGENERATE_RELATIVE_AREA * diag * diag;
     let keep: Vec<bool> = mesh
         .indices
@@ -454,15 +488,25 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
         renumber(&mut weld, &used, &mesh.positions, welded.positions.len());
     report.welded_vertices = nw_used;
     report.unreferenced_vertices = used.iter().filter(|&&u| !u).count();
-    for (p, _) in mesh.positions.iter_mut().zip(&used).filter(|(p, u)| !**u && !p.is_finite()) {
-        *p = bounds.min;
+    for (p, _) in mesh
+        .positions
+        .iter_mut()
+        .zip(&used)
+        .filter(|(p, u)| !**u && !p.is_finite())
+    {
+        *p = bmin;
     }
 
     let mut wf = welded_faces(&mesh.indices, &weld, 0);
     let mut adj = adjacency::build(&wf, welded_positions.len());
     let orientation = orient::orient(&wf, &adj, &welded_positions, opts.fix_orientation);
     if orientation.flipped > 0 {
-        (&mut mesh.indices, &mut wf, &mut adj.face_edges, &orientation.flip)
+        (
+            &mut mesh.indices,
+            &mut wf,
+            &mut adj.face_edges,
+            &orientation.flip,
+        )
             .into_par_iter()
             .filter(|(_, _, _, flip)| **flip)
             .for_each(|(t, w, fe, _)| {
@@ -482,6 +526,7 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
         report.split_vertices = normals::generate(
             &mut mesh,
             &mut weld,
+            &wf,
             welded_positions.len(),
             &face_normals,
             opts.crease_angle_deg,

@@ -65,8 +65,18 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 /// is zero, negative or NaN welds only identical positions; positive ones are clamped to
 /// [`MIN_RELATIVE_TOLERANCE`, `MAX_RELATIVE_TOLERANCE`].
 ///
+/// The tolerance is also capped at half the shortest edge of positive length among `triangles`
+/// whose corners are all candidates: welding must not collapse an edge the model itself has (a
+/// scanned model's tiniest triangles can be below the tolerance, and collapsing one would tear a
+/// hole into a closed surface).
+///
 /// Candidates get ids `0..k` in first-seen order; every other vertex gets its own id after them.
-pub(crate) fn weld(positions: &[Vec3], candidate: &[bool], relative_tolerance: f32) -> Welded {
+pub(crate) fn weld(
+    positions: &[Vec3],
+    candidate: &[bool],
+    relative_tolerance: f32,
+    triangles: &[[u32; 3]],
+) -> Welded {
     let n = positions.len();
     let bbox = positions
         .par_iter()
@@ -81,7 +91,7 @@ pub(crate) fn weld(positions: &[Vec3], candidate: &[bool], relative_tolerance: f
         let diag = (max.as_dvec3() - min.as_dvec3()).length();
         if relative_tolerance > 0.0 && diag > 0.0 && diag.is_finite() {
             let rel = relative_tolerance.clamp(MIN_RELATIVE_TOLERANCE, MAX_RELATIVE_TOLERANCE);
-            tol = rel as f64 * diag;
+            tol = (rel as f64 * diag).min(0.5 * shortest_edge(positions, candidate, triangles));
         }
         let exact = tol <= 0.0;
         let inv = if exact { 0.0 } else { 1.0 / tol };
@@ -129,10 +139,7 @@ pub(crate) fn weld(positions: &[Vec3], candidate: &[bool], relative_tolerance: f
 
     let mut parent: Vec<u32> = (0..ns as u32).collect();
     if tol > 0.0 && ns > 1 {
-        let pos: Vec<Vec3> = site_first
-            .iter()
-            .map(|&v| positions[v as usize])
-            .collect();
+        let pos: Vec<Vec3> = site_first.iter().map(|&v| positions[v as usize]).collect();
         let pairs = close_pairs(&keys, &pos, tol * tol);
         for (a, b) in pairs {
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
@@ -171,6 +178,27 @@ pub(crate) fn weld(positions: &[Vec3], candidate: &[bool], relative_tolerance: f
     }
 }
 
+/// Length of the shortest edge of positive length among the triangles whose corners are all
+/// candidates (infinity if there is none).
+fn shortest_edge(positions: &[Vec3], candidate: &[bool], triangles: &[[u32; 3]]) -> f64 {
+    triangles
+        .par_iter()
+        .filter(|t| t.iter().all(|&i| candidate.get(i as usize) == Some(&true)))
+        .map(|t| {
+            let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3());
+            [
+                a.distance_squared(b),
+                b.distance_squared(c),
+                c.distance_squared(a),
+            ]
+            .into_iter()
+            .filter(|&d| d > 0.0)
+            .fold(f64::INFINITY, f64::min)
+        })
+        .reduce(|| f64::INFINITY, f64::min)
+        .sqrt()
+}
+
 /// All pairs of sites `(s, t)`, `s < t` in key order, closer than `sqrt(tol2)`.
 ///
 /// `keys` are sorted packed cells `(x, y, z)`; a close pair lies in cells that differ by at most
@@ -187,7 +215,8 @@ fn close_pairs(keys: &[u128], pos: &[Vec3], tol2: f64) -> Vec<(u32, u32)> {
             c.saturating_add(d as u32)
         }
     };
-    let close = |a: usize, b: usize| (pos[a].as_dvec3() - pos[b].as_dvec3()).length_squared() <= tol2;
+    let close =
+        |a: usize, b: usize| (pos[a].as_dvec3() - pos[b].as_dvec3()).length_squared() <= tol2;
     let lower = |k: u128, (dx, dy): (i32, i32)| {
         let (x, y, z) = unpack(k);
         pack(shift(x, dx), shift(y, dy), z.saturating_sub(1))
