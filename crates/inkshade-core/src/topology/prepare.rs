@@ -247,8 +247,8 @@ pub(crate) fn welded_faces(indices: &[[u32; 3]], weld: &[u32], phantom: u32) -> 
 /// dropped.
 fn retain_triangles(mesh: &mut Mesh, keep: &[bool]) -> usize {
     let mut w = 0;
-    for t in 0..mesh.indices.len() {
-        if keep[t] {
+    for (t, &k) in keep.iter().enumerate() {
+        if k {
             mesh.indices[w] = mesh.indices[t];
             mesh.material_ids[w] = mesh.material_ids[t];
             w += 1;
