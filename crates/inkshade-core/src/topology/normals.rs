@@ -78,6 +78,7 @@ pub(crate) fn generate(
         crease_deg.clamp(0.0, 180.0)
     };
     let cos_crease = crease.to_radians().cos();
+    let cos_half_crease = (crease / 2.0).to_radians().cos();
 
     // Vertex -> corner CSR over welded vertices; corners of a bucket are in triangle order.
     let mut count = vec![0u32; nw];
@@ -128,8 +129,14 @@ pub(crate) fn generate(
     let mut slot_normal = vec![Vec3::ZERO; 3 * nf];
     par_buckets(&start, &mut slot_normal, |b, out| {
         let g = &gathered[start[b] as usize..start[b + 1] as usize];
-        if g.len() > MAX_SPLIT_VALENCE {
-            let sum: Vec3 = g.iter().map(|&(nrm, w)| nrm * w).sum();
+        let sum: Vec3 = g.iter().map(|&(nrm, w)| nrm * w).sum();
+        // Fast path for smooth vertices: if every face is within half the crease angle of the
+        // average, every pair is within the crease angle (triangle inequality on angles), so every
+        // corner would average all faces: the same sum, in the same order.
+        let smooth = sum
+            .try_normalize()
+            .is_some_and(|avg| g.iter().all(|&(nrm, _)| nrm.dot(avg) >= cos_half_crease));
+        if smooth || g.len() > MAX_SPLIT_VALENCE {
             for (o, &(own, _)) in out.iter_mut().zip(g) {
                 *o = sum.try_normalize().unwrap_or(own);
             }
