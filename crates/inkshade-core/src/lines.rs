@@ -390,7 +390,7 @@ impl LineExtractor {
             .for_each(|(out, planes)| {
                 for (o, p) in out.iter_mut().zip(planes) {
                     let d = p.dot(q);
-                    *o = u8::from(d > 0.0) * FRONT | u8::from(d <= 0.0) * BACK;
+                    *o = (u8::from(d > 0.0) * FRONT) | (u8::from(d <= 0.0) * BACK);
                 }
             });
 
