@@ -82,6 +82,18 @@ fn cases() -> Vec<Case> {
         .collect()
 }
 
+/// CPU time (user + system, all threads) this process has used, in milliseconds, from
+/// `/proc/self/stat` (Linux; `None` elsewhere). On a shared, overloaded machine wall-clock times
+/// are noisy; CPU time per frame shows the work itself.
+fn cpu_ms() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks * 10.0) // USER_HZ is 100 on Linux.
+}
+
 /// Eye positions on a circle around the model, 3 radii away.
 fn eye(case: &Case, k: usize) -> Vec3 {
     let a = k as f32 * 0.7;
@@ -103,6 +115,27 @@ fn bench_lines(c: &mut Criterion) {
         let mut ex = LineExtractor::new();
         ex.prepare_static(&case.mesh, &case.topo, &opts).unwrap();
 
+        if let Some(t0) = cpu_ms() {
+            let frames = 200;
+            let wall = std::time::Instant::now();
+            for k in 0..frames {
+                let view = Viewpoint::Perspective {
+                    eye: eye(&case, k % 16),
+                };
+                std::hint::black_box(ex.extract(&case.mesh, &case.topo, &view, &opts).unwrap());
+            }
+            let wall = wall.elapsed().as_secs_f64() * 1e3 / frames as f64;
+            if let Some(t1) = cpu_ms() {
+                let cpu = (t1 - t0) / frames as f64;
+                eprintln!(
+                    "{}: extract uses {cpu:.2} CPU-ms per frame over {} threads ({:.0} M edges per \
+                     CPU-second); wall {wall:.2} ms",
+                    case.name,
+                    rayon::current_num_threads(),
+                    edges as f64 / cpu / 1e3,
+                );
+            }
+        }
         group.throughput(Throughput::Elements(edges as u64));
         let mut k = 0;
         group.bench_function("extract", |b| {
