@@ -264,9 +264,11 @@ pub struct LineExtractor {
     /// Per face `(N, -N·p)`; `w` is NaN for a degenerate face so its facing is "neither".
     planes: Vec<Vec4>,
     /// Per edge, two face ids: the faces of a manifold edge; `[f, F]` for a boundary (face `F`'s
-    /// code stays 0); `[F + 1, F]` for a non-manifold edge (faces looked up in the topology);
-    /// `[F, F]` for an edge without faces.
+    /// code stays 0); `[F, F]` for a non-manifold edge or one without faces, so the hot loop
+    /// needs no branch.
     pairs: Vec<[u32; 2]>,
+    /// Non-manifold edges (3+ faces), sorted; tested separately against all their faces.
+    nonmanifold: Vec<u32>,
     /// View-independent lines, sorted by edge id.
     static_lines: Vec<LineEdge>,
     /// Packed 2-bit facing codes of faces `0..=F`.
@@ -327,10 +329,12 @@ impl LineExtractor {
             match f.len() {
                 2 => [f[0], f[1]],
                 1 => [f[0], faces],
-                0 => [faces, faces],
-                _ => [faces + 1, faces],
+                _ => [faces, faces],
             }
         }));
+        self.nonmanifold.clear();
+        self.nonmanifold
+            .extend((0..ne as u32).filter(|&e| faces_of(topo, e as usize).len() > 2));
         let static_mask = LineKinds(mask.0 & !LineKinds::SILHOUETTE.0);
         self.static_lines.clear();
         if !static_mask.is_empty() {
@@ -381,7 +385,6 @@ impl LineExtractor {
             Viewpoint::Orthographic { dir_to_eye } => (dir_to_eye, 0.0),
         };
         let q = v.extend(s);
-        let nf = self.planes.len();
         // Chunks of FACE_CHUNK faces pair with chunks of FACE_CHUNK / 32 words; a word past the
         // last face (face F's, when F is a multiple of 32) is never written and stays 0.
         self.facing
@@ -410,6 +413,7 @@ impl LineExtractor {
                 .get((f >> 5) as usize)
                 .map_or(0, |w| (w >> ((f & 31) * 2)) & 3)
         };
+        let nonmanifold = &self.nonmanifold;
         self.pairs
             .par_chunks(EDGE_CHUNK)
             .zip(self.chunk_out.par_iter_mut())
@@ -418,17 +422,24 @@ impl LineExtractor {
                 out.clear();
                 let base = ci * EDGE_CHUNK;
                 for (i, &[a, b]) in pairs.iter().enumerate() {
-                    let e = base + i;
-                    let sil = if (a as usize) < nf {
-                        (code(a) | code(b)) == (FRONT | BACK)
-                    } else if a as usize == nf + 1 {
-                        faces_of(topo, e).iter().fold(0, |m, &f| m | code(f)) == (FRONT | BACK)
-                    } else {
-                        false
-                    };
-                    if sil {
-                        out.push(e as u32);
+                    if (code(a) | code(b)) == (FRONT | BACK) {
+                        out.push((base + i) as u32);
                     }
+                }
+                // This chunk's non-manifold edges: silhouettes when any two faces disagree.
+                let lo = nonmanifold.partition_point(|&e| (e as usize) < base);
+                let hi = nonmanifold.partition_point(|&e| (e as usize) < base + pairs.len());
+                let before = out.len();
+                for &e in &nonmanifold[lo..hi] {
+                    let m = faces_of(topo, e as usize)
+                        .iter()
+                        .fold(0, |m, &f| m | code(f));
+                    if m == FRONT | BACK {
+                        out.push(e);
+                    }
+                }
+                if out.len() > before {
+                    out.sort_unstable();
                 }
             });
 
