@@ -70,7 +70,7 @@ pub enum SpecularModel {
 }
 
 /// Where the per-pixel or per-vertex colour is evaluated.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Evaluate {
     /// Per fragment, from the interpolated normal. Default.

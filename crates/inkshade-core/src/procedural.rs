@@ -109,20 +109,31 @@ fn finish(mut mesh: Mesh, name: &str) -> Mesh {
 
 /// A grid of `(rows+1) x (cols+1)` vertices made by `f(u, v)` with `u, v` in `[0, 1]`, returning
 /// position and normal; triangulated counter-clockwise when `f`'s `∂/∂u × ∂/∂v` points outward.
+///
+/// `f` must be periodic in both parameters (a closed surface). The seam row and column keep
+/// their own vertices for the UVs, but take the exact positions and normals of the first row and
+/// column, so welding joins them exactly whatever the rounding of `f` at `u, v = 1`.
 fn param_grid(rows: u32, cols: u32, f: impl Fn(f32, f32) -> (Vec3, Vec3)) -> Mesh {
     let mut mesh = Mesh::default();
     let mut normals = Vec::new();
     let mut uvs = Vec::new();
+    let w = cols + 1;
     for i in 0..=rows {
         for j in 0..=cols {
             let (u, v) = (j as f32 / cols as f32, i as f32 / rows as f32);
-            let (p, n) = f(u, v);
+            let (p, n) = if j == cols {
+                let k = (i * w) as usize;
+                (mesh.positions[k], normals[k])
+            } else if i == rows {
+                (mesh.positions[j as usize], normals[j as usize])
+            } else {
+                f(u, v)
+            };
             mesh.positions.push(p);
             normals.push(n);
             uvs.push(Vec2::new(u, v));
         }
     }
-    let w = cols + 1;
     for i in 0..rows {
         for j in 0..cols {
             let a = i * w + j;

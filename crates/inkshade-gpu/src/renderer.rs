@@ -735,7 +735,7 @@ impl Renderer {
         camera: &Camera,
         params: &ShadingParams,
         opts: &FrameOptions,
-        mut overlay: Option<&mut dyn Overlay>,
+        overlay: Option<&mut dyn Overlay>,
     ) -> Result<Image, GpuError> {
         params.validate().map_err(GpuError::InvalidParams)?;
         let (width, height) = (opts.width, opts.height);
@@ -748,7 +748,7 @@ impl Renderer {
         }
         let t0 = Instant::now();
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.frame(mesh, camera, params, opts, overlay.as_deref_mut(), None, t0);
+        let result = self.frame(mesh, camera, params, opts, overlay, None, t0);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_error("rendering", e));
         }

@@ -211,11 +211,11 @@ impl StrokeLayer {
                     module: &module,
                     entry_point: Some("vs_main"),
                     compilation_options: Default::default(),
-                    buffers: &[wgpu::VertexBufferLayout {
+                    buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<StrokeVertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
                         attributes: &attrs,
-                    }],
+                    })],
                 },
                 // The tessellator does not keep a consistent winding.
                 primitive: wgpu::PrimitiveState {
@@ -328,11 +328,12 @@ impl StrokeLayer {
             });
             self.layer = Some((width, height, tex.create_view(&Default::default())));
         }
-        let uniform = self.uniform.as_entire_binding();
         let sp = self.pipeline(device, samples);
+        let (layout, pipeline) = (sp.layout.clone(), sp.pipeline.clone());
+        let uniform = self.uniform.as_entire_binding();
         let stroke_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("inkshade stroke bind group"),
-            layout: &sp.layout,
+            layout: &layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -344,7 +345,6 @@ impl StrokeLayer {
                 },
             ],
         });
-        let pipeline = sp.pipeline.clone();
         let (Some((_, _, layer)), Some((vb, _)), Some((ib, _))) =
             (&self.layer, &self.vertices, &self.indices)
         else {

@@ -117,7 +117,7 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
                 let _ = tx.send((i, model));
             });
         });
-        rayon::scope(|pool| {
+        rayon::in_place_scope(|pool| {
             for (i, model) in rx.iter() {
                 let spec = &specs[i];
                 bar.set_message(spec.clone());

@@ -137,9 +137,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             width,
             height,
             background: [1.0; 4],
+            surface: true,
         };
         let mut linework = Linework::new();
-        let mut frame = |renderer: &mut Renderer, linework: &mut Linework| -> Result<_> {
+        let frame = |renderer: &mut Renderer, linework: &mut Linework| -> Result<_> {
             let strokes = if args.lines {
                 Some(linework.frame(mesh, topo, &camera, &shading, &lines)?)
             } else {
