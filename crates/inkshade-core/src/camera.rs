@@ -119,14 +119,27 @@ impl Camera {
     /// positive fraction of the scene size, so a camera inside the model still gives finite
     /// matrices.
     pub fn frame(bounds: Aabb, params: &CameraParams, width: u32, height: u32) -> Camera {
+        Self::frame_sphere(bounds.center(), 0.5 * bounds.diagonal(), params, width, height)
+    }
+
+    /// Like [`Camera::frame`], for the sphere of `radius` around `center` (e.g. the tight
+    /// bounding sphere of a model's vertices, which frames a round model more closely than its
+    /// box's sphere does).
+    pub fn frame_sphere(
+        center: Vec3,
+        radius: f32,
+        params: &CameraParams,
+        width: u32,
+        height: u32,
+    ) -> Camera {
         let viewport = UVec2::new(width.max(1), height.max(1));
         let aspect = viewport.x as f32 / viewport.y as f32;
-        let target = if bounds.center().is_finite() {
-            bounds.center()
+        let target = if center.is_finite() {
+            center
         } else {
             Vec3::ZERO
         };
-        let r = 0.5 * bounds.diagonal();
+        let r = radius;
         let radius = if r.is_finite() && r > 0.0 { r } else { 1.0 };
         let margin = if params.margin.is_finite() {
             params.margin.max(0.0)

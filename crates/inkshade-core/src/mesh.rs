@@ -115,6 +115,20 @@ impl Mesh {
         Some(Aabb { min, max })
     }
 
+    /// The centre of the bounding box and the largest distance from it to a vertex that a
+    /// triangle uses: a bounding sphere that hugs round models (the box's own sphere is up to
+    /// √3 times larger for a sphere). `None` for a mesh without triangles.
+    pub fn bounding_sphere(&self) -> Option<(Vec3, f32)> {
+        let c = self.bounds()?.center();
+        let r2 = self
+            .indices
+            .iter()
+            .flatten()
+            .map(|&i| self.positions[i as usize].distance_squared(c))
+            .fold(0.0f32, f32::max);
+        Some((c, r2.sqrt()))
+    }
+
     /// Checks the invariants listed on [`Mesh`] and returns a description of the first broken one.
     pub fn validate(&self) -> Result<(), String> {
         let n = self.positions.len();

@@ -5,17 +5,17 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use clap::Args;
-use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::camera::CameraParams;
 use inkshade_core::illum::ShadingParams;
-use inkshade_core::linework::Linework;
-use inkshade_core::style::LineStyle;
+use inkshade_core::style::{LineStyle, Style};
 use inkshade_core::topology::PrepareOptions;
-use inkshade_gpu::{FrameOptions, Renderer, StrokeDepth};
+use inkshade_gpu::Renderer;
 use serde::Serialize;
 
 use crate::model::load_model;
 use crate::render::gpu_options;
 use crate::render_args::BackendArg;
+use crate::scene::{Scene, View};
 
 /// Arguments of `inkshade bench`.
 #[derive(Args, Debug)]
@@ -113,61 +113,48 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         println!("size: {width}x{height}, {} steady frames", args.frames);
     }
     let shading = ShadingParams::default();
-    let lines = LineStyle {
-        enabled: true,
-        ..LineStyle::default()
-    };
     let mut rows = Vec::new();
     for spec in &models {
         let model = load_model(spec, &PrepareOptions::default())?;
-        let mesh = &model.prepared.mesh;
-        let topo = &model.prepared.topology;
-        let Some(bounds) = mesh.bounds() else { continue };
+        let edges = model.prepared.topology.edges.len();
         let mut row = Row {
             model: spec.clone(),
-            triangles: mesh.triangle_count(),
+            triangles: model.prepared.mesh.triangle_count(),
             load_ms: ms(model.load_time),
             topology_ms: ms(model.topology_time),
             ..Row::default()
         };
-        let gpu_mesh = renderer.upload(mesh)?;
-        row.upload_ms = ms(gpu_mesh.upload_time());
-        let camera = Camera::frame(bounds, &CameraParams::default(), width, height);
-        let opts = FrameOptions {
-            width,
-            height,
-            background: [1.0; 4],
+        let mut scene = Scene::new(model, &mut renderer)?;
+        row.upload_ms = ms(scene.upload_time());
+        let view = View {
+            camera: CameraParams::default(),
+            size: (width, height),
+            background: glam::Vec4::ONE,
             surface: true,
         };
-        let mut linework = Linework::new();
-        let frame = |renderer: &mut Renderer, linework: &mut Linework| -> Result<_> {
-            let strokes = if args.lines {
-                Some(linework.frame(mesh, topo, &camera, &shading, &lines)?)
-            } else {
-                None
-            };
+        let style = Style {
+            shading: shading.clone(),
+            lines: LineStyle {
+                enabled: args.lines,
+                ..LineStyle::default()
+            },
+        };
+        let frame = |renderer: &mut Renderer, scene: &mut Scene| -> Result<_> {
             let t = Instant::now();
-            let image = renderer.render_lines(
-                &gpu_mesh,
-                &camera,
-                &shading,
-                &opts,
-                strokes,
-                StrokeDepth::default(),
-            )?;
+            let image = scene.frame(renderer, &style, &view)?;
             Ok((image, t.elapsed()))
         };
-        let (image, first) = frame(&mut renderer, &mut linework)?;
+        let (image, first) = frame(&mut renderer, &mut scene)?;
         row.first_frame_ms = ms(first);
         let (mut render, mut readback, mut total) = (vec![], vec![], vec![]);
         let (mut extract, mut chain, mut tess) = (vec![], vec![], vec![]);
         for _ in 0..args.frames.max(1) {
-            let (_, t) = frame(&mut renderer, &mut linework)?;
+            let (_, t) = frame(&mut renderer, &mut scene)?;
             let timings = renderer.last_timings();
             render.push(ms(timings.render));
             readback.push(ms(timings.readback));
             total.push(ms(t));
-            let s = linework.stats();
+            let s = scene.line_stats();
             extract.push(ms(s.extract));
             chain.push(ms(s.chain));
             tess.push(ms(s.tessellate));
@@ -180,13 +167,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         crate::output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
         row.png_ms = ms(t_png.elapsed());
         if args.lines {
-            let s = linework.stats();
+            let s = scene.line_stats();
             row.line_edges = s.edges;
             row.strokes = s.strokes;
             row.extract_ms = median(extract);
             row.chain_ms = median(chain);
             row.tessellate_ms = median(tess);
-            row.edges_per_s = topo.edges.len() as f64 / (row.extract_ms / 1e3).max(1e-9);
+            row.edges_per_s = edges as f64 / (row.extract_ms / 1e3).max(1e-9);
         }
         row.process_ms = row.load_ms
             + row.topology_ms

@@ -3,7 +3,6 @@
 
 use anyhow::{Context, Result};
 use glam::Vec4;
-use inkshade_core::Aabb;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::linework::{LineStats, Linework};
 use inkshade_core::style::Style;
@@ -31,29 +30,30 @@ pub struct Scene {
     pub model: Model,
     gpu_mesh: GpuMesh,
     linework: Linework,
-    bounds: Aabb,
+    sphere: (glam::Vec3, f32),
 }
 
 impl Scene {
     /// Uploads `model` to `renderer`.
     pub fn new(model: Model, renderer: &mut Renderer) -> Result<Self> {
-        let bounds = model
+        let sphere = model
             .prepared
             .mesh
-            .bounds()
+            .bounding_sphere()
             .with_context(|| format!("{}: the model has no triangles", model.spec))?;
         let gpu_mesh = renderer.upload(&model.prepared.mesh)?;
         Ok(Self {
             model,
             gpu_mesh,
             linework: Linework::new(),
-            bounds,
+            sphere,
         })
     }
 
     /// The camera for `view`.
     pub fn camera(&self, view: &View) -> Camera {
-        Camera::frame(self.bounds, &view.camera, view.size.0, view.size.1)
+        let (center, radius) = self.sphere;
+        Camera::frame_sphere(center, radius, &view.camera, view.size.0, view.size.1)
     }
 
     /// Time the mesh upload took.
