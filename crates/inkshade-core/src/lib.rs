@@ -2,6 +2,8 @@
 //! and SVG. Nothing here depends on a GPU.
 #![warn(missing_docs)]
 
+pub mod camera;
+pub mod illum;
 pub mod io;
 pub mod lines;
 pub mod mesh;
@@ -9,6 +11,8 @@ pub mod procedural;
 pub mod stroke;
 pub mod topology;
 
+pub use camera::{Camera, CameraParams};
+pub use illum::{ShadingParams, paper_preset, shade};
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
