@@ -2,6 +2,8 @@
 //! and SVG. Nothing here depends on a GPU.
 #![warn(missing_docs)]
 
+pub mod bands;
+pub mod bvh;
 pub mod camera;
 pub mod illum;
 pub mod io;
@@ -9,7 +11,9 @@ pub mod lines;
 pub mod mesh;
 pub mod procedural;
 pub mod stroke;
+pub mod svg;
 pub mod topology;
+pub mod visibility;
 
 pub use camera::{Camera, CameraParams};
 pub use illum::{ShadingParams, paper_preset, shade};
