@@ -335,12 +335,30 @@ pub fn band_polygons(
                 let mut rest = poly;
                 for (bi, &level) in th.iter().enumerate() {
                     let (lo, hi) = split(&rest, 0, level);
-                    band_piece(&lo, bi as u64, hl_level, highlight_band, material, project, &mut acc);
+                    band_piece(
+                        &lo,
+                        bi as u64,
+                        hl_level,
+                        highlight_band,
+                        material,
+                        project,
+                        &mut acc,
+                    );
                     rest = hi;
                 }
-                band_piece(&rest, th.len() as u64, hl_level, highlight_band, material, project, &mut acc);
+                band_piece(
+                    &rest,
+                    th.len() as u64,
+                    hl_level,
+                    highlight_band,
+                    material,
+                    project,
+                    &mut acc,
+                );
             };
-            visible_parts(&caster, &skip, corners, project, subdiv_px, max_depth, &mut emit);
+            visible_parts(
+                &caster, &skip, corners, project, subdiv_px, max_depth, &mut emit,
+            );
             acc
         })
         .reduce(Vec::new, |mut a, mut b| {
@@ -454,7 +472,10 @@ fn visible_parts(
 ) {
     let lerp = |a: &V, b: &V, t: f32| V {
         p: a.p + (b.p - a.p) * t,
-        s: [a.s[0] + (b.s[0] - a.s[0]) * t, a.s[1] + (b.s[1] - a.s[1]) * t],
+        s: [
+            a.s[0] + (b.s[0] - a.s[0]) * t,
+            a.s[1] + (b.s[1] - a.s[1]) * t,
+        ],
     };
     // Midpoints computed in a fixed vertex order, so siblings share bit-identical points.
     let mid = |a: &V, b: &V| {

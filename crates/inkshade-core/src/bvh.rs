@@ -520,7 +520,12 @@ mod tests {
         let mesh = procedural::uv_sphere(32, 64);
         let bvh = Bvh::build(&mesh);
         // Through the centre, also exactly through vertices and edges (poles, equator ring).
-        for d in [Vec3::Z, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.3, 0.2, 0.9)] {
+        for d in [
+            Vec3::Z,
+            Vec3::X,
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.3, 0.2, 0.9),
+        ] {
             let l = bvh.count_layers(-d * 5.0, d, 0.0, 100.0, &[], 1e-4);
             assert_eq!(l, Layers { front: 1, back: 1 }, "direction {d}");
             assert_eq!(l.qi(), 1);

@@ -186,7 +186,9 @@ pub struct LineEdge {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum LinesError {
     /// The topology was built for another mesh, or is internally inconsistent.
-    #[error("topology does not match the mesh: {0} (rebuild it with Topology::build for this mesh)")]
+    #[error(
+        "topology does not match the mesh: {0} (rebuild it with Topology::build for this mesh)"
+    )]
     TopologyMismatch(String),
     /// A line edge names an edge id that the topology does not have.
     #[error(
@@ -330,14 +332,15 @@ impl LineExtractor {
         let static_mask = LineKinds(mask.0 & !LineKinds::SILHOUETTE.0);
         self.static_lines.clear();
         if !static_mask.is_empty() {
-            self.static_lines.par_extend((0..ne).into_par_iter().filter_map(|e| {
-                let kinds =
-                    LineKinds(static_kinds(mesh, topo, e, cos_crease).0 & static_mask.0);
-                (!kinds.is_empty()).then_some(LineEdge {
-                    edge: e as u32,
-                    kinds,
-                })
-            }));
+            self.static_lines
+                .par_extend((0..ne).into_par_iter().filter_map(|e| {
+                    let kinds =
+                        LineKinds(static_kinds(mesh, topo, e, cos_crease).0 & static_mask.0);
+                    (!kinds.is_empty()).then_some(LineEdge {
+                        edge: e as u32,
+                        kinds,
+                    })
+                }));
         }
 
         self.facing.clear();
@@ -490,8 +493,16 @@ fn static_kinds(mesh: &Mesh, topo: &Topology, e: usize, cos_crease: f32) -> Line
     }
     for (i, &a) in f.iter().enumerate() {
         for &b in &f[i + 1..] {
-            let na = topo.face_normals.get(a as usize).copied().unwrap_or(Vec3::ZERO);
-            let nb = topo.face_normals.get(b as usize).copied().unwrap_or(Vec3::ZERO);
+            let na = topo
+                .face_normals
+                .get(a as usize)
+                .copied()
+                .unwrap_or(Vec3::ZERO);
+            let nb = topo
+                .face_normals
+                .get(b as usize)
+                .copied()
+                .unwrap_or(Vec3::ZERO);
             if na != Vec3::ZERO && nb != Vec3::ZERO && na.dot(nb) < cos_crease {
                 k |= LineKinds::CREASE;
             }

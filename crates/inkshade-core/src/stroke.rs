@@ -122,7 +122,10 @@ pub fn stroke_widths(
         .zip(set.vertices.par_iter())
         .with_min_len(4096)
         .for_each(|(w, &v)| {
-            let n = welded_normals.get(v as usize).copied().unwrap_or(Vec3::ZERO);
+            let n = welded_normals
+                .get(v as usize)
+                .copied()
+                .unwrap_or(Vec3::ZERO);
             *w = style.width(darkness(n));
         });
 }
@@ -216,7 +219,11 @@ pub fn project_strokes(
             Some(g) if r.closed => (g + 1, false),
             Some(_) => (0, false),
         };
-        let count = if first_gap.is_some() && r.closed { n - 1 } else { n };
+        let count = if first_gap.is_some() && r.closed {
+            n - 1
+        } else {
+            n
+        };
         let mut piece_start = out.points.len();
         for k in 0..=count {
             let p = if k < count {
@@ -462,7 +469,10 @@ impl StrokeTessellator {
         } else {
             1.0
         };
-        let color = style.color.to_array().map(|c| if c.is_finite() { c } else { 0.0 });
+        let color = style
+            .color
+            .to_array()
+            .map(|c| if c.is_finite() { c } else { 0.0 });
         let vert = |sink: &mut S, pos: Vec2, p: &Pt, dist: f32| {
             sink.vertex(StrokeVertex {
                 pos,
@@ -601,11 +611,15 @@ pub fn stroke_outline(
     let mut ring = Vec::new();
     side_points(1.0, &mut ring);
     let (l, nl) = (pts[n - 1], normal(n - 2));
-    arc(nl, -std::f32::consts::PI, l.half, |d| ring.push(l.pos + d * l.half));
+    arc(nl, -std::f32::consts::PI, l.half, |d| {
+        ring.push(l.pos + d * l.half)
+    });
     let mut right = Vec::new();
     side_points(-1.0, &mut right);
     ring.extend(right.iter().rev());
     let (f, n0) = (pts[0], normal(0));
-    arc(-n0, -std::f32::consts::PI, f.half, |d| ring.push(f.pos + d * f.half));
+    arc(-n0, -std::f32::consts::PI, f.half, |d| {
+        ring.push(f.pos + d * f.half)
+    });
     out.push(ring);
 }

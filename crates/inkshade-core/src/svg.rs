@@ -94,7 +94,10 @@ pub struct SvgDocument {
 /// Only those of `out` (never for a `String`).
 pub fn write_svg(out: &mut impl Write, doc: &SvgDocument) -> fmt::Result {
     let (w, h) = (doc.width, doc.height);
-    writeln!(out, r#"<?xml version="1.0" encoding="UTF-8" standalone="no"?>"#)?;
+    writeln!(
+        out,
+        r#"<?xml version="1.0" encoding="UTF-8" standalone="no"?>"#
+    )?;
     writeln!(
         out,
         r#"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" version="1.1" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#
@@ -163,7 +166,11 @@ pub fn write_svg(out: &mut impl Write, doc: &SvgDocument) -> fmt::Result {
                     if d.is_empty() {
                         continue;
                     }
-                    let width = if width.is_finite() { width.max(0.0) } else { 1.0 };
+                    let width = if width.is_finite() {
+                        width.max(0.0)
+                    } else {
+                        1.0
+                    };
                     write!(
                         out,
                         r#"<path{} d="{d}" fill="none"{} stroke-width="{}" stroke-linecap="round" stroke-linejoin="round""#,
@@ -283,7 +290,11 @@ impl fmt::Display for Paint {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let c = self.1;
         let byte = |x: f32| -> u8 {
-            let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
+            let x = if x.is_finite() {
+                x.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let s = if x <= 0.003_130_8 {
                 12.92 * x
             } else {
@@ -299,7 +310,11 @@ impl fmt::Display for Paint {
             byte(c.y),
             byte(c.z)
         )?;
-        let a = if c.w.is_finite() { c.w.clamp(0.0, 1.0) } else { 1.0 };
+        let a = if c.w.is_finite() {
+            c.w.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         if a < 1.0 {
             write!(f, r#" {}-opacity="{}""#, self.0, Num(a))?;
         }
@@ -361,7 +376,9 @@ pub fn pen_up_travel(paths: &[Polyline]) -> f64 {
 /// Orders paths for a pen plotter: merges open paths whose ends lie within `merge_px` of each
 /// other (end to start, reversing one when needed), then orders them greedily, each time going
 /// to the nearest start or end of a path not drawn yet (drawing it reversed when its end is
-/// nearer), starting from the first path's start. Returns the paths and the travel before and
+/// nearer), starting from the first path's start. When that gives more travel than the input
+/// order (the heuristic can lose on an input that is already well ordered), the input is
+/// returned unchanged, so the travel never grows. Returns the paths and the travel before and
 /// after.
 ///
 /// Non-finite points and empty paths are dropped. Runs in `O(n log n)`-ish time with a uniform
@@ -380,11 +397,24 @@ pub fn plot_order(paths: Vec<Polyline>, merge_px: f32) -> (Vec<Polyline>, Plotte
         })
         .filter(|p| !p.points.is_empty())
         .collect();
-    let merge_px = if merge_px.is_finite() { merge_px.max(0.0) } else { 0.0 };
-    let merged = merge_paths(paths, merge_px);
+    let merge_px = if merge_px.is_finite() {
+        merge_px.max(0.0)
+    } else {
+        0.0
+    };
+    let input_travel = pen_up_travel(&paths);
+    let merged = merge_paths(paths.clone(), merge_px);
     let ordered = greedy_order(merged);
+    let greedy_travel = pen_up_travel(&ordered);
+    // Greedy is a heuristic: on an input already in a good order it can be worse; never return
+    // more travel than the input's.
+    let (ordered, travel) = if greedy_travel <= input_travel {
+        (ordered, greedy_travel)
+    } else {
+        (paths, input_travel)
+    };
     stats.paths_out = ordered.len();
-    stats.travel_after_px = pen_up_travel(&ordered);
+    stats.travel_after_px = travel;
     (ordered, stats)
 }
 
@@ -415,10 +445,7 @@ impl EndGrid {
             .unwrap_or_else(|| (ext.x * ext.y / (paths.len().max(1) as f32)).sqrt())
             .max(ext.max_element() / 4096.0)
             .max(1e-3);
-        let dims = (
-            (ext.x / cell) as i64 + 1,
-            (ext.y / cell) as i64 + 1,
-        );
+        let dims = ((ext.x / cell) as i64 + 1, (ext.y / cell) as i64 + 1);
         let mut g = EndGrid {
             origin: lo,
             cell,
@@ -456,7 +483,11 @@ impl EndGrid {
         let (cx, cy) = self.key(p);
         let end_of = |id: u32| {
             let path = &paths[(id / 2) as usize];
-            if id % 2 == 0 { path.first() } else { path.last() }
+            if id % 2 == 0 {
+                path.first()
+            } else {
+                path.last()
+            }
         };
         let mut best: Option<(f32, u32)> = None;
         let max_r = match max_dist {
@@ -546,7 +577,10 @@ fn greedy_order(mut paths: Vec<Polyline>) -> Vec<Polyline> {
     let mut grid = EndGrid::new(&paths, None);
     let mut used = vec![false; paths.len()];
     let mut order = Vec::with_capacity(paths.len());
-    let mut pen = paths.first().and_then(Polyline::first).unwrap_or(Vec2::ZERO);
+    let mut pen = paths
+        .first()
+        .and_then(Polyline::first)
+        .unwrap_or(Vec2::ZERO);
     while order.len() < paths.len() {
         let Some(id) = grid.nearest(pen, &paths, &used, None) else {
             break;
@@ -752,7 +786,14 @@ pub fn render_svg(
     }
     let mut pieces = Pieces::default();
     Visibility::new().split(
-        &bvh, topo, strokes, widths, &project, view, &vopts, &mut pieces,
+        &bvh,
+        topo,
+        strokes,
+        widths,
+        &project,
+        view,
+        &vopts,
+        &mut pieces,
     )?;
     let fills = match &opts.bands {
         Some(layer) => {
@@ -925,7 +966,10 @@ mod tests {
 
     #[test]
     fn escaping_and_paths() {
-        assert_eq!(Escaped("a<b&\"c'\u{1}").to_string(), "a&lt;b&amp;&quot;c&apos;");
+        assert_eq!(
+            Escaped("a<b&\"c'\u{1}").to_string(),
+            "a&lt;b&amp;&quot;c&apos;"
+        );
         let mut d = String::new();
         line_path(
             &mut d,

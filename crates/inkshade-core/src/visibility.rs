@@ -143,7 +143,10 @@ impl Pieces {
     pub fn piece_points(&self, i: usize) -> &[Vec3] {
         self.pieces
             .get(i)
-            .and_then(|p| self.points.get(p.start as usize..(p.start + p.len) as usize))
+            .and_then(|p| {
+                self.points
+                    .get(p.start as usize..(p.start + p.len) as usize)
+            })
             .unwrap_or(&[])
     }
 
@@ -151,7 +154,10 @@ impl Pieces {
     pub fn piece_widths(&self, i: usize) -> &[f32] {
         self.pieces
             .get(i)
-            .and_then(|p| self.widths.get(p.start as usize..(p.start + p.len) as usize))
+            .and_then(|p| {
+                self.widths
+                    .get(p.start as usize..(p.start + p.len) as usize)
+            })
             .unwrap_or(&[])
     }
 }
@@ -345,20 +351,21 @@ impl Visibility {
         // Samples at the stroke points, skipping the faces of both edges meeting there.
         let (pos, in_out) = (&self.pos, &self.in_out);
         self.vertex_qi.clear();
-        self.vertex_qi.par_extend(
-            pos.par_iter()
-                .zip(in_out.par_iter())
-                .with_min_len(256)
-                .map(|(&p, io)| {
-                    let mut skip = Skip::default();
-                    for &e in io {
-                        if e != NO_EDGE {
-                            skip.add_edge(topo, e);
+        self.vertex_qi
+            .par_extend(
+                pos.par_iter()
+                    .zip(in_out.par_iter())
+                    .with_min_len(256)
+                    .map(|(&p, io)| {
+                        let mut skip = Skip::default();
+                        for &e in io {
+                            if e != NO_EDGE {
+                                skip.add_edge(topo, e);
+                            }
                         }
-                    }
-                    caster.qi(p, skip.as_slice())
-                }),
-        );
+                        caster.qi(p, skip.as_slice())
+                    }),
+            );
 
         // Interior samples and refinement, per segment.
         let vq = &self.vertex_qi;
@@ -448,12 +455,14 @@ impl Visibility {
                 });
             }
             for (k, &v) in pts.iter().enumerate() {
-                let p = topo.welded_positions.get(v as usize).copied().ok_or_else(|| {
-                    VisibilityError::StrokeMismatch {
+                let p = topo
+                    .welded_positions
+                    .get(v as usize)
+                    .copied()
+                    .ok_or_else(|| VisibilityError::StrokeMismatch {
                         stroke: si,
                         what: format!("welded vertex {v}"),
-                    }
-                })?;
+                    })?;
                 self.pos.push(p);
                 let incoming = if k > 0 {
                     edges[k - 1]

@@ -1,0 +1,104 @@
+//! Full SVG with exact hidden-line removal: BVH build + visibility + outlines + writing, for
+//! generated meshes of about 70k (bunny-sized) and 1.4M triangles, and the bunny/armadillo
+//! when `INKSHADE_MODELS` has them. Lines are extracted and chained once outside the timing
+//! (that is the `lines` bench); the BVH is built inside it.
+//!
+//! Run: `cargo bench -p inkshade-core --bench svg`.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use glam::Vec3;
+use inkshade_core::bvh::Bvh;
+use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::lines::{Chainer, LineExtractor, LineOptions, StrokeSet, Viewpoint};
+use inkshade_core::mesh::Mesh;
+use inkshade_core::procedural;
+use inkshade_core::svg::{SvgOptions, render_svg};
+use inkshade_core::topology::Topology;
+use inkshade_core::{PrepareOptions, prepare};
+
+struct Scene {
+    name: String,
+    mesh: Mesh,
+    topo: Topology,
+    cam: Camera,
+    view: Viewpoint,
+    strokes: StrokeSet,
+}
+
+fn scene(name: &str, mesh: Mesh) -> Option<Scene> {
+    let prepared = prepare(mesh, &PrepareOptions::default()).ok()?;
+    let (mesh, topo) = (prepared.mesh, prepared.topology);
+    let params = CameraParams {
+        yaw_deg: 25.0,
+        pitch_deg: 15.0,
+        ..CameraParams::default()
+    };
+    let cam = Camera::frame(mesh.bounds()?, &params, 1024, 1024);
+    let view = Viewpoint::Perspective { eye: cam.eye };
+    let lines = LineExtractor::new()
+        .extract(&mesh, &topo, &view, &LineOptions::default())
+        .ok()?
+        .to_vec();
+    let mut strokes = StrokeSet::default();
+    Chainer::new().chain(&lines, &topo, &mut strokes).ok()?;
+    eprintln!(
+        "{name}: {} triangles, {} strokes, {} stroke points",
+        mesh.indices.len(),
+        strokes.strokes.len(),
+        strokes.vertices.len()
+    );
+    Some(Scene {
+        name: name.to_owned(),
+        mesh,
+        topo,
+        cam,
+        view,
+        strokes,
+    })
+}
+
+fn render(s: &Scene) -> usize {
+    let cam = s.cam;
+    let project = move |p: Vec3| {
+        let q = cam.project(p);
+        (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q)
+    };
+    let opts = SvgOptions::default();
+    render_svg(&s.mesh, &s.topo, &s.strokes, project, &s.view, &opts, &[])
+        .map(|r| r.svg.len())
+        .unwrap_or(0)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut scenes = Vec::new();
+    // blob(r) is a lumpy UV sphere with 4 r² triangles.
+    scenes.extend(scene("blob-70k", procedural::blob(132)));
+    scenes.extend(scene("blob-1.4M", procedural::blob(592)));
+    let dir = std::env::var("INKSHADE_MODELS").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models").to_owned()
+    });
+    for file in ["stanford-bunny.obj", "armadillo-loop1.ply"] {
+        let path = std::path::Path::new(&dir).join(file);
+        match inkshade_core::load(&path) {
+            Ok(l) => scenes.extend(scene(file, l.mesh)),
+            Err(e) => eprintln!("SKIP: {file}: {e}"),
+        }
+    }
+    let mut g = c.benchmark_group("svg");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    for s in &scenes {
+        g.bench_function(format!("{}/bvh", s.name), |b| {
+            b.iter(|| black_box(Bvh::build(&s.mesh).node_count()))
+        });
+        g.bench_function(format!("{}/full", s.name), |b| {
+            b.iter(|| black_box(render(s)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
