@@ -322,7 +322,7 @@ pub fn band_polygons(
                 Viewpoint::Perspective { eye } => n.dot(eye - centroid),
                 Viewpoint::Orthographic { dir_to_eye } => n.dot(dir_to_eye),
             };
-            if !(facing > 0.0) {
+            if facing.is_nan() || facing <= 0.0 {
                 return acc;
             }
             let material = mesh.material_ids.get(t).copied().unwrap_or(0);
@@ -451,7 +451,7 @@ fn record(
         return;
     }
     let a = signed_area(&piece.pts[..piece.n]);
-    if !(a.abs() > 1e-12) {
+    if a.is_nan() || a.abs() <= 1e-12 {
         return;
     }
     if a < 0.0 {

@@ -416,7 +416,7 @@ fn split(ctx: &Ctx, prims: &mut [u32], nb: &Bounds, cb: &Bounds) -> Option<usize
         2
     };
     let (lo, e) = (cb.min[axis], ext[axis]);
-    if !(e > 0.0) || !e.is_finite() {
+    if !e.is_finite() || e <= 0.0 {
         // All centroids coincide: no plane separates them; split by count if too many.
         return (n > MAX_LEAF).then_some(n / 2);
     }

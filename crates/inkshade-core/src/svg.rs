@@ -483,7 +483,7 @@ impl EndGrid {
         let (cx, cy) = self.key(p);
         let end_of = |id: u32| {
             let path = &paths[(id / 2) as usize];
-            if id % 2 == 0 {
+            if id.is_multiple_of(2) {
                 path.first()
             } else {
                 path.last()
@@ -551,7 +551,7 @@ fn merge_paths(paths: Vec<Polyline>, tol: f32) -> Vec<Polyline> {
                     let j = (id / 2) as usize;
                     used[j] = true;
                     let pts = &paths[j].points;
-                    if id % 2 == 0 {
+                    if id.is_multiple_of(2) {
                         chain.points.extend_from_slice(&pts[1..]);
                     } else {
                         chain.points.extend(pts.iter().rev().skip(1));

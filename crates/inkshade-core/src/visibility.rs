@@ -209,7 +209,7 @@ impl<'a> RayCaster<'a> {
             Viewpoint::Perspective { eye } => {
                 let d = eye - p;
                 let len = d.length();
-                if !(len > self.eps) {
+                if len.is_nan() || len <= self.eps {
                     return 0;
                 }
                 (d / len, len)

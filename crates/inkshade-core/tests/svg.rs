@@ -417,7 +417,7 @@ fn check_d(d: &str, filled: bool) -> usize {
             .map(|t| t.parse::<f32>().expect("a number"))
             .collect();
         assert!(
-            nums.len() >= 4 && nums.len() % 2 == 0,
+            nums.len() >= 4 && nums.len().is_multiple_of(2),
             "bad subpath {body:.60}"
         );
         assert!(nums.iter().all(|v| v.is_finite()));
