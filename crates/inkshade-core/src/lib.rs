@@ -11,7 +11,11 @@ pub mod lines;
 pub mod mesh;
 pub mod procedural;
 pub mod stroke;
+<<<<<<< HEAD
 pub mod svg;
+=======
+pub mod style;
+>>>>>>> lines
 pub mod topology;
 pub mod visibility;
 

@@ -1,0 +1,161 @@
+//! `inkshade render`: one model to one image.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use inkshade_core::topology::PrepareOptions;
+use inkshade_gpu::{BackendChoice, GpuOptions, Renderer};
+
+use crate::model::{Model, load_model};
+use crate::output;
+use crate::render_args::{BackendArg, RenderArgs};
+use crate::scene::Scene;
+
+/// The model `render` uses when none is given.
+pub const DEFAULT_MODEL: &str = "knot";
+
+/// Arguments of `inkshade render`.
+#[derive(Args, Debug)]
+pub struct RenderCmd {
+    /// Model files (.obj, .ply, .stl, .gltf, .glb), globs (`models/*.ply`), or built-ins:
+    /// sphere, torus, cube, cube-unwelded, knot, blob (`NAME:N` sets the resolution).
+    /// Default: knot. Several models render in a batch into the folder given by `-o DIR/`.
+    #[arg(value_name = "MODEL")]
+    pub models: Vec<String>,
+    /// Output image; the format follows the extension (.png). For a batch, a folder (ending
+    /// in `/`) that receives one `NAME.png` per model.
+    #[arg(short, long, value_name = "OUT.png|DIR/", default_value = "inkshade.png")]
+    pub output: PathBuf,
+    /// Print per-stage timings.
+    #[arg(long)]
+    pub timings: bool,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub render: RenderArgs,
+}
+
+/// The wgpu options for `--backend`.
+pub fn gpu_options(backend: BackendArg) -> GpuOptions {
+    GpuOptions {
+        backend: Some(match backend {
+            BackendArg::Auto => BackendChoice::Auto,
+            BackendArg::Vulkan => BackendChoice::Vulkan,
+            BackendArg::Gl => BackendChoice::Gl,
+        }),
+    }
+}
+
+/// Checks that `path` has an extension this command can write.
+pub fn check_output(path: &Path) -> Result<()> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png") => Ok(()),
+        Some(other) => bail!(
+            "{}: cannot write .{other} files; use a .png output",
+            path.display()
+        ),
+        None => bail!(
+            "{}: the output needs an extension that names the format (.png)",
+            path.display()
+        ),
+    }
+}
+
+/// Applies `--texture` to every material of the model.
+pub fn apply_texture(model: &mut Model, texture: Option<&Path>) -> Result<()> {
+    let Some(path) = texture else { return Ok(()) };
+    let tex = inkshade_core::io::image::load_texture_file(path)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let mesh = &mut model.prepared.mesh;
+    if mesh.uvs.is_none() {
+        eprintln!(
+            "warning: {}: the model has no texture coordinates, so --texture has no effect",
+            model.spec
+        );
+    }
+    for m in &mut mesh.materials {
+        m.texture = Some(tex.clone());
+    }
+    Ok(())
+}
+
+/// Runs `inkshade render`: one model, or a batch.
+pub fn run(cmd: &RenderCmd) -> Result<()> {
+    let out = cmd.output.to_string_lossy();
+    let is_dir = out.ends_with('/') || out.ends_with(std::path::MAIN_SEPARATOR) || cmd.output.is_dir();
+    if cmd.models.len() > 1 || is_dir || cmd.models.iter().any(|m| is_glob(m)) {
+        return crate::batch::run(cmd);
+    }
+    run_one(cmd, cmd.models.first().map_or(DEFAULT_MODEL, String::as_str))
+}
+
+/// Whether a MODEL argument is a glob pattern rather than a path.
+pub fn is_glob(s: &str) -> bool {
+    s.contains(['*', '?', '[']) && !Path::new(s).exists()
+}
+
+fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
+    let start = Instant::now();
+    check_output(&cmd.output)?;
+    let style = cmd.render.style()?;
+    let view = cmd.render.view()?;
+    let mut model = load_model(spec, &PrepareOptions::default())?;
+    apply_texture(&mut model, cmd.render.texture.as_deref())?;
+    for w in &model.warnings {
+        eprintln!("warning: {spec}: {w}");
+    }
+    let t_gpu = Instant::now();
+    let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
+    let init = t_gpu.elapsed();
+    let (load_time, topology_time) = (model.load_time, model.topology_time);
+    let mut scene = Scene::new(model, &mut renderer)?;
+    let image = scene.frame(&mut renderer, &style, &view)?;
+    let t_png = Instant::now();
+    output::write_png(&cmd.output, image.width, image.height, &image.rgba8)?;
+    let png = t_png.elapsed();
+    let triangles = scene.model.prepared.mesh.triangle_count();
+    if cmd.timings {
+        let t = renderer.last_timings();
+        let l = scene.line_stats();
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        eprintln!("adapter:    {}", renderer.adapter_summary());
+        eprintln!("load:       {:8.1} ms", ms(load_time));
+        eprintln!("topology:   {:8.1} ms", ms(topology_time));
+        eprintln!("gpu init:   {:8.1} ms", ms(init));
+        eprintln!("upload:     {:8.1} ms", ms(scene.upload_time()));
+        if style.lines.enabled {
+            eprintln!(
+                "lines:      {:8.1} ms ({} edges, {} strokes; extract {:.2}, chain {:.2}, \
+                 tessellate {:.2})",
+                ms(l.extract + l.chain + l.tessellate),
+                l.edges,
+                l.strokes,
+                ms(l.extract),
+                ms(l.chain),
+                ms(l.tessellate)
+            );
+        }
+        eprintln!("render:     {:8.1} ms", ms(t.render));
+        eprintln!("readback:   {:8.1} ms", ms(t.readback));
+        eprintln!("png:        {:8.1} ms", ms(png));
+        eprintln!("total:      {:8.1} ms", ms(start.elapsed()));
+    }
+    if !cmd.quiet {
+        eprintln!(
+            "wrote {} ({}x{}, {triangles} triangles) in {:.0} ms",
+            cmd.output.display(),
+            image.width,
+            image.height,
+            start.elapsed().as_secs_f64() * 1e3
+        );
+    }
+    Ok(())
+}
