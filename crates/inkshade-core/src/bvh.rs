@@ -60,6 +60,8 @@ struct Tri {
     v0: Vec3,
     e1: Vec3,
     e2: Vec3,
+    /// `PARALLEL_EPS * |e1 × e2|`: the determinant threshold for a unit direction.
+    par_eps: f32,
     /// Original triangle id in the mesh.
     id: u32,
 }
@@ -158,6 +160,7 @@ impl Bvh {
                     v0: a,
                     e1,
                     e2,
+                    par_eps: PARALLEL_EPS * n.length(),
                     id: t as u32,
                 })
             })
@@ -331,8 +334,7 @@ fn intersect(tri: &Tri, o: Vec3, d: Vec3, d_len: f32) -> Option<Hit> {
     let p = d.cross(tri.e2);
     let det = tri.e1.dot(p);
     // |det| = |d| * |e1 x e2| * |sin(angle between d and the plane)|.
-    let area2 = tri.e1.cross(tri.e2).length();
-    if det.abs() <= PARALLEL_EPS * area2 * d_len || !det.is_finite() {
+    if det.abs() <= tri.par_eps * d_len || !det.is_finite() {
         return None;
     }
     let inv = 1.0 / det;

@@ -11,11 +11,8 @@ pub mod lines;
 pub mod mesh;
 pub mod procedural;
 pub mod stroke;
-<<<<<<< HEAD
-pub mod svg;
-=======
 pub mod style;
->>>>>>> lines
+pub mod svg;
 pub mod topology;
 pub mod visibility;
 

@@ -233,20 +233,32 @@ struct Num(f32);
 
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let v = if self.0.is_finite() { self.0 } else { 0.0 };
-        let mut s = format!("{v:.DECIMALS$}");
-        if s.contains('.') {
-            while s.ends_with('0') {
-                s.pop();
-            }
-            if s.ends_with('.') {
-                s.pop();
-            }
+        const SCALE: f64 = 100.0; // 10^DECIMALS
+        let v = if self.0.is_finite() {
+            f64::from(self.0)
+        } else {
+            0.0
+        };
+        if v.abs() >= 1e15 {
+            // Beyond any canvas; no decimals (and i64 fixed point could overflow).
+            return write!(f, "{v:.0}");
         }
-        if s == "-0" {
-            s = "0".to_owned();
+        // Fixed point, without allocating.
+        let n = (v * SCALE).round() as i64;
+        if n == 0 {
+            return f.write_str("0");
         }
-        f.write_str(&s)
+        let a = n.unsigned_abs();
+        let (ip, fp) = (a / 100, a % 100);
+        if n < 0 {
+            f.write_str("-")?;
+        }
+        write!(f, "{ip}")?;
+        match fp {
+            0 => Ok(()),
+            fp if fp % 10 == 0 => write!(f, ".{}", fp / 10),
+            fp => write!(f, ".{fp:02}"),
+        }
     }
 }
 
@@ -962,6 +974,9 @@ mod tests {
         assert_eq!(Num(-0.001).to_string(), "0");
         assert_eq!(Num(f32::NAN).to_string(), "0");
         assert_eq!(Num(12.5).to_string(), "12.5");
+        assert_eq!(Num(-3.04).to_string(), "-3.04");
+        assert_eq!(Num(0.999).to_string(), "1");
+        assert_eq!(Num(f32::MAX).to_string().len(), 39);
     }
 
     #[test]
