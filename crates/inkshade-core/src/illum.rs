@@ -301,9 +301,7 @@ fn check_unit_range(name: &str, x: f32, max_inclusive: bool) -> Result<(), Strin
 
 fn check_color(name: &str, c: Vec3) -> Result<(), String> {
     if !c.is_finite() {
-        return Err(format!(
-            "{name} is {c}; every component must be a finite number"
-        ));
+        return Err(format!("{name} is {c}; every component must be a finite number"));
     }
     if c.min_element() < 0.0 {
         return Err(format!("{name} is {c}; colours must not be negative"));
@@ -551,14 +549,8 @@ mod tests {
         };
         let base = Vec3::ZERO;
         // Head-on: R·v = cos(2a) >= 0.5 <=> a <= 30 degrees.
-        assert_eq!(
-            shade(&p, normal_at(29.0), Vec3::Z, Vec3::Z, base),
-            Vec3::ONE
-        );
-        assert_eq!(
-            shade(&p, normal_at(31.0), Vec3::Z, Vec3::Z, base),
-            Vec3::ZERO
-        );
+        assert_eq!(shade(&p, normal_at(29.0), Vec3::Z, Vec3::Z, base), Vec3::ONE);
+        assert_eq!(shade(&p, normal_at(31.0), Vec3::Z, Vec3::Z, base), Vec3::ZERO);
     }
 
     #[test]
@@ -602,18 +594,9 @@ mod tests {
             ..no_spec()
         };
         let base = Vec3::ONE;
-        assert_eq!(
-            shade(&p, normal_at(100.0), Vec3::Z, Vec3::Z, base),
-            Vec3::ZERO
-        );
-        assert_eq!(
-            shade(&p, normal_at(60.0), Vec3::Z, Vec3::Z, base),
-            Vec3::splat(0.5)
-        );
-        assert_eq!(
-            shade(&p, normal_at(10.0), Vec3::Z, Vec3::Z, base),
-            Vec3::ONE
-        );
+        assert_eq!(shade(&p, normal_at(100.0), Vec3::Z, Vec3::Z, base), Vec3::ZERO);
+        assert_eq!(shade(&p, normal_at(60.0), Vec3::Z, Vec3::Z, base), Vec3::splat(0.5));
+        assert_eq!(shade(&p, normal_at(10.0), Vec3::Z, Vec3::Z, base), Vec3::ONE);
         // An empty ramp is the paper's single band at t_h.
         let q = no_spec();
         assert_eq!(q.effective_bands().len(), 1);
@@ -706,10 +689,7 @@ mod tests {
         }
         .validate()
         .unwrap_err();
-        assert!(
-            err.contains("diffuse_threshold") && err.contains("[-1, 1]"),
-            "{err}"
-        );
+        assert!(err.contains("diffuse_threshold") && err.contains("[-1, 1]"), "{err}");
         // t_h = 1 is allowed: the paper's flat colour.
         assert!(
             ShadingParams {

@@ -205,11 +205,12 @@ pub enum LinesError {
     },
 }
 
-/// Facing codes: OR-ing the codes of an edge's faces gives `FRONT | BACK == 3` exactly for a
-/// silhouette; `NONMANIFOLD` marks an edge whose faces are looked up in the topology.
-const FRONT: u8 = 1;
-const BACK: u8 = 2;
-const NONMANIFOLD: u8 = 4;
+/// 2-bit facing codes, 32 faces per `u64` word: OR-ing the codes of an edge's faces gives
+/// `FRONT | BACK` exactly for a silhouette (0 is "neither": degenerate, or the missing face of a
+/// boundary edge). Packing keeps the randomly accessed facing array in cache (a quarter of a
+/// byte per face).
+const FRONT: u64 = 1;
+const BACK: u64 = 2;
 
 /// Faces per parallel task for the facing pass.
 const FACE_CHUNK: usize = 1 << 15;
@@ -262,13 +263,14 @@ pub struct LineExtractor {
     key: Option<StaticKey>,
     /// Per face `(N, -N·p)`; `w` is NaN for a degenerate face so its facing is "neither".
     planes: Vec<Vec4>,
-    /// Per edge, two indices into `facing`: the faces of a manifold edge; `[f, F]` for a
-    /// boundary (`facing[F] == 0`); `[F + 1, F]` for a non-manifold edge
-    /// (`facing[F + 1] == NONMANIFOLD`).
+    /// Per edge, two face ids: the faces of a manifold edge; `[f, F]` for a boundary (face `F`'s
+    /// code stays 0); `[F + 1, F]` for a non-manifold edge (faces looked up in the topology);
+    /// `[F, F]` for an edge without faces.
     pairs: Vec<[u32; 2]>,
     /// View-independent lines, sorted by edge id.
     static_lines: Vec<LineEdge>,
-    facing: Vec<u8>,
+    /// Packed 2-bit facing codes of faces `0..=F`.
+    facing: Vec<u64>,
     chunk_out: Vec<Vec<u32>>,
     out: Vec<LineEdge>,
 }
@@ -344,10 +346,7 @@ impl LineExtractor {
         }
 
         self.facing.clear();
-        self.facing.resize(nf + 2, 0);
-        if let Some(m) = self.facing.get_mut(nf + 1) {
-            *m = NONMANIFOLD;
-        }
+        self.facing.resize((nf + 1).div_ceil(32), 0);
         self.key = Some(StaticKey::new(mesh, topo, opts));
         Ok(())
     }
@@ -383,14 +382,20 @@ impl LineExtractor {
         };
         let q = v.extend(s);
         let nf = self.planes.len();
-        let (faces_facing, _) = self.facing.split_at_mut(nf);
-        faces_facing
-            .par_chunks_mut(FACE_CHUNK)
+        // Chunks of FACE_CHUNK faces pair with chunks of FACE_CHUNK / 32 words; a word past the
+        // last face (face F's, when F is a multiple of 32) is never written and stays 0.
+        self.facing
+            .par_chunks_mut(FACE_CHUNK / 32)
             .zip(self.planes.par_chunks(FACE_CHUNK))
-            .for_each(|(out, planes)| {
-                for (o, p) in out.iter_mut().zip(planes) {
-                    let d = p.dot(q);
-                    *o = (u8::from(d > 0.0) * FRONT) | (u8::from(d <= 0.0) * BACK);
+            .for_each(|(words, planes)| {
+                for (w, planes) in words.iter_mut().zip(planes.chunks(32)) {
+                    let mut bits = 0u64;
+                    for (i, p) in planes.iter().enumerate() {
+                        let d = p.dot(q);
+                        let code = (u64::from(d > 0.0) * FRONT) | (u64::from(d <= 0.0) * BACK);
+                        bits |= code << (2 * i);
+                    }
+                    *w = bits;
                 }
             });
 
@@ -400,6 +405,11 @@ impl LineExtractor {
             self.chunk_out.resize_with(chunks, Vec::new);
         }
         let facing = &self.facing;
+        let code = |f: u32| {
+            facing
+                .get((f >> 5) as usize)
+                .map_or(0, |w| (w >> ((f & 31) * 2)) & 3)
+        };
         self.pairs
             .par_chunks(EDGE_CHUNK)
             .zip(self.chunk_out.par_iter_mut())
@@ -408,17 +418,13 @@ impl LineExtractor {
                 out.clear();
                 let base = ci * EDGE_CHUNK;
                 for (i, &[a, b]) in pairs.iter().enumerate() {
-                    let fa = facing.get(a as usize).copied().unwrap_or(0);
-                    let fb = facing.get(b as usize).copied().unwrap_or(0);
-                    let m = fa | fb;
                     let e = base + i;
-                    let sil = if m & NONMANIFOLD == 0 {
-                        m == FRONT | BACK
+                    let sil = if (a as usize) < nf {
+                        (code(a) | code(b)) == (FRONT | BACK)
+                    } else if a as usize == nf + 1 {
+                        faces_of(topo, e).iter().fold(0, |m, &f| m | code(f)) == (FRONT | BACK)
                     } else {
-                        let m = faces_of(topo, e)
-                            .iter()
-                            .fold(0, |m, &f| m | facing.get(f as usize).copied().unwrap_or(0));
-                        m & (FRONT | BACK) == FRONT | BACK
+                        false
                     };
                     if sil {
                         out.push(e as u32);

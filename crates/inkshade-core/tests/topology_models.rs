@@ -10,10 +10,7 @@ fn models_dir() -> PathBuf {
     std::env::var_os("INKSHADE_MODELS")
         .map(PathBuf::from)
         .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models"))
         })
 }
 
@@ -90,26 +87,12 @@ fn check(e: &Expect, p: &Prepared) {
     let r = &p.report;
     eprintln!("{}: {r}", e.file);
     assert_eq!(r.input_triangles, e.tris, "{}: triangles", e.file);
-    assert_eq!(
-        r.dropped_invalid + r.dropped_degenerate,
-        0,
-        "{}: dropped",
-        e.file
-    );
+    assert_eq!(r.dropped_invalid + r.dropped_degenerate, 0, "{}: dropped", e.file);
     assert_eq!(r.welded_vertices, e.welded, "{}: welded vertices", e.file);
     assert_eq!(r.boundary_edges, e.boundary, "{}: boundary edges", e.file);
-    assert_eq!(
-        r.non_manifold_edges, e.non_manifold,
-        "{}: non-manifold edges",
-        e.file
-    );
+    assert_eq!(r.non_manifold_edges, e.non_manifold, "{}: non-manifold edges", e.file);
     assert_eq!(r.components, e.components, "{}: components", e.file);
-    assert!(
-        p.mesh.validate().is_ok(),
-        "{}: {:?}",
-        e.file,
-        p.mesh.validate()
-    );
+    assert!(p.mesh.validate().is_ok(), "{}: {:?}", e.file, p.mesh.validate());
     assert!(p.mesh.normals.is_some());
     let t = &p.topology;
     assert_eq!(t.weld.len(), p.mesh.positions.len());
@@ -118,12 +101,7 @@ fn check(e: &Expect, p: &Prepared) {
     assert_eq!(t.edge_faces.len(), 3 * p.mesh.indices.len());
     if e.boundary == 0 && e.non_manifold == 0 {
         // Closed and manifold: every edge has two faces, and the surface faces outward.
-        assert_eq!(
-            2 * r.edges,
-            3 * p.mesh.indices.len(),
-            "{}: closed edge count",
-            e.file
-        );
+        assert_eq!(2 * r.edges, 3 * p.mesh.indices.len(), "{}: closed edge count", e.file);
         let volume: f64 = p
             .mesh
             .indices

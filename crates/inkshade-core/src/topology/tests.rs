@@ -53,11 +53,7 @@ fn merge_exact(m: &Mesh) -> Mesh {
             }
         })
         .collect();
-    let indices = m
-        .indices
-        .iter()
-        .map(|t| t.map(|i| map[i as usize]))
-        .collect();
+    let indices = m.indices.iter().map(|t| t.map(|i| map[i as usize])).collect();
     mesh(positions, indices)
 }
 
@@ -127,8 +123,7 @@ fn icosphere(level: u32) -> Mesh {
         for [a, b, c] in indices {
             let mut m = |x: u32, y: u32| {
                 *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
-                    positions
-                        .push(((positions[x as usize] + positions[y as usize]) * 0.5).normalize());
+                    positions.push(((positions[x as usize] + positions[y as usize]) * 0.5).normalize());
                     (positions.len() - 1) as u32
                 })
             };
@@ -142,12 +137,7 @@ fn icosphere(level: u32) -> Mesh {
 
 /// Every triangle gets its own three vertices (like an STL file).
 fn unweld(m: &Mesh) -> Mesh {
-    let positions = m
-        .indices
-        .iter()
-        .flatten()
-        .map(|&i| m.positions[i as usize])
-        .collect();
+    let positions = m.indices.iter().flatten().map(|&i| m.positions[i as usize]).collect();
     let indices = (0..m.indices.len() as u32)
         .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
         .collect();
@@ -155,20 +145,12 @@ fn unweld(m: &Mesh) -> Mesh {
 }
 
 fn centroid(m: &Mesh, t: usize) -> Vec3 {
-    m.indices[t]
-        .iter()
-        .map(|&i| m.positions[i as usize])
-        .sum::<Vec3>()
-        / 3.0
+    m.indices[t].iter().map(|&i| m.positions[i as usize]).sum::<Vec3>() / 3.0
 }
 
 /// Adjacency as a map from an edge's two positions to its faces, independent of welded ids.
 fn adjacency_by_position(m: &Mesh, topo: &Topology) -> BTreeMap<[[u32; 3]; 2], Vec<u32>> {
-    let key = |w: u32| {
-        topo.welded_positions[w as usize]
-            .to_array()
-            .map(f32::to_bits)
-    };
+    let key = |w: u32| topo.welded_positions[w as usize].to_array().map(f32::to_bits);
     (0..topo.edges.len())
         .map(|e| {
             let [a, b] = topo.edges[e];
@@ -184,10 +166,7 @@ fn check_topology(m: &Mesh, topo: &Topology) {
     assert_eq!(topo.weld.len(), m.positions.len());
     assert_eq!(topo.edge_face_start.len(), topo.edges.len() + 1);
     assert_eq!(topo.edge_face_start[0], 0);
-    assert_eq!(
-        *topo.edge_face_start.last().unwrap() as usize,
-        topo.edge_faces.len()
-    );
+    assert_eq!(*topo.edge_face_start.last().unwrap() as usize, topo.edge_faces.len());
     assert_eq!(topo.edge_faces.len(), 3 * m.indices.len());
     assert_eq!(topo.face_edges.len(), m.indices.len());
     assert_eq!(topo.face_normals.len(), m.indices.len());
@@ -199,10 +178,7 @@ fn check_topology(m: &Mesh, topo: &Topology) {
         assert!(a <= b);
         for &f in topo.faces_of(e) {
             let wt = m.indices[f as usize].map(|i| topo.weld[i as usize]);
-            assert!(
-                wt.contains(&a) && wt.contains(&b),
-                "face {f} lacks edge {e}"
-            );
+            assert!(wt.contains(&a) && wt.contains(&b), "face {f} lacks edge {e}");
         }
     }
     for (f, t) in m.indices.iter().enumerate() {
@@ -255,10 +231,7 @@ fn weld_ids_are_first_seen_and_unreferenced_vertices_come_last() {
         *t = t.map(|i| i + 1);
     }
     let topo = Topology::build(&m, 1e-6);
-    assert_eq!(
-        topo.weld[0], 8,
-        "the unreferenced vertex follows the 8 referenced ids"
-    );
+    assert_eq!(topo.weld[0], 8, "the unreferenced vertex follows the 8 referenced ids");
     let mut next = 0;
     for &w in &topo.weld[1..] {
         assert!(w <= next, "ids appear in first-seen order");
@@ -282,11 +255,7 @@ fn weld_joins_points_within_tolerance_across_cell_borders_only() {
             let positions = vec![Vec3::ZERO, base, far, base + d, Vec3::new(0.0, 2.0, 0.0)];
             let m = mesh(positions, vec![[0, 1, 2], [3, 4, 2]]);
             let topo = Topology::build(&m, tol_rel);
-            assert_eq!(
-                topo.weld[1] == topo.weld[3],
-                welded,
-                "k {k} offset {offset}"
-            );
+            assert_eq!(topo.weld[1] == topo.weld[3], welded, "k {k} offset {offset}");
         }
     }
 }
@@ -331,10 +300,7 @@ fn inside_out_closed_mesh_is_turned_outward() {
             assert!(n.dot(centroid(&p.mesh, t)) > 0.0);
         }
         let again = prepare(p.mesh.clone(), &PrepareOptions::default()).unwrap();
-        assert_eq!(
-            again.report.flipped_faces, 0,
-            "a fixed mesh needs no more flips"
-        );
+        assert_eq!(again.report.flipped_faces, 0, "a fixed mesh needs no more flips");
     }
 }
 
@@ -342,8 +308,7 @@ fn inside_out_closed_mesh_is_turned_outward() {
 fn open_mesh_keeps_the_majority_orientation() {
     // A cube without its +z quad: open, so the majority (9 of 10 after one flip) decides.
     let mut m = cube_quads();
-    m.indices
-        .retain(|t| m.positions[t[0] as usize].z < 1.0 || m.positions[t[1] as usize].z < 1.0);
+    m.indices.retain(|t| m.positions[t[0] as usize].z < 1.0 || m.positions[t[1] as usize].z < 1.0);
     m.material_ids.truncate(m.indices.len());
     assert_eq!(m.indices.len(), 10);
     m.indices[0].swap(1, 2);
@@ -411,11 +376,7 @@ fn moebius(n: u32) -> Mesh {
     for i in 0..n {
         let (t0, b0) = (2 * i, 2 * i + 1);
         // The last quad joins the first with top and bottom swapped: the half twist.
-        let (t1, b1) = if i + 1 == n {
-            (1, 0)
-        } else {
-            (2 * i + 2, 2 * i + 3)
-        };
+        let (t1, b1) = if i + 1 == n { (1, 0) } else { (2 * i + 2, 2 * i + 3) };
         indices.push([t0, b0, b1]);
         indices.push([t0, b1, t1]);
     }
@@ -446,10 +407,7 @@ fn degenerate_triangles_are_dropped_and_counted() {
     let p = prepare(m, &PrepareOptions::default()).unwrap();
     assert_eq!(p.report.dropped_degenerate, 2);
     assert_eq!(p.mesh.indices.len(), 8);
-    assert_eq!(
-        p.report.welded_vertices, 6,
-        "vertices of dropped triangles are not counted"
-    );
+    assert_eq!(p.report.welded_vertices, 6, "vertices of dropped triangles are not counted");
     assert_eq!(p.report.unreferenced_vertices, 2);
     assert_eq!(p.report.boundary_edges, 0);
     check_topology(&p.mesh, &p.topology);
@@ -469,10 +427,7 @@ fn welded_corners_make_a_triangle_degenerate_and_material_ids_stay_in_sync() {
     m.material_ids.insert(2, 1);
     let p = prepare(m, &PrepareOptions::default()).unwrap();
     assert_eq!(p.report.dropped_degenerate, 1);
-    assert_eq!(
-        p.mesh.material_ids,
-        (0..8).map(|t| t % 2).collect::<Vec<_>>()
-    );
+    assert_eq!(p.mesh.material_ids, (0..8).map(|t| t % 2).collect::<Vec<_>>());
 }
 
 #[test]
@@ -491,10 +446,7 @@ fn empty_mesh_is_an_error() {
     let err = prepare(Mesh::default(), &PrepareOptions::default()).unwrap_err();
     assert_eq!(err, MeshError::Empty);
     let m = mesh(vec![Vec3::ZERO; 3], vec![]);
-    assert_eq!(
-        prepare(m, &PrepareOptions::default()).unwrap_err(),
-        MeshError::Empty
-    );
+    assert_eq!(prepare(m, &PrepareOptions::default()).unwrap_err(), MeshError::Empty);
 }
 
 #[test]
@@ -560,11 +512,7 @@ fn broken_attributes_and_materials_are_reported() {
     m.material_ids[5] = 3;
     assert!(matches!(
         prepare(m, &PrepareOptions::default()),
-        Err(MeshError::MaterialOutOfRange {
-            triangle: 5,
-            id: 3,
-            ..
-        })
+        Err(MeshError::MaterialOutOfRange { triangle: 5, id: 3, .. })
     ));
     let mut m = octahedron();
     m.material_ids.clear();
@@ -581,10 +529,7 @@ fn assert_flat_normals(p: &Prepared) {
         for &i in tri {
             let n = normals[i as usize];
             assert!((n.length() - 1.0).abs() < 1e-5);
-            assert!(
-                n.dot(p.topology.face_normals[t]) > 0.9999,
-                "triangle {t} vertex {i}"
-            );
+            assert!(n.dot(p.topology.face_normals[t]) > 0.9999, "triangle {t} vertex {i}");
         }
     }
 }
@@ -703,10 +648,7 @@ fn build_survives_invalid_meshes() {
     let topo = Topology::build(&m, 1e-6);
     assert_eq!(topo.face_edges.len(), 3);
     for &[a, b] in &topo.edges {
-        assert!(
-            (a as usize) < topo.welded_positions.len()
-                && (b as usize) < topo.welded_positions.len()
-        );
+        assert!((a as usize) < topo.welded_positions.len() && (b as usize) < topo.welded_positions.len());
     }
     assert_eq!(topo.face_normals[0], Vec3::ZERO);
 }
