@@ -130,11 +130,26 @@ impl Bounds {
     }
 }
 
-/// Read-only build inputs shared by all tasks.
-struct Ctx {
-    bounds: Vec<Bounds>,
-    centroids: Vec<Vec3>,
+/// A triangle's bounds during the build; the build partitions these in place, so every level
+/// reads contiguous memory.
+#[derive(Clone, Copy, Debug)]
+struct Prim {
+    min: Vec3,
+    max: Vec3,
+    /// Index into the unordered triangle list.
+    idx: u32,
 }
+
+impl Prim {
+    /// Twice the bounds' centre along `axis` (the factor 2 cancels in binning).
+    #[inline]
+    fn c2(&self, axis: usize) -> f32 {
+        self.min[axis] + self.max[axis]
+    }
+}
+
+/// Above this many triangles, a node's bounds and bins are computed in parallel.
+const PAR_SCAN: usize = 1 << 17;
 
 impl Bvh {
     /// Builds the hierarchy over `mesh`'s triangles (in parallel; see the module docs).
@@ -172,21 +187,24 @@ impl Bvh {
         if tris.is_empty() {
             return Bvh::default();
         }
-        let (bounds, centroids): (Vec<Bounds>, Vec<Vec3>) = tris
+        let mut prims: Vec<Prim> = tris
             .par_iter()
-            .map(|t| {
+            .enumerate()
+            .map(|(i, t)| {
                 let mut b = Bounds::EMPTY;
                 b.grow_point(t.v0);
                 b.grow_point(t.v0 + t.e1);
                 b.grow_point(t.v0 + t.e2);
-                (b, (b.min + b.max) * 0.5)
+                Prim {
+                    min: b.min,
+                    max: b.max,
+                    idx: i as u32,
+                }
             })
-            .unzip();
-        let ctx = Ctx { bounds, centroids };
-        let mut prims: Vec<u32> = (0..tris.len() as u32).collect();
+            .collect();
         let mut nodes = Vec::with_capacity(tris.len() / 2 + 1);
-        build_node(&ctx, &mut prims, 0, 0, &mut nodes);
-        let tris = prims.iter().map(|&p| tris[p as usize]).collect();
+        build_node(&mut prims, 0, 0, &mut nodes);
+        let tris = prims.par_iter().map(|p| tris[p.idx as usize]).collect();
         Bvh { nodes, tris }
     }
 
@@ -357,15 +375,34 @@ fn intersect(tri: &Tri, o: Vec3, d: Vec3, d_len: f32) -> Option<Hit> {
     })
 }
 
+/// Node bounds and centroid bounds (doubled centroids) of `prims`.
+fn prim_bounds(prims: &[Prim]) -> (Bounds, Bounds) {
+    let scan = |ps: &[Prim]| {
+        let (mut nb, mut cb) = (Bounds::EMPTY, Bounds::EMPTY);
+        for p in ps {
+            nb.min = nb.min.min(p.min);
+            nb.max = nb.max.max(p.max);
+            cb.grow_point(p.min + p.max);
+        }
+        (nb, cb)
+    };
+    if prims.len() < PAR_SCAN {
+        return scan(prims);
+    }
+    prims.par_chunks(PAR_SCAN / 4).map(scan).reduce(
+        || (Bounds::EMPTY, Bounds::EMPTY),
+        |(mut a, mut b), (c, d)| {
+            a.grow(&c);
+            b.grow(&d);
+            (a, b)
+        },
+    )
+}
+
 /// Builds the subtree over `prims` (global offset `offset`) and appends it to `out` in
 /// depth-first order.
-fn build_node(ctx: &Ctx, prims: &mut [u32], offset: usize, depth: u32, out: &mut Vec<Node>) {
-    let mut nb = Bounds::EMPTY;
-    let mut cb = Bounds::EMPTY;
-    for &p in prims.iter() {
-        nb.grow(&ctx.bounds[p as usize]);
-        cb.grow_point(ctx.centroids[p as usize]);
-    }
+fn build_node(prims: &mut [Prim], offset: usize, depth: u32, out: &mut Vec<Node>) {
+    let (nb, cb) = prim_bounds(prims);
     let me = out.len();
     out.push(Node {
         min: nb.min,
@@ -377,7 +414,7 @@ fn build_node(ctx: &Ctx, prims: &mut [u32], offset: usize, depth: u32, out: &mut
     if n <= 2 || depth >= MAX_DEPTH {
         return;
     }
-    let Some(mid) = split(ctx, prims, &nb, &cb) else {
+    let Some(mid) = split(prims, &nb, &cb) else {
         return;
     };
     let (left, right) = prims.split_at_mut(mid);
@@ -386,12 +423,12 @@ fn build_node(ctx: &Ctx, prims: &mut [u32], offset: usize, depth: u32, out: &mut
         let (l, r) = rayon::join(
             || {
                 let mut v = Vec::with_capacity(left.len());
-                build_node(ctx, left, offset, depth + 1, &mut v);
+                build_node(left, offset, depth + 1, &mut v);
                 v
             },
             || {
                 let mut v = Vec::with_capacity(right.len());
-                build_node(ctx, right, offset + mid, depth + 1, &mut v);
+                build_node(right, offset + mid, depth + 1, &mut v);
                 v
             },
         );
@@ -399,15 +436,18 @@ fn build_node(ctx: &Ctx, prims: &mut [u32], offset: usize, depth: u32, out: &mut
         out.extend_from_slice(&l);
         out.extend_from_slice(&r);
     } else {
-        build_node(ctx, left, offset, depth + 1, out);
+        build_node(left, offset, depth + 1, out);
         out[me].a = (out.len() - me) as u32;
-        build_node(ctx, right, offset + mid, depth + 1, out);
+        build_node(right, offset + mid, depth + 1, out);
     }
 }
 
+/// Per-bin triangle counts and bounds.
+type Bins = ([u32; BINS], [Bounds; BINS]);
+
 /// Chooses a split and partitions `prims`; returns the size of the left part, or `None` to make
-/// a leaf.
-fn split(ctx: &Ctx, prims: &mut [u32], nb: &Bounds, cb: &Bounds) -> Option<usize> {
+/// a leaf. `cb` bounds the doubled centroids.
+fn split(prims: &mut [Prim], nb: &Bounds, cb: &Bounds) -> Option<usize> {
     let n = prims.len();
     let ext = cb.max - cb.min;
     let axis = if ext.x >= ext.y && ext.x >= ext.z {
@@ -423,14 +463,32 @@ fn split(ctx: &Ctx, prims: &mut [u32], nb: &Bounds, cb: &Bounds) -> Option<usize
         return (n > MAX_LEAF).then_some(n / 2);
     }
     let scale = BINS as f32 / e;
-    let bin_of = |p: u32| (((ctx.centroids[p as usize][axis] - lo) * scale) as usize).min(BINS - 1);
-    let mut counts = [0u32; BINS];
-    let mut bins = [Bounds::EMPTY; BINS];
-    for &p in prims.iter() {
-        let b = bin_of(p);
-        counts[b] += 1;
-        bins[b].grow(&ctx.bounds[p as usize]);
-    }
+    let bin_of = |p: &Prim| (((p.c2(axis) - lo) * scale) as usize).min(BINS - 1);
+    let bin = |ps: &[Prim]| -> Bins {
+        let mut counts = [0u32; BINS];
+        let mut bins = [Bounds::EMPTY; BINS];
+        for p in ps {
+            let b = bin_of(p);
+            counts[b] += 1;
+            bins[b].min = bins[b].min.min(p.min);
+            bins[b].max = bins[b].max.max(p.max);
+        }
+        (counts, bins)
+    };
+    let (counts, bins) = if n < PAR_SCAN {
+        bin(prims)
+    } else {
+        prims.par_chunks(PAR_SCAN / 4).map(bin).reduce(
+            || ([0; BINS], [Bounds::EMPTY; BINS]),
+            |(mut c, mut b), (c2, b2)| {
+                for i in 0..BINS {
+                    c[i] += c2[i];
+                    b[i].grow(&b2[i]);
+                }
+                (c, b)
+            },
+        )
+    };
     // Sweep from the right for suffix areas, then from the left for the cost.
     let mut right_area = [0.0f32; BINS];
     let mut acc = Bounds::EMPTY;
@@ -457,13 +515,13 @@ fn split(ctx: &Ctx, prims: &mut [u32], nb: &Bounds, cb: &Bounds) -> Option<usize
             best = (cost, i + 1);
         }
     }
-    let leaf_cost = nb.half_area() * n as f32;
-    // Traversal cost of an inner node ~ one triangle test per unit area.
-    let split_cost = nb.half_area() + best.0;
     if best.1 == 0 {
         // No bin boundary separates the centroids: split by count.
         return (n > MAX_LEAF).then_some(n / 2);
     }
+    let leaf_cost = nb.half_area() * n as f32;
+    // Traversal cost of an inner node ~ one triangle test per unit area.
+    let split_cost = nb.half_area() + best.0;
     if split_cost >= leaf_cost && n <= MAX_LEAF {
         return None;
     }
@@ -472,7 +530,7 @@ fn split(ctx: &Ctx, prims: &mut [u32], nb: &Bounds, cb: &Bounds) -> Option<usize
     let mut i = 0;
     let mut j = n;
     while i < j {
-        if bin_of(prims[i]) < split_bin {
+        if bin_of(&prims[i]) < split_bin {
             i += 1;
         } else {
             j -= 1;
