@@ -2,6 +2,8 @@
 //! and SVG. Nothing here depends on a GPU.
 #![warn(missing_docs)]
 
+pub mod bands;
+pub mod bvh;
 pub mod camera;
 pub mod illum;
 pub mod io;
@@ -11,7 +13,9 @@ pub mod mesh;
 pub mod procedural;
 pub mod stroke;
 pub mod style;
+pub mod svg;
 pub mod topology;
+pub mod visibility;
 
 pub use camera::{Camera, CameraParams};
 pub use illum::{ShadingParams, paper_preset, shade};
