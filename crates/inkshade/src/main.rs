@@ -7,6 +7,7 @@ mod output;
 mod render;
 mod render_args;
 mod styles;
+mod svg_out;
 mod batch;
 mod bench;
 mod caption;

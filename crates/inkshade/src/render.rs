@@ -36,6 +36,8 @@ pub struct RenderCmd {
     pub quiet: bool,
     #[command(flatten)]
     pub render: RenderArgs,
+    #[command(flatten)]
+    pub svg: crate::svg_out::SvgArgs,
 }
 
 /// The wgpu options for `--backend`.
@@ -57,13 +59,13 @@ pub fn check_output(path: &Path) -> Result<()> {
         .map(str::to_ascii_lowercase)
         .as_deref()
     {
-        Some("png") => Ok(()),
+        Some("png" | "svg") => Ok(()),
         Some(other) => bail!(
-            "{}: cannot write .{other} files; use a .png output",
+            "{}: cannot write .{other} files; use .png (raster) or .svg (vector)",
             path.display()
         ),
         None => bail!(
-            "{}: the output needs an extension that names the format (.png)",
+            "{}: the output needs an extension that names the format (.png or .svg)",
             path.display()
         ),
     }
@@ -117,6 +119,35 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
     let init = t_gpu.elapsed();
     let (load_time, topology_time) = (model.load_time, model.topology_time);
     let mut scene = Scene::new(model, &mut renderer)?;
+    let is_svg = cmd
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    if is_svg {
+        let t = Instant::now();
+        let r = crate::svg_out::write(&cmd.output, &mut scene, &mut renderer, &style, &view, &cmd.svg)?;
+        if !cmd.quiet {
+            eprintln!(
+                "wrote {} ({}x{}, {} visible pieces, {} hidden, {} band rings) in {:.0} ms \
+                 (svg {:.0} ms)",
+                cmd.output.display(),
+                view.size.0,
+                view.size.1,
+                r.visible_pieces,
+                r.hidden_pieces,
+                r.band_rings,
+                start.elapsed().as_secs_f64() * 1e3,
+                t.elapsed().as_secs_f64() * 1e3
+            );
+            if let Some(p) = r.plotter {
+                eprintln!(
+                    "plotter: {} paths merged into {}, pen-up travel {:.0} px -> {:.0} px",
+                    p.paths_in, p.paths_out, p.travel_before_px, p.travel_after_px
+                );
+            }
+        }
+        return Ok(());
+    }
     let image = scene.frame(&mut renderer, &style, &view)?;
     let t_png = Instant::now();
     output::write_png(&cmd.output, image.width, image.height, &image.rgba8)?;

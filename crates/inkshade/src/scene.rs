@@ -71,6 +71,17 @@ impl Scene {
         &self.linework
     }
 
+    /// Computes the lines (strokes, widths, geometry) for `camera` without rendering, e.g. for
+    /// SVG output; read them from [`Scene::linework`].
+    pub fn frame_lines(&mut self, camera: &Camera, style: &Style) -> Result<()> {
+        let mesh = &self.model.prepared.mesh;
+        let topo = &self.model.prepared.topology;
+        self.linework
+            .frame(mesh, topo, camera, &style.shading, &style.lines)
+            .with_context(|| format!("{}: line extraction", self.model.spec))?;
+        Ok(())
+    }
+
     /// Renders one frame: lines are recomputed for this camera (Eq. 6 every frame).
     pub fn frame(&mut self, renderer: &mut Renderer, style: &Style, view: &View) -> Result<Image> {
         let camera = self.camera(view);

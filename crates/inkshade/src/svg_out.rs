@@ -1,0 +1,166 @@
+//! SVG output for `inkshade render MODEL -o OUT.svg`: the same strokes as the raster path, with
+//! exact (ray-cast) hidden-line removal, optionally over the raster shading or vector bands.
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use glam::{Vec3, Vec4};
+use inkshade_core::bands::{BandOptions, BandSpec};
+use inkshade_core::illum::specular_dot;
+use inkshade_core::linework::{stroke_style, viewpoint};
+use inkshade_core::style::Style;
+use inkshade_core::svg::{BandLayer, HiddenLines, LineMode, SvgOptions, SvgRender, render_svg};
+use inkshade_gpu::Renderer;
+
+use crate::output;
+use crate::scene::{Scene, View};
+
+/// `--svg-fill`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SvgFill {
+    /// Lines only (default).
+    None,
+    /// The toon shading as an embedded PNG under the lines.
+    Raster,
+    /// The visible toon regions as closed vector polygons (shadow, lit, highlight), merged per
+    /// band and material colour.
+    Bands,
+}
+
+/// `--hidden-lines`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum HiddenArg {
+    /// Hidden lines are removed (default).
+    None,
+    /// Hidden lines are drawn thin and dashed, under the visible ones.
+    Dashed,
+}
+
+/// SVG-only flags.
+#[derive(Args, Debug, Clone)]
+pub struct SvgArgs {
+    /// What goes under the lines in SVG output.
+    #[arg(long, value_enum, default_value_t = SvgFill::None, help_heading = "SVG")]
+    pub svg_fill: SvgFill,
+    /// Plain constant-width centre lines, merged and ordered to cut pen-up travel.
+    #[arg(long, help_heading = "SVG")]
+    pub svg_plotter: bool,
+    /// Whether lines hidden by the surface are written (dashed) or removed.
+    #[arg(long, value_enum, default_value_t = HiddenArg::None, help_heading = "SVG")]
+    pub hidden_lines: HiddenArg,
+}
+
+/// Renders `scene` as SVG into `path`. Lines are always drawn (an SVG is a line drawing).
+pub fn write(
+    path: &std::path::Path,
+    scene: &mut Scene,
+    renderer: &mut Renderer,
+    style: &Style,
+    view: &View,
+    args: &SvgArgs,
+) -> Result<SvgRender> {
+    let mut style = style.clone();
+    style.lines.enabled = true;
+    let camera = scene.camera(view);
+    // The raster fill is the toon image without lines: the vector lines go over it.
+    let raster_png = if args.svg_fill == SvgFill::Raster {
+        let mut plain = style.clone();
+        plain.lines.enabled = false;
+        let image = scene.frame(renderer, &plain, view)?;
+        let mut png = Vec::new();
+        output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
+        Some(png)
+    } else {
+        None
+    };
+    scene.frame_lines(&camera, &style)?;
+    let mesh = &scene.model.prepared.mesh;
+    let topo = &scene.model.prepared.topology;
+    let sh = &style.shading;
+
+    // Band scalars per mesh vertex, from the same light and normals as the shading.
+    let l = camera.light_world(sh);
+    let normals: Vec<Vec3> = match &mesh.normals {
+        Some(n) => n.clone(),
+        None => vec![Vec3::Z; mesh.vertex_count()],
+    };
+    let diffuse: Vec<f32> = normals.iter().map(|n| l.dot(*n)).collect();
+    let spec: Vec<f32> = mesh
+        .positions
+        .iter()
+        .zip(&normals)
+        .map(|(p, n)| specular_dot(sh.specular, *n, l, camera.view_dir_at(*p)))
+        .collect();
+    let bands = sh.effective_bands();
+    let thresholds: Vec<f32> = bands.iter().map(|b| b.threshold).collect();
+    let highlight = sh.specular_enabled.then_some((spec.as_slice(), sh.specular_threshold));
+    let band_count = thresholds.len() + 1 + usize::from(highlight.is_some());
+    let mut colors = Vec::with_capacity(mesh.materials.len() * band_count);
+    for m in &mesh.materials {
+        let base = m.base_color.truncate();
+        let a = sh.ambient_light * sh.ambient_material.unwrap_or(base);
+        let d = sh.diffuse_light * sh.diffuse_material.unwrap_or(base);
+        colors.push(a.extend(1.0));
+        for b in &bands {
+            colors.push((a + b.color * d).extend(1.0));
+        }
+        if highlight.is_some() {
+            let lit = a + bands.last().map_or(Vec3::ONE, |b| b.color) * d;
+            colors.push((lit + sh.specular_light * sh.specular_material).extend(1.0));
+        }
+    }
+    let colors: Vec<Vec4> = colors
+        .into_iter()
+        .map(|c| c.clamp(Vec4::ZERO, Vec4::ONE))
+        .collect();
+
+    let (width, height) = view.size;
+    let bg = view.background;
+    let title = format!("inkshade: {}", scene.model.spec);
+    let opts = SvgOptions {
+        width,
+        height,
+        style: stroke_style(&style.lines),
+        mode: if args.svg_plotter {
+            LineMode::Plotter
+        } else {
+            LineMode::Strokes
+        },
+        hidden: match args.hidden_lines {
+            HiddenArg::None => HiddenLines::None,
+            HiddenArg::Dashed => HiddenLines::Dashed,
+        },
+        background: (bg.w > 0.0).then_some(bg),
+        raster_png: raster_png.as_deref(),
+        bands: (args.svg_fill == SvgFill::Bands).then(|| BandLayer {
+            spec: BandSpec {
+                diffuse: &diffuse,
+                thresholds: &thresholds,
+                highlight,
+            },
+            colors: &colors,
+            options: BandOptions::default(),
+        }),
+        title: Some(&title),
+        ..SvgOptions::default()
+    };
+    let linework = scene.linework();
+    let result = render_svg(
+        mesh,
+        topo,
+        linework.strokes(),
+        |p| {
+            let q = camera.project(p);
+            (q.z >= 0.0 && q.z <= 1.0 && q.is_finite()).then_some(q)
+        },
+        &viewpoint(&camera),
+        &opts,
+        linework.widths(),
+    )
+    .with_context(|| format!("{}: SVG output", scene.model.spec))?;
+    output::write_atomic(path, |out| {
+        out.write_all(result.svg.as_bytes())?;
+        Ok(())
+    })
+    .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(result)
+}

@@ -1,0 +1,296 @@
+//! End-to-end tests of the `inkshade` command line: the README's first command, bad input,
+//! compare figures, turntables, batches, presets and SVG output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_inkshade"));
+    let xdg = std::env::temp_dir().join("inkshade-test-xdg");
+    let _ = std::fs::create_dir_all(&xdg);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700));
+    }
+    c.env("XDG_RUNTIME_DIR", xdg);
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run inkshade")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("inkshade-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn models() -> PathBuf {
+    std::env::var_os("INKSHADE_MODELS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models"))
+}
+
+/// Decodes a PNG into (width, height, RGBA8).
+fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Whether a wgpu adapter works here; GPU-dependent tests skip visibly when not.
+fn gpu_available() -> bool {
+    let out = tmp("probe.png");
+    let o = run(&["render", "cube", "--size", "8x8", "-q", "-o", out.to_str().unwrap()]);
+    if !o.status.success() {
+        eprintln!("SKIP: no wgpu adapter: {}", stderr(&o));
+    }
+    o.status.success()
+}
+
+#[test]
+fn readme_first_command_renders_a_builtin() {
+    if !gpu_available() {
+        return;
+    }
+    let out = tmp("knot.png");
+    let o = run(&["render", "--lines", "--size", "160x120", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (w, h, px) = read_png(&out);
+    assert_eq!((w, h), (160, 120));
+    // Something was drawn: not every pixel is the white background, and some are near black
+    // (the ink lines).
+    let dark = px.chunks_exact(4).filter(|p| p[0] < 60).count();
+    let white = px.chunks_exact(4).filter(|p| p[0] == 255).count();
+    assert!(dark > 30, "only {dark} dark pixels");
+    assert!(white > 1000 && white < px.len() / 4, "{white} white pixels");
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let bad = tmp("broken.ply");
+    std::fs::write(&bad, b"ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nend_header\n\x01\x02").unwrap();
+    let o = run(&["info", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("broken.ply"), "{e}");
+    let o = run(&["info", "no/such/file.obj"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("no/such/file.obj"));
+    // Bad flag values are refused before any work, with what was wrong.
+    for (args, needle) in [
+        (&["render", "--diffuse-threshold", "1.5"][..], "1.5"),
+        (&["render", "--diffuse-threshold", "NaN"][..], "NaN"),
+        (&["render", "--size", "0x10"][..], "out of range"),
+        (&["render", "--style", "nosuchpreset"][..], "nosuchpreset"),
+        (&["render", "--light", "0,0,0"][..], "zero"),
+        (&["render", "-o", "x.bmp"][..], ".bmp"),
+    ] {
+        let o = run(args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert_ne!(o.status.code(), Some(101), "{args:?} panicked");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn info_json_of_unwelded_cube() {
+    let o = run(&["info", "cube-unwelded", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["vertices"], 24);
+    assert_eq!(v["welded_vertices"], 8);
+    assert_eq!(v["edges"], 18);
+    assert_eq!(v["boundary_edges"], 0);
+    assert_eq!(v["components"], 1);
+}
+
+#[test]
+fn info_counts_match_the_models_readme() {
+    let dir = models();
+    let cases = [
+        ("stanford-bunny.obj", 69451, 34834),
+        ("teapot.obj", 6320, 3241),
+        ("featuretype.STL", 3476, 1722),
+        ("suzanne-gltf/Suzanne.gltf", 3936, 2012),
+        ("Duck.glb", 4212, 2108),
+    ];
+    for (file, tris, welded) in cases {
+        let p = dir.join(file);
+        if !p.exists() {
+            eprintln!("SKIP: {} is missing", p.display());
+            continue;
+        }
+        let o = run(&["info", p.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{file}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["triangles"], tris, "{file}");
+        assert_eq!(v["welded_vertices"], welded, "{file}");
+    }
+}
+
+#[test]
+fn compare_panel_b_equals_a_toon_render() {
+    if !gpu_available() {
+        return;
+    }
+    let fig = tmp("fig.png");
+    let o = run(&["compare", "--size", "96x80", "-q", "-o", fig.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (w, h, px) = read_png(&fig);
+    assert_eq!(w, 3 * 96);
+    assert!(h > 80, "captions below the panels");
+    let toon = tmp("toon.png");
+    let o = run(&[
+        "render", "sphere", "--shading", "toon", "--size", "96x80", "-q", "-o",
+        toon.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, _, t) = read_png(&toon);
+    for y in 0..80usize {
+        let row = &px[(y * w as usize + 96) * 4..(y * w as usize + 192) * 4];
+        assert_eq!(row, &t[y * 96 * 4..(y + 1) * 96 * 4], "row {y} differs");
+    }
+    // Panel order: (a) is Phong, which differs from the toon panel.
+    let a = &px[(40 * w as usize) * 4..(40 * w as usize + 96) * 4];
+    assert_ne!(a, &t[40 * 96 * 4..41 * 96 * 4]);
+}
+
+#[test]
+fn turntable_gif_has_n_frames_and_frame_k_is_render_at_yaw() {
+    if !gpu_available() {
+        return;
+    }
+    let gif_path = tmp("spin.gif");
+    let o = run(&[
+        "turntable", "cube", "--frames", "6", "--size", "48x48", "-q", "-o",
+        gif_path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts
+        .read_info(std::fs::File::open(&gif_path).unwrap())
+        .unwrap();
+    let mut n = 0;
+    while dec.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    assert_eq!(n, 6);
+
+    // Frames in a folder are lossless: frame 2 of 6 equals a render at yaw 120.
+    let dir = tmp("frames/");
+    let o = run(&[
+        "turntable", "cube", "--frames", "2..3", "--total", "6", "--size", "48x48", "-q", "-o",
+        &format!("{}/", dir.display()),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let frame = dir.join("frame_0002.png");
+    let single = tmp("yaw120.png");
+    let o = run(&[
+        "render", "cube", "--yaw", "120", "--size", "48x48", "-q", "-o",
+        single.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(read_png(&frame), read_png(&single));
+    assert!(!dir.join("frame_0001.png").exists(), "only the slice is rendered");
+}
+
+#[test]
+fn batch_reports_the_broken_file_and_renders_the_rest() {
+    if !gpu_available() {
+        return;
+    }
+    let good = tmp("good.obj");
+    std::fs::write(&good, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n").unwrap();
+    let broken = tmp("broken.stl");
+    std::fs::write(&broken, b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nope\n").unwrap();
+    let out = tmp("batch/");
+    let o = run(&[
+        "render",
+        good.to_str().unwrap(),
+        broken.to_str().unwrap(),
+        "torus",
+        "--size",
+        "32x32",
+        "-q",
+        "-o",
+        &format!("{}/", out.display()),
+    ]);
+    assert!(!o.status.success(), "a failed model must fail the batch");
+    assert_ne!(o.status.code(), Some(101));
+    assert!(stderr(&o).contains("broken.stl"), "{}", stderr(&o));
+    assert!(out.join("good.png").exists());
+    assert!(out.join("torus.png").exists());
+    assert!(!out.join("broken.png").exists());
+}
+
+#[test]
+fn every_preset_parses_and_renders() {
+    let o = run(&["styles"]);
+    assert!(o.status.success());
+    let list = String::from_utf8_lossy(&o.stdout).into_owned();
+    let names: Vec<&str> = list
+        .lines()
+        .take_while(|l| !l.is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert!(names.len() >= 6, "{list}");
+    let gpu = gpu_available();
+    for name in names {
+        let o = run(&["styles", "show", name]);
+        assert!(o.status.success(), "{name}");
+        let file = tmp(&format!("{name}.toml"));
+        std::fs::write(&file, &o.stdout).unwrap();
+        if gpu {
+            let out = tmp(&format!("{name}.png"));
+            let o = run(&[
+                "render", "knot", "--style", file.to_str().unwrap(), "--size", "48x48", "-q",
+                "-o", out.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{name}: {}", stderr(&o));
+            assert!(out.exists());
+        }
+    }
+}
+
+#[test]
+fn svg_output_is_well_formed() {
+    if !gpu_available() {
+        return;
+    }
+    for extra in [&[][..], &["--svg-fill", "bands"][..], &["--svg-plotter"][..]] {
+        let out = tmp("sphere.svg");
+        let mut args = vec!["render", "torus", "--size", "200x150", "-q", "-o", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains("viewBox=\"0 0 200 150\""), "{extra:?}");
+        let mut reader = quick_xml::Reader::from_str(&text);
+        let mut paths = 0;
+        loop {
+            match reader.read_event() {
+                Ok(quick_xml::events::Event::Eof) => break,
+                Ok(quick_xml::events::Event::Start(e) | quick_xml::events::Event::Empty(e))
+                    if e.name().as_ref() == b"path" =>
+                {
+                    paths += 1
+                }
+                Ok(_) => {}
+                Err(e) => panic!("{extra:?}: invalid XML: {e}"),
+            }
+        }
+        assert!(paths > 0, "{extra:?}: no paths");
+    }
+}
