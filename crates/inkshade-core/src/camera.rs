@@ -230,7 +230,9 @@ impl Camera {
         if self.ortho {
             self.forward_to_eye()
         } else {
-            (self.eye - p).try_normalize().unwrap_or(self.forward_to_eye())
+            (self.eye - p)
+                .try_normalize()
+                .unwrap_or(self.forward_to_eye())
         }
     }
 

@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 pub const MAX_BANDS: usize = 8;
 
 /// Which illumination model to evaluate.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ShadingModel {
     /// The smooth Phong baseline (Eq. 1 plus Eq. 4), what the paper compares against.
@@ -53,7 +53,7 @@ pub enum ShadingModel {
 }
 
 /// Which dot product the highlight uses (`spec` in the module formulas).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SpecularModel {
     /// `L·v`, literally the paper's Eq. 4/5. It does not depend on the normal, so the highlight is
@@ -70,7 +70,7 @@ pub enum SpecularModel {
 }
 
 /// Where the per-pixel or per-vertex colour is evaluated.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Evaluate {
     /// Per fragment, from the interpolated normal. Default.
@@ -83,7 +83,7 @@ pub enum Evaluate {
 }
 
 /// How band edges are anti-aliased.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AaMode {
     /// No anti-aliasing: the hard thresholds of Eq. 2, exactly, and no MSAA.
@@ -111,7 +111,7 @@ impl AaMode {
 }
 
 /// The space [`ShadingParams::light`] is given in.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LightSpace {
     /// View space: `(0, 0, 1)` points at the viewer, `(1, 0, 0)` lights from the right of the
@@ -301,7 +301,9 @@ fn check_unit_range(name: &str, x: f32, max_inclusive: bool) -> Result<(), Strin
 
 fn check_color(name: &str, c: Vec3) -> Result<(), String> {
     if !c.is_finite() {
-        return Err(format!("{name} is {c}; every component must be a finite number"));
+        return Err(format!(
+            "{name} is {c}; every component must be a finite number"
+        ));
     }
     if c.min_element() < 0.0 {
         return Err(format!("{name} is {c}; colours must not be negative"));
@@ -549,8 +551,14 @@ mod tests {
         };
         let base = Vec3::ZERO;
         // Head-on: R·v = cos(2a) >= 0.5 <=> a <= 30 degrees.
-        assert_eq!(shade(&p, normal_at(29.0), Vec3::Z, Vec3::Z, base), Vec3::ONE);
-        assert_eq!(shade(&p, normal_at(31.0), Vec3::Z, Vec3::Z, base), Vec3::ZERO);
+        assert_eq!(
+            shade(&p, normal_at(29.0), Vec3::Z, Vec3::Z, base),
+            Vec3::ONE
+        );
+        assert_eq!(
+            shade(&p, normal_at(31.0), Vec3::Z, Vec3::Z, base),
+            Vec3::ZERO
+        );
     }
 
     #[test]
@@ -594,9 +602,18 @@ mod tests {
             ..no_spec()
         };
         let base = Vec3::ONE;
-        assert_eq!(shade(&p, normal_at(100.0), Vec3::Z, Vec3::Z, base), Vec3::ZERO);
-        assert_eq!(shade(&p, normal_at(60.0), Vec3::Z, Vec3::Z, base), Vec3::splat(0.5));
-        assert_eq!(shade(&p, normal_at(10.0), Vec3::Z, Vec3::Z, base), Vec3::ONE);
+        assert_eq!(
+            shade(&p, normal_at(100.0), Vec3::Z, Vec3::Z, base),
+            Vec3::ZERO
+        );
+        assert_eq!(
+            shade(&p, normal_at(60.0), Vec3::Z, Vec3::Z, base),
+            Vec3::splat(0.5)
+        );
+        assert_eq!(
+            shade(&p, normal_at(10.0), Vec3::Z, Vec3::Z, base),
+            Vec3::ONE
+        );
         // An empty ramp is the paper's single band at t_h.
         let q = no_spec();
         assert_eq!(q.effective_bands().len(), 1);
@@ -689,7 +706,10 @@ mod tests {
         }
         .validate()
         .unwrap_err();
-        assert!(err.contains("diffuse_threshold") && err.contains("[-1, 1]"), "{err}");
+        assert!(
+            err.contains("diffuse_threshold") && err.contains("[-1, 1]"),
+            "{err}"
+        );
         // t_h = 1 is allowed: the paper's flat colour.
         assert!(
             ShadingParams {

@@ -333,12 +333,7 @@ mod tests {
 
     fn two_material_quad(normals: bool) -> Mesh {
         Mesh {
-            positions: vec![
-                Vec3::ZERO,
-                Vec3::X,
-                Vec3::new(1.0, 1.0, 0.0),
-                Vec3::Y,
-            ],
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
             normals: normals.then(|| vec![Vec3::Z; 4]),
             indices: vec![[0, 1, 2], [0, 2, 3], [0, 1, 3]],
             material_ids: vec![1, 0, 1],

@@ -7,7 +7,9 @@ use std::time::{Duration, Instant};
 
 use bytemuck::{Pod, Zeroable};
 use inkshade_core::camera::Camera;
-use inkshade_core::illum::{AaMode, Evaluate, MAX_BANDS, ShadingModel, ShadingParams, SpecularModel};
+use inkshade_core::illum::{
+    AaMode, Evaluate, MAX_BANDS, ShadingModel, ShadingParams, SpecularModel,
+};
 use inkshade_core::mesh::Mesh;
 use serde::{Deserialize, Serialize};
 
@@ -54,6 +56,9 @@ pub struct FrameOptions {
     /// Background as linear RGBA with straight (not premultiplied) alpha; alpha 0 gives a
     /// transparent background. Default: opaque white `[1, 1, 1, 1]`.
     pub background: [f32; 4],
+    /// Whether the mesh's colour is drawn. `false` writes only its depth, so overlays (lines)
+    /// are still hidden by the surface but the image shows the background. Default: true.
+    pub surface: bool,
 }
 
 impl Default for FrameOptions {
@@ -62,6 +67,7 @@ impl Default for FrameOptions {
             width: 512,
             height: 512,
             background: [1.0; 4],
+            surface: true,
         }
     }
 }
@@ -92,7 +98,7 @@ impl Image {
 /// Wall-clock time of the stages of the last frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameTimings {
-    /// Uniform writes, target (re)allocation and the overlay's preparation.
+    /// Uniform writes and render-target (re)allocation.
     pub upload: Duration,
     /// Encoding, submitting and waiting for the render pass.
     pub render: Duration,
@@ -107,17 +113,17 @@ impl FrameTimings {
     }
 }
 
-/// What an [`Overlay`] gets to build its pipeline and draw into the frame's render pass.
+/// What an [`Overlay`] gets to record its passes after the mesh pass.
 pub struct OverlayContext<'a> {
     /// The renderer's device.
     pub device: &'a wgpu::Device,
     /// The renderer's queue.
     pub queue: &'a wgpu::Queue,
-    /// Colour attachment format ([`COLOR_FORMAT`]).
+    /// Format of `color_view` ([`COLOR_FORMAT`]).
     pub color_format: wgpu::TextureFormat,
-    /// Depth attachment format ([`DEPTH_FORMAT`]; the mesh writes depth with compare `Less`).
+    /// Format of `depth_view` ([`DEPTH_FORMAT`]).
     pub depth_format: wgpu::TextureFormat,
-    /// Samples per pixel of the pass (1 or 4): the overlay's pipeline must use the same.
+    /// Samples per pixel of the mesh pass, and so of `depth_view` (1 or 4).
     pub sample_count: u32,
     /// Image width in pixels.
     pub width: u32,
@@ -125,22 +131,31 @@ pub struct OverlayContext<'a> {
     pub height: u32,
     /// The frame's camera.
     pub camera: &'a Camera,
+    /// The single-sample colour image (MSAA already resolved), holding the shaded mesh; load it
+    /// (`LoadOp::Load`) to draw over it. It is what gets read back.
+    pub color_view: &'a wgpu::TextureView,
+    /// The scene depth the mesh wrote (depth 0 near, 1 far), `sample_count` samples, bindable
+    /// as `texture_depth_2d` (or `texture_depth_multisampled_2d` when `sample_count > 1`).
+    pub depth_view: &'a wgpu::TextureView,
     /// Layout of the frame uniform bind group (group 0 of mesh.wgsl).
     pub frame_layout: &'a wgpu::BindGroupLayout,
     /// The frame uniform bind group (view-projection, view, light), usable as group 0.
     pub frame_bind_group: &'a wgpu::BindGroup,
 }
 
-/// Extra drawing in the frame's render pass, after the mesh (the hook for strokes).
+/// Extra passes after the mesh pass, in the same command encoder and before the readback: the
+/// hook for the stroke layer.
 pub trait Overlay {
-    /// Called before the pass: create or update pipelines and buffers for this frame.
+    /// Records this overlay's passes into `encoder`; they run after the mesh pass and before
+    /// the image is copied out.
     ///
     /// # Errors
     /// Whatever the overlay cannot prepare; the frame is abandoned with that error.
-    fn prepare(&mut self, ctx: &OverlayContext<'_>) -> Result<(), GpuError>;
-
-    /// Records draws into the pass, which already holds the mesh's colour and depth.
-    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, ctx: &OverlayContext<'_>);
+    fn encode(
+        &mut self,
+        ctx: &OverlayContext<'_>,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<(), GpuError>;
 }
 
 /// The frame uniform (`Frame` in mesh.wgsl), 416 bytes.
@@ -232,6 +247,8 @@ struct Targets {
 struct PipelineKey {
     samples: u32,
     evaluate: Evaluate,
+    /// Colour writes on (false: depth only).
+    surface: bool,
 }
 
 /// The offscreen renderer: one wgpu device, its pipelines, and reusable targets.
@@ -594,7 +611,11 @@ impl Renderer {
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
                         blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
+                        write_mask: if key.surface {
+                            wgpu::ColorWrites::ALL
+                        } else {
+                            wgpu::ColorWrites::empty()
+                        },
                     })],
                 }),
                 multiview_mask: None,
@@ -667,10 +688,11 @@ impl Renderer {
                 samples,
             ))
         });
+        // Sampled by overlays (the stroke layer's visibility test).
         let depth_view = view(&texture(
             "inkshade depth",
             DEPTH_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             samples,
         ));
         let padded = padded_row(width);
@@ -708,9 +730,10 @@ impl Renderer {
         self.render_with(mesh, camera, params, opts, None)
     }
 
-    /// Renders one frame: clears to the background, draws the mesh, then lets `overlay` draw
-    /// into the same pass (same colour and depth attachments, same sample count), resolves
-    /// MSAA and reads the image back. Stage times go to [`Renderer::last_timings`].
+    /// Renders one frame: clears to the background, draws the mesh (resolving MSAA), lets
+    /// `overlay` record its passes over the result with the scene depth, and reads the image
+    /// back. Stage times go to [`Renderer::last_timings`] (the overlay's encoding counts as
+    /// render).
     ///
     /// The camera's viewport should match `opts.width` × `opts.height` (the projection's aspect
     /// comes from the camera).
@@ -718,14 +741,14 @@ impl Renderer {
     /// # Errors
     /// [`GpuError::InvalidParams`] when `params.validate()` fails, [`GpuError::InvalidSize`] for
     /// a zero or too large size, [`GpuError::Device`] when wgpu reports an error, and whatever
-    /// the overlay's `prepare` returns.
+    /// the overlay's `encode` returns.
     pub fn render_with(
         &mut self,
         mesh: &GpuMesh,
         camera: &Camera,
         params: &ShadingParams,
         opts: &FrameOptions,
-        mut overlay: Option<&mut dyn Overlay>,
+        overlay: Option<&mut dyn Overlay>,
     ) -> Result<Image, GpuError> {
         params.validate().map_err(GpuError::InvalidParams)?;
         let (width, height) = (opts.width, opts.height);
@@ -738,7 +761,7 @@ impl Renderer {
         }
         let t0 = Instant::now();
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.frame(mesh, camera, params, opts, overlay.as_deref_mut(), t0);
+        let result = self.frame(mesh, camera, params, opts, overlay, t0);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_error("rendering", e));
         }
@@ -768,6 +791,7 @@ impl Renderer {
         let key = PipelineKey {
             samples,
             evaluate: params.evaluate,
+            surface: opts.surface,
         };
         self.pipeline(key);
         let Some(targets) = self.targets.as_ref() else {
@@ -782,28 +806,9 @@ impl Renderer {
                 message: "no pipeline".to_owned(),
             });
         };
-        let ctx = OverlayContext {
-            device: &self.device,
-            queue: &self.queue,
-            color_format: COLOR_FORMAT,
-            depth_format: DEPTH_FORMAT,
-            sample_count: samples,
-            width,
-            height,
-            camera,
-            frame_layout: &self.frame_layout,
-            frame_bind_group: &self.frame_bind_group,
-        };
-        let overlay = match overlay {
-            Some(o) => {
-                o.prepare(&ctx)?;
-                Some(o)
-            }
-            None => None,
-        };
         let upload = t0.elapsed();
 
-        // The frame's one render pass: mesh, then the overlay (strokes), same attachments.
+        // The mesh pass, then the overlay's passes (strokes), in one encoder.
         let t1 = Instant::now();
         let [r, g, b, a] = opts.background.map(|c| c as f64);
         let clear = wgpu::Color {
@@ -853,9 +858,23 @@ impl Renderer {
                 pass.set_bind_group(1, &draw.bind_group, &[]);
                 pass.draw_indexed(draw.indices.clone(), 0, 0..1);
             }
-            if let Some(o) = &overlay {
-                o.draw(&mut pass, &ctx);
-            }
+        }
+        if let Some(o) = overlay {
+            let ctx = OverlayContext {
+                device: &self.device,
+                queue: &self.queue,
+                color_format: COLOR_FORMAT,
+                depth_format: DEPTH_FORMAT,
+                sample_count: samples,
+                width,
+                height,
+                camera,
+                color_view: &targets.color_view,
+                depth_view: &targets.depth_view,
+                frame_layout: &self.frame_layout,
+                frame_bind_group: &self.frame_bind_group,
+            };
+            o.encode(&ctx, &mut encoder)?;
         }
         self.queue.submit([encoder.finish()]);
         self.device
@@ -932,7 +951,10 @@ impl Renderer {
                 .readback
                 .get_mapped_range(..)
                 .map_err(|e| map_err(e.to_string()))?;
-            for chunk in data.chunks(targets.padded_row as usize).take(height as usize) {
+            for chunk in data
+                .chunks(targets.padded_row as usize)
+                .take(height as usize)
+            {
                 rgba8.extend_from_slice(chunk.get(..row).unwrap_or(chunk));
             }
         }
@@ -985,8 +1007,8 @@ mod tests {
         // Linear 0.5 red at alpha 0.5, premultiplied: linear 0.25 -> sRGB 137.
         let mut px = vec![137, 0, 0, 128, 10, 20, 30, 255, 0, 0, 0, 0];
         unpremultiply(&mut px);
-        let want = (linear_to_srgb(srgb_to_linear(137.0 / 255.0) / (128.0 / 255.0)) * 255.0)
-            .round() as u8;
+        let want =
+            (linear_to_srgb(srgb_to_linear(137.0 / 255.0) / (128.0 / 255.0)) * 255.0).round() as u8;
         assert_eq!(px[0], want);
         assert!((px[0] as i32 - 188).abs() <= 2, "{}", px[0]);
         assert_eq!(&px[4..], &[10, 20, 30, 255, 0, 0, 0, 0]);
@@ -995,6 +1017,9 @@ mod tests {
     #[test]
     fn frame_uniform_matches_the_wgsl_layout() {
         // mesh.wgsl: 2 mat4 + 8 vec4<f32> + 2 vec4<u32> + 8 bands.
-        assert_eq!(std::mem::size_of::<FrameUniform>(), 2 * 64 + 8 * 16 + 2 * 16 + 8 * 16);
+        assert_eq!(
+            std::mem::size_of::<FrameUniform>(),
+            2 * 64 + 8 * 16 + 2 * 16 + 8 * 16
+        );
     }
 }

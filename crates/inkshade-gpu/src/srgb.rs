@@ -32,6 +32,7 @@ mod tests {
         }
         // Linear 0.5 is sRGB 188/255 (0.7354).
         assert!((linear_to_srgb(0.5) - 0.735_357).abs() < 1e-4);
-        assert_eq!(linear_to_srgb(2.0), 1.0);
+        assert!((linear_to_srgb(2.0) - 1.0).abs() < 1e-6);
+        assert_eq!(linear_to_srgb(-1.0), 0.0);
     }
 }

@@ -119,7 +119,11 @@ fn flat_colour_at_threshold_ends() {
         } else {
             srgb8(p.ambient_light * BASE)
         };
-        assert_eq!(count(&img, want), n_sphere, "t_h {t_h}: not one flat colour");
+        assert_eq!(
+            count(&img, want),
+            n_sphere,
+            "t_h {t_h}: not one flat colour"
+        );
     }
 }
 
@@ -287,9 +291,11 @@ fn analytic_aa_softens_only_band_edges() {
         .collect();
     distinct.sort_unstable();
     distinct.dedup();
-    let mut want = vec![[0, 0, 0, 0], [lit[0], lit[1], lit[2], 255], [
-        dark[0], dark[1], dark[2], 255,
-    ]];
+    let mut want = vec![
+        [0, 0, 0, 0],
+        [lit[0], lit[1], lit[2], 255],
+        [dark[0], dark[1], dark[2], 255],
+    ];
     want.sort_unstable();
     assert_eq!(distinct, want);
 
@@ -318,7 +324,10 @@ fn analytic_aa_softens_only_band_edges() {
         // Between the tones, channel by channel.
         for c in 0..3 {
             let (lo, hi) = (dark[c].min(lit[c]), dark[c].max(lit[c]));
-            assert!(rgb[c] >= lo && rgb[c] <= hi, "{rgb:?} outside {dark:?}..{lit:?}");
+            assert!(
+                rgb[c] >= lo && rgb[c] <= hi,
+                "{rgb:?} outside {dark:?}..{lit:?}"
+            );
         }
     }
     let circumference = std::f32::consts::TAU * edge;
@@ -445,7 +454,11 @@ fn materials_textures_and_vertex_colours() {
         (0..3).all(|c| (got[c] as i32 - want[c] as i32).abs() <= 1) && got[3] == 255
     };
     let plain = srgb8(Vec3::new(0.2, 0.6, 0.4) * vc);
-    assert!(near(px(-0.5, 0.0), plain), "{:?} vs {plain:?}", px(-0.5, 0.0));
+    assert!(
+        near(px(-0.5, 0.0), plain),
+        "{:?} vs {plain:?}",
+        px(-0.5, 0.0)
+    );
     let texel = |t: [u8; 3]| {
         let lin = Vec3::from_array(t.map(|c| inkshade_gpu::srgb_to_linear(c as f32 / 255.0)));
         srgb8(lin * vc)
@@ -454,7 +467,11 @@ fn materials_textures_and_vertex_colours() {
     let left = texel([128, 64, 200]);
     let right = texel([10, 240, 30]);
     assert!(near(px(0.25, 0.0), left), "{:?} vs {left:?}", px(0.25, 0.0));
-    assert!(near(px(0.75, 0.0), right), "{:?} vs {right:?}", px(0.75, 0.0));
+    assert!(
+        near(px(0.75, 0.0), right),
+        "{:?} vs {right:?}",
+        px(0.75, 0.0)
+    );
 }
 
 #[test]
@@ -498,7 +515,10 @@ fn steady_frames_reuse_targets_and_repeat_exactly() {
         ..Default::default()
     };
     let img = r.render(&mesh, &small, &p, &opts).expect("render small");
-    assert_eq!((img.width, img.height, img.rgba8.len()), (64, 48, 64 * 48 * 4));
+    assert_eq!(
+        (img.width, img.height, img.rgba8.len()),
+        (64, 48, 64 * 48 * 4)
+    );
     assert_eq!(render(&mut r, &mesh, &cam, &p), a);
 }
 
@@ -516,7 +536,10 @@ fn meshes_without_normals_or_triangles() {
     let lit = srgb8(Material::default().base_color.truncate());
     let front = count(&img, lit);
     let (n, _) = sphere_radius(&img);
-    assert_eq!(front, n, "the head-on face of the cube is not uniformly lit");
+    assert_eq!(
+        front, n,
+        "the head-on face of the cube is not uniformly lit"
+    );
     // An empty mesh renders the background.
     let empty = Mesh {
         materials: vec![Material::default()],

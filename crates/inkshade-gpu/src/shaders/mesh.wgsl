@@ -166,15 +166,12 @@ fn lighting(d: vec3<f32>, aa: bool, w: vec3<f32>) -> Light {
     return out;
 }
 
+// Branch-free helpers: the fragment shader calls them before fwidth, which needs uniform
+// control flow.
 fn view_dir(pos_view: vec3<f32>) -> vec3<f32> {
-    if frame.mode2.x == 1u {
-        return vec3<f32>(0.0, 0.0, 1.0);
-    }
     let len = length(pos_view);
-    if len > 0.0 {
-        return -pos_view / len;
-    }
-    return vec3<f32>(0.0, 0.0, 1.0);
+    let toward_eye = -pos_view / max(len, 1e-30);
+    return select(toward_eye, vec3<f32>(0.0, 0.0, 1.0), frame.mode2.x == 1u || len <= 0.0);
 }
 
 fn normal_to_view(n: vec3<f32>) -> vec3<f32> {
@@ -184,10 +181,7 @@ fn normal_to_view(n: vec3<f32>) -> vec3<f32> {
 
 fn safe_normalize(n: vec3<f32>) -> vec3<f32> {
     let len = length(n);
-    if len > 0.0 {
-        return n / len;
-    }
-    return vec3<f32>(0.0, 0.0, 1.0);
+    return select(vec3<f32>(0.0, 0.0, 1.0), n / max(len, 1e-30), len > 0.0);
 }
 
 @vertex
