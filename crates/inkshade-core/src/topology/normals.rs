@@ -46,20 +46,10 @@ fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 /// the crease angle of its own face, weighted by their angle at that vertex (so the result does not
 /// depend on how a surface is triangulated). Corners of one mesh vertex whose normals differ get
 /// separate render vertices.
-pub(crate) fn generate(
-    mesh: &mut Mesh,
-    weld: &mut Vec<u32>,
-    nw: usize,
-    face_normals: &[Vec3],
-    crease_deg: f32,
-) -> usize {
+pub(crate) fn generate(mesh: &mut Mesh, weld: &mut Vec<u32>, nw: usize, face_normals: &[Vec3], crease_deg: f32) -> usize {
     let nf = mesh.indices.len();
     let n = mesh.positions.len();
-    let crease = if crease_deg.is_nan() {
-        0.0
-    } else {
-        crease_deg.clamp(0.0, 180.0)
-    };
+    let crease = if crease_deg.is_nan() { 0.0 } else { crease_deg.clamp(0.0, 180.0) };
     let cos_crease = crease.to_radians().cos();
 
     // Vertex -> corner CSR over welded vertices; corners of a bucket are in triangle order.
@@ -87,11 +77,7 @@ pub(crate) fn generate(
         .par_iter()
         .map(|t| {
             let [a, b, c] = t.map(|i| positions[i as usize]);
-            [
-                corner_angle(a, b, c),
-                corner_angle(b, c, a),
-                corner_angle(c, a, b),
-            ]
+            [corner_angle(a, b, c), corner_angle(b, c, a), corner_angle(c, a, b)]
         })
         .collect();
 

@@ -35,12 +35,7 @@ fn forward(t: &[u32; 3], k: usize) -> bool {
 
 /// Computes components of the triangles `wf` (welded ids into `positions`) and, when `fix`, the
 /// flips that make each component consistently and outward wound.
-pub(crate) fn orient(
-    wf: &[[u32; 3]],
-    adj: &Adjacency,
-    positions: &[Vec3],
-    fix: bool,
-) -> Orientation {
+pub(crate) fn orient(wf: &[[u32; 3]], adj: &Adjacency, positions: &[Vec3], fix: bool) -> Orientation {
     let nf = wf.len();
     let mut comp = vec![u32::MAX; nf];
     let mut flip = vec![false; nf];
@@ -133,13 +128,7 @@ pub(crate) fn orient(
 /// Six times the signed volume enclosed by `members` with `flip` applied, relative to the first
 /// member's first vertex (which keeps the sum's rounding error small).
 fn signed_volume(members: &[u32], wf: &[[u32; 3]], flip: &[bool], positions: &[Vec3]) -> f64 {
-    let pos = |i: u32| {
-        positions
-            .get(i as usize)
-            .copied()
-            .unwrap_or(Vec3::ZERO)
-            .as_dvec3()
-    };
+    let pos = |i: u32| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO).as_dvec3();
     let origin = members
         .first()
         .map(|&f| pos(wf[f as usize][0]))

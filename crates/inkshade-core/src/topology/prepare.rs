@@ -100,18 +100,10 @@ impl fmt::Display for PrepareReport {
             self.flipped_faces
         )?;
         if self.non_orientable_components > 0 {
-            write!(
-                f,
-                ", {} non-orientable components",
-                self.non_orientable_components
-            )?;
+            write!(f, ", {} non-orientable components", self.non_orientable_components)?;
         }
         if self.normals_generated {
-            write!(
-                f,
-                ", normals generated ({} vertices split)",
-                self.split_vertices
-            )?;
+            write!(f, ", normals generated ({} vertices split)", self.split_vertices)?;
         }
         if self.repaired_normals > 0 {
             write!(f, ", {} bad normals replaced", self.repaired_normals)?;
@@ -373,12 +365,7 @@ fn degenerate(mesh: &Mesh, weld: &[u32], t: &[u32; 3], min_double_area: f64) -> 
 /// Renumbers welded ids after triangles were dropped so that ids `0..k` are exactly the welded
 /// vertices the remaining triangles reference, in first-seen order, and every other vertex has an
 /// id of its own after them. Returns `k` and the new welded positions.
-fn renumber(
-    weld: &mut [u32],
-    used: &[bool],
-    positions: &[Vec3],
-    old_count: usize,
-) -> (usize, Vec<Vec3>) {
+fn renumber(weld: &mut [u32], used: &[bool], positions: &[Vec3], old_count: usize) -> (usize, Vec<Vec3>) {
     let mut map = vec![u32::MAX; old_count];
     let mut out = Vec::new();
     for v in 0..weld.len() {
@@ -467,12 +454,7 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
         renumber(&mut weld, &used, &mesh.positions, welded.positions.len());
     report.welded_vertices = nw_used;
     report.unreferenced_vertices = used.iter().filter(|&&u| !u).count();
-    for (p, _) in mesh
-        .positions
-        .iter_mut()
-        .zip(&used)
-        .filter(|(p, u)| !**u && !p.is_finite())
-    {
+    for (p, _) in mesh.positions.iter_mut().zip(&used).filter(|(p, u)| !**u && !p.is_finite()) {
         *p = bounds.min;
     }
 
@@ -480,12 +462,7 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
     let mut adj = adjacency::build(&wf, welded_positions.len());
     let orientation = orient::orient(&wf, &adj, &welded_positions, opts.fix_orientation);
     if orientation.flipped > 0 {
-        (
-            &mut mesh.indices,
-            &mut wf,
-            &mut adj.face_edges,
-            &orientation.flip,
-        )
+        (&mut mesh.indices, &mut wf, &mut adj.face_edges, &orientation.flip)
             .into_par_iter()
             .filter(|(_, _, _, flip)| **flip)
             .for_each(|(t, w, fe, _)| {

@@ -129,7 +129,10 @@ pub(crate) fn weld(positions: &[Vec3], candidate: &[bool], relative_tolerance: f
 
     let mut parent: Vec<u32> = (0..ns as u32).collect();
     if tol > 0.0 && ns > 1 {
-        let pos: Vec<Vec3> = site_first.iter().map(|&v| positions[v as usize]).collect();
+        let pos: Vec<Vec3> = site_first
+            .iter()
+            .map(|&v| positions[v as usize])
+            .collect();
         let pairs = close_pairs(&keys, &pos, tol * tol);
         for (a, b) in pairs {
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
@@ -184,8 +187,7 @@ fn close_pairs(keys: &[u128], pos: &[Vec3], tol2: f64) -> Vec<(u32, u32)> {
             c.saturating_add(d as u32)
         }
     };
-    let close =
-        |a: usize, b: usize| (pos[a].as_dvec3() - pos[b].as_dvec3()).length_squared() <= tol2;
+    let close = |a: usize, b: usize| (pos[a].as_dvec3() - pos[b].as_dvec3()).length_squared() <= tol2;
     let lower = |k: u128, (dx, dy): (i32, i32)| {
         let (x, y, z) = unpack(k);
         pack(shift(x, dx), shift(y, dy), z.saturating_sub(1))
