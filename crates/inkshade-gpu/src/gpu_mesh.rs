@@ -85,8 +85,19 @@ impl GpuMesh {
     }
 }
 
+/// The CPU side of an upload.
+struct Geometry {
+    vertices: Vec<Vertex>,
+    /// Triangle indices, grouped by material.
+    indices: Vec<u32>,
+    /// Per material with triangles: its id and its range in `indices`.
+    ranges: Vec<(u32, Range<u32>)>,
+    /// Whether face normals replaced missing vertex normals.
+    flat: bool,
+}
+
 /// Builds interleaved vertices and material-sorted indices on the CPU.
-fn build_geometry(mesh: &Mesh) -> (Vec<Vertex>, Vec<u32>, Vec<(u32, Range<u32>)>, bool) {
+fn build_geometry(mesh: &Mesh) -> Geometry {
     let uv = |i: usize| -> Vec2 {
         mesh.uvs
             .as_ref()
@@ -146,7 +157,12 @@ fn build_geometry(mesh: &Mesh) -> (Vec<Vertex>, Vec<u32>, Vec<(u32, Range<u32>)>
                 .par_iter()
                 .flat_map_iter(|&t| mesh.indices[t as usize])
                 .collect();
-            (vertices, indices, ranges, false)
+            Geometry {
+                vertices,
+                indices,
+                ranges,
+                flat: false,
+            }
         }
         None => {
             // No normals: each triangle gets its own three vertices with the face normal.
@@ -158,7 +174,12 @@ fn build_geometry(mesh: &Mesh) -> (Vec<Vertex>, Vec<u32>, Vec<(u32, Range<u32>)>
                 })
                 .collect();
             let indices: Vec<u32> = (0..vertices.len() as u32).collect();
-            (vertices, indices, ranges, true)
+            Geometry {
+                vertices,
+                indices,
+                ranges,
+                flat: true,
+            }
         }
     }
 }
@@ -229,7 +250,12 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
     let start = Instant::now();
     mesh.validate()
         .map_err(|e| GpuError::InvalidMesh(format!("{e} (the loader should have refused it)")))?;
-    let (vertices, indices, ranges, flat_normals) = build_geometry(mesh);
+    let Geometry {
+        vertices,
+        indices,
+        ranges,
+        flat: flat_normals,
+    } = build_geometry(mesh);
     let limits = ctx.device.limits();
     let vbytes = std::mem::size_of_val(vertices.as_slice()) as u64;
     let ibytes = std::mem::size_of_val(indices.as_slice()) as u64;
@@ -345,7 +371,12 @@ mod tests {
     #[test]
     fn triangles_grouped_by_material() {
         let m = two_material_quad(true);
-        let (v, i, ranges, flat) = build_geometry(&m);
+        let Geometry {
+            vertices: v,
+            indices: i,
+            ranges,
+            flat,
+        } = build_geometry(&m);
         assert!(!flat);
         assert_eq!(v.len(), 4);
         assert_eq!(ranges, vec![(0, 0..3), (1, 3..9)]);
@@ -357,7 +388,12 @@ mod tests {
     #[test]
     fn missing_normals_give_face_normals() {
         let m = two_material_quad(false);
-        let (v, i, ranges, flat) = build_geometry(&m);
+        let Geometry {
+            vertices: v,
+            indices: i,
+            ranges,
+            flat,
+        } = build_geometry(&m);
         assert!(flat);
         assert_eq!(v.len(), 9);
         assert_eq!(i, (0..9).collect::<Vec<u32>>());
