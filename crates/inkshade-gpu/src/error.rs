@@ -49,3 +49,26 @@ pub enum GpuError {
         message: String,
     },
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_adapter_says_what_to_install() {
+        let e = GpuError::NoAdapter {
+            backends: "VULKAN".to_owned(),
+            tried: "none found".to_owned(),
+        };
+        let msg = e.to_string();
+        for want in [
+            "mesa-vulkan-drivers",
+            "libvulkan1",
+            "libegl1",
+            "libgl1-mesa-dri",
+            "VULKAN",
+        ] {
+            assert!(msg.contains(want), "{msg}");
+        }
+    }
+}

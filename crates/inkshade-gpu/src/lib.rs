@@ -31,6 +31,8 @@ pub use renderer::{
     Overlay, OverlayContext, Renderer,
 };
 pub use srgb::{linear_to_srgb, srgb_to_linear};
+/// The wgpu version this crate uses, for [`Overlay`] implementations.
+pub use wgpu;
 
 /// The WGSL sources of the renderer, by file name (for validation and tools).
 pub const SHADERS: &[(&str, &str)] = &[("mesh.wgsl", include_str!("shaders/mesh.wgsl"))];
