@@ -135,7 +135,8 @@ pub struct OverlayContext<'a> {
     /// (`LoadOp::Load`) to draw over it. It is what gets read back.
     pub color_view: &'a wgpu::TextureView,
     /// The scene depth the mesh wrote (depth 0 near, 1 far), `sample_count` samples, bindable
-    /// as `texture_depth_2d` (or `texture_depth_multisampled_2d` when `sample_count > 1`).
+    /// as `texture_depth_2d` (or `texture_depth_multisampled_2d` when `sample_count > 1`). On
+    /// the GL backend, frames with an overlay are single-sampled so that this stays bindable.
     pub depth_view: &'a wgpu::TextureView,
     /// Layout of the frame uniform bind group (group 0 of mesh.wgsl).
     pub frame_layout: &'a wgpu::BindGroupLayout,
@@ -266,6 +267,10 @@ pub struct Renderer {
     sampler: wgpu::Sampler,
     white: wgpu::TextureView,
     msaa_supported: bool,
+    /// The GL backend: there (wgpu 30 on llvmpipe, Mesa 22.3) a multisampled depth target
+    /// that is also bindable as a texture leaves the resolved image black, so MSAA depth is not
+    /// made sampleable and frames with an overlay render single-sampled.
+    gl: bool,
     targets: Option<Targets>,
     init_time: Duration,
     last_timings: FrameTimings,
@@ -475,6 +480,7 @@ impl Renderer {
                 .get_texture_format_features(COLOR_FORMAT)
                 .flags
                 .contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE);
+        let gl = adapter.get_info().backend == wgpu::Backend::Gl;
         Renderer {
             adapter,
             device,
@@ -489,6 +495,7 @@ impl Renderer {
             sampler,
             white,
             msaa_supported,
+            gl,
             targets: None,
             init_time: start.elapsed(),
             last_timings: FrameTimings::default(),
@@ -688,11 +695,17 @@ impl Renderer {
                 samples,
             ))
         });
-        // Sampled by overlays (the stroke layer's visibility test).
+        // Sampled by overlays (the stroke layer's visibility test), except where a sampleable
+        // multisampled depth breaks rendering (see `Renderer::gl`).
+        let depth_usage = if samples > 1 && self.gl {
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+        } else {
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING
+        };
         let depth_view = view(&texture(
             "inkshade depth",
             DEPTH_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            depth_usage,
             samples,
         ));
         let padded = padded_row(width);
@@ -778,7 +791,8 @@ impl Renderer {
         t0: Instant,
     ) -> Result<Image, GpuError> {
         let (width, height) = (opts.width, opts.height);
-        let samples = if params.aa.msaa() && self.msaa_supported {
+        let samples = if params.aa.msaa() && self.msaa_supported && !(self.gl && overlay.is_some())
+        {
             MSAA_SAMPLES
         } else {
             1
