@@ -220,6 +220,7 @@ fn vs_vertex(in: VertexIn) -> VertexVaryings {
     let pos_view = (frame.view * vec4<f32>(in.position, 1.0)).xyz;
     let v = view_dir(pos_view);
     // The paper's per-vertex colour C_i with hard thresholds, interpolated by the rasterizer.
+    // Facing is unknown per vertex, so back faces of open meshes are not flipped here.
     let lt = lighting(dots(n, v), false, vec3<f32>(0.0));
     out.k0 = lt.k0;
     out.k1 = lt.k1;
