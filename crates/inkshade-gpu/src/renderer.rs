@@ -16,6 +16,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::GpuError;
 use crate::gpu_mesh::{self, GpuMesh, UploadContext, VERTEX_ATTRIBUTES, Vertex};
 use crate::srgb::{linear_to_srgb, srgb_to_linear};
+use crate::strokes::{StrokeDepth, StrokeLayer};
+use inkshade_core::stroke::StrokeMesh;
 
 /// Format of the colour target: sRGB, so the shaders' linear output is encoded on write.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -159,6 +161,34 @@ pub trait Overlay {
     ) -> Result<(), GpuError>;
 }
 
+/// The stroke layer as an [`Overlay`]: its stroke and composite passes after the mesh pass.
+struct StrokeOverlay<'a> {
+    layer: StrokeLayer,
+    strokes: &'a StrokeMesh,
+    depth: StrokeDepth,
+}
+
+impl Overlay for StrokeOverlay<'_> {
+    fn encode(
+        &mut self,
+        ctx: &OverlayContext<'_>,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<(), GpuError> {
+        self.layer.encode(
+            ctx.device,
+            ctx.queue,
+            encoder,
+            self.strokes,
+            self.depth,
+            ctx.depth_view,
+            ctx.sample_count,
+            ctx.color_view,
+            (ctx.width, ctx.height),
+        );
+        Ok(())
+    }
+}
+
 /// The frame uniform (`Frame` in mesh.wgsl), 416 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -272,6 +302,8 @@ pub struct Renderer {
     /// made sampleable and frames with an overlay render single-sampled.
     gl: bool,
     targets: Option<Targets>,
+    /// The stroke layer's pipelines and buffers, made on the first frame with strokes.
+    stroke_layer: Option<StrokeLayer>,
     init_time: Duration,
     last_timings: FrameTimings,
 }
@@ -497,6 +529,7 @@ impl Renderer {
             msaa_supported,
             gl,
             targets: None,
+            stroke_layer: None,
             init_time: start.elapsed(),
             last_timings: FrameTimings::default(),
         }
@@ -778,6 +811,44 @@ impl Renderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_error("rendering", e));
         }
+        result
+    }
+
+    /// Renders one frame with stylized strokes: the mesh, then `strokes` (screen-space
+    /// triangles from `inkshade_core::stroke`, in pixels of this frame) drawn through the
+    /// stroke layer (max-blended coverage, centre-line depth test, composited over the image).
+    /// `None` renders the mesh alone.
+    ///
+    /// With `opts.surface == false` the mesh only fills the depth buffer, so the image shows
+    /// the lines on the background with hidden lines still removed.
+    ///
+    /// # Errors
+    /// As [`Renderer::render_with`].
+    pub fn render_lines(
+        &mut self,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+        strokes: Option<&StrokeMesh>,
+        depth: StrokeDepth,
+    ) -> Result<Image, GpuError> {
+        let Some(strokes) = strokes else {
+            return self.render_with(mesh, camera, params, opts, None);
+        };
+        // The layer is moved out for the frame so the overlay can borrow it mutably while the
+        // renderer is borrowed too; it goes back afterwards, also on error.
+        let layer = match self.stroke_layer.take() {
+            Some(l) => l,
+            None => StrokeLayer::new(&self.device),
+        };
+        let mut overlay = StrokeOverlay {
+            layer,
+            strokes,
+            depth,
+        };
+        let result = self.render_with(mesh, camera, params, opts, Some(&mut overlay));
+        self.stroke_layer = Some(overlay.layer);
         result
     }
 

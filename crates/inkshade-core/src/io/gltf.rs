@@ -23,6 +23,15 @@ use crate::mesh::{Material, Mesh, Texture};
 const MAX_VIEWLESS_COUNT: usize = 1 << 24;
 /// Most mesh instances placed by the node hierarchy (guards against exponential DAGs).
 const MAX_INSTANCES: usize = 100_000;
+/// Extensions a file may require that this loader handles: quantized attributes are decoded by
+/// the generic accessor reader; the others only refine materials, whose base colour still
+/// applies.
+const SUPPORTED_REQUIRED: &[&str] = &[
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+];
 /// Deepest node nesting followed.
 const MAX_DEPTH: usize = 256;
 
@@ -33,8 +42,47 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     if is_glb {
         check_glb(data, path)?;
     }
-    let mut doc = ::gltf::Gltf::from_slice(data).map_err(|e| parse_error(e, path, is_glb))?;
-    let blob = doc.blob.take();
+    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice_without_validation(data)
+        .map_err(|e| parse_error(e, path, is_glb))?;
+    let root = document.into_json();
+    // gltf-json's validation indexes the accessor list with each POSITION index unchecked (and
+    // panics on a bad one), so check those indices before validating.
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            if let Some((_, bad)) = prim
+                .attributes
+                .iter()
+                .find(|(_, a)| a.value() >= root.accessors.len())
+            {
+                return Err(LoadError::new(
+                    path,
+                    Location::None,
+                    format!(
+                        "mesh {mi} primitive {pi} names accessor {}, but the file has only {}; \
+                         the file is corrupt - re-export it",
+                        bad.value(),
+                        root.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    let doc = ::gltf::Document::from_json(root).map_err(|e| parse_error(e, path, is_glb))?;
+    let unsupported: Vec<&str> = doc
+        .extensions_required()
+        .filter(|e| !SUPPORTED_REQUIRED.contains(e))
+        .collect();
+    if !unsupported.is_empty() {
+        return Err(LoadError::new(
+            path,
+            Location::None,
+            format!(
+                "the file requires the glTF extension(s) {}, which inkshade does not support; \
+                 re-export the model without them (e.g. without Draco or meshopt compression)",
+                unsupported.join(", ")
+            ),
+        ));
+    }
     let dir = path.parent().unwrap_or(Path::new(""));
     let buffers = resolve_buffers(&doc, blob.as_deref(), dir, path)?;
     let mut b = Builder {
@@ -252,7 +300,7 @@ fn uri_bytes(uri: &str, dir: &Path) -> Result<Vec<u8>, String> {
     };
     let decoded = String::from_utf8_lossy(&percent_decode(local)).into_owned();
     let file = dir.join(&decoded);
-    std::fs::read(&file).map_err(|e| {
+    super::read_side_file(&file).map_err(|e| {
         format!(
             "cannot read {} ({e}); put it next to the glTF file",
             file.display()
@@ -261,7 +309,7 @@ fn uri_bytes(uri: &str, dir: &Path) -> Result<Vec<u8>, String> {
 }
 
 fn resolve_buffers<'b>(
-    doc: &::gltf::Gltf,
+    doc: &::gltf::Document,
     blob: Option<&'b [u8]>,
     dir: &Path,
     path: &Path,
@@ -410,7 +458,22 @@ fn visit(
     Ok(())
 }
 
+/// The accessor's element count, refused when its data cannot hold that many elements (checked
+/// before anything is allocated for them).
 fn check_count(acc: &::gltf::Accessor) -> Result<usize, String> {
+    let elem = (acc.dimensions().multiplicity() * acc.data_type().size()).max(1);
+    if let Some(view) = acc.view()
+        && acc.count() > view.length() / elem + 1
+    {
+        return Err(format!(
+            "accessor {} has {} elements of {elem} bytes, more than buffer view {} ({} bytes) \
+             holds",
+            acc.index(),
+            acc.count(),
+            view.index(),
+            view.length()
+        ));
+    }
     if acc.view().is_none() && acc.count() > MAX_VIEWLESS_COUNT {
         return Err(format!(
             "accessor {} has {} elements but no data; the file is corrupt",
