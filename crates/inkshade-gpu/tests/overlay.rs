@@ -114,3 +114,86 @@ fn surface_off_draws_only_the_background() {
     let img = r.render(&mesh, &cam, &params, &opts).expect("render");
     assert!(img.rgba8.chunks_exact(4).all(|p| p == [0, 0, 255, 255]));
 }
+
+/// A horizontal black stroke 6 px wide across the whole image at row `y`, at NDC depth `depth`.
+fn line_across(width: u32, y: f32, depth: f32) -> inkshade_core::stroke::StrokeMesh {
+    use inkshade_core::stroke::{StrokeMesh, StrokeVertex};
+    let w = width as f32;
+    let v = |x: f32, dy: f32| StrokeVertex {
+        pos: glam::Vec2::new(x, y + dy),
+        depth,
+        dist: dy,
+        half_width: 3.0,
+        color: [0.0, 0.0, 0.0, 1.0],
+        stroke_id: 0,
+        center: glam::Vec2::new(x, y),
+    };
+    StrokeMesh {
+        vertices: vec![v(0.0, -3.0), v(w, -3.0), v(w, 3.0), v(0.0, 3.0)],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+#[test]
+fn strokes_are_hidden_by_the_surface() {
+    use inkshade_gpu::StrokeDepth;
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.upload(&procedural::uv_sphere(32, 64)).expect("upload");
+    let size = 128;
+    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), size, size);
+    let y = size as f32 / 2.0;
+    for aa in [AaMode::None, AaMode::All] {
+        let params = ShadingParams {
+            aa,
+            ..ShadingParams::default()
+        };
+        for surface in [true, false] {
+            let opts = FrameOptions {
+                width: size,
+                height: size,
+                surface,
+                ..Default::default()
+            };
+            let dark = |img: &inkshade_gpu::Image, x: u32| {
+                img.pixel(x, y as u32)
+                    .is_some_and(|p| p[0] < 40 && p[3] == 255)
+            };
+            // In front of the sphere: drawn across it.
+            let near = line_across(size, y, 0.0);
+            let img = r
+                .render_lines(
+                    &mesh,
+                    &cam,
+                    &params,
+                    &opts,
+                    Some(&near),
+                    StrokeDepth::default(),
+                )
+                .expect("render near stroke");
+            assert!(
+                dark(&img, 2) && dark(&img, size / 2),
+                "{aa:?} surface {surface}"
+            );
+            // Behind it: visible beside the sphere, hidden where the sphere is.
+            let far = line_across(size, y, 0.9999);
+            let img = r
+                .render_lines(
+                    &mesh,
+                    &cam,
+                    &params,
+                    &opts,
+                    Some(&far),
+                    StrokeDepth::default(),
+                )
+                .expect("render far stroke");
+            assert!(
+                dark(&img, 2),
+                "{aa:?} surface {surface}: stroke beside the sphere"
+            );
+            assert!(
+                !dark(&img, size / 2),
+                "{aa:?} surface {surface}: hidden stroke drawn"
+            );
+        }
+    }
+}
