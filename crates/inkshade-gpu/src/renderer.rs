@@ -348,10 +348,15 @@ fn describe(info: &wgpu::AdapterInfo) -> String {
 }
 
 fn device_error(stage: &'static str, e: wgpu::Error) -> GpuError {
-    GpuError::Device {
-        stage,
-        message: e.to_string(),
-    }
+    // `Display` says only "Validation Error"; the description has the details.
+    let message = match e {
+        wgpu::Error::Validation { description, .. } => description,
+        wgpu::Error::Internal { description, .. } => description,
+        wgpu::Error::OutOfMemory { .. } => {
+            "out of GPU memory; render a smaller image or a smaller mesh".to_owned()
+        }
+    };
+    GpuError::Device { stage, message }
 }
 
 impl Renderer {
@@ -806,9 +811,19 @@ impl Renderer {
             )));
         }
         let t0 = Instant::now();
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        // Every kind of wgpu error becomes a GpuError instead of the default panic (shader
+        // translation failures, for one, are `Internal`). Scopes pop in reverse order.
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let internal = self.device.push_error_scope(wgpu::ErrorFilter::Internal);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let result = self.frame(mesh, camera, params, opts, overlay, t0);
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        let validation = pollster::block_on(validation.pop());
+        let internal = pollster::block_on(internal.pop());
+        let oom = pollster::block_on(oom.pop());
+        // The root cause first: an internal error (a shader that cannot be translated) makes
+        // the later commands fail validation too.
+        let errors = [internal, oom, validation];
+        if let Some(e) = errors.into_iter().flatten().next() {
             return Err(device_error("rendering", e));
         }
         result

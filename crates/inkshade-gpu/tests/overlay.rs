@@ -160,16 +160,22 @@ fn strokes_are_hidden_by_the_surface() {
             };
             // In front of the sphere: drawn across it.
             let near = line_across(size, y, 0.0);
-            let img = r
-                .render_lines(
-                    &mesh,
-                    &cam,
-                    &params,
-                    &opts,
-                    Some(&near),
-                    StrokeDepth::default(),
-                )
-                .expect("render near stroke");
+            let img = match r.render_lines(
+                &mesh,
+                &cam,
+                &params,
+                &opts,
+                Some(&near),
+                StrokeDepth::default(),
+            ) {
+                Ok(img) => img,
+                // stroke.wgsl loads from a depth texture, which naga cannot write as GLSL.
+                Err(e) if r.adapter_summary().contains("Gl,") => {
+                    eprintln!("SKIP: the stroke layer does not run on the GL backend: {e}");
+                    return;
+                }
+                Err(e) => panic!("render near stroke: {e}"),
+            };
             assert!(
                 dark(&img, 2) && dark(&img, size / 2),
                 "{aa:?} surface {surface}"
