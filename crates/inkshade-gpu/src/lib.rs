@@ -33,6 +33,8 @@ pub use renderer::{
 };
 pub use srgb::{linear_to_srgb, srgb_to_linear};
 pub use strokes::StrokeDepth;
+/// The wgpu version this crate uses, for [`Overlay`] implementations.
+pub use wgpu;
 
 /// The WGSL sources of the renderer, by file name (for validation and tools).
 pub const SHADERS: &[(&str, &str)] = &[

@@ -7,7 +7,9 @@ use std::time::{Duration, Instant};
 
 use bytemuck::{Pod, Zeroable};
 use inkshade_core::camera::Camera;
-use inkshade_core::illum::{AaMode, Evaluate, MAX_BANDS, ShadingModel, ShadingParams, SpecularModel};
+use inkshade_core::illum::{
+    AaMode, Evaluate, MAX_BANDS, ShadingModel, ShadingParams, SpecularModel,
+};
 use inkshade_core::mesh::Mesh;
 use serde::{Deserialize, Serialize};
 
@@ -56,9 +58,8 @@ pub struct FrameOptions {
     /// Background as linear RGBA with straight (not premultiplied) alpha; alpha 0 gives a
     /// transparent background. Default: opaque white `[1, 1, 1, 1]`.
     pub background: [f32; 4],
-    /// Whether the shaded surface appears. `false` still draws the mesh into the depth buffer
-    /// (so it hides the lines behind it) but leaves the background in the image: lines only.
-    /// Default: true.
+    /// Whether the mesh's colour is drawn. `false` writes only its depth, so overlays (lines)
+    /// are still hidden by the surface but the image shows the background. Default: true.
     pub surface: bool,
 }
 
@@ -99,7 +100,7 @@ impl Image {
 /// Wall-clock time of the stages of the last frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameTimings {
-    /// Uniform writes, target (re)allocation and the overlay's preparation.
+    /// Uniform writes and render-target (re)allocation.
     pub upload: Duration,
     /// Encoding, submitting and waiting for the render pass.
     pub render: Duration,
@@ -114,17 +115,17 @@ impl FrameTimings {
     }
 }
 
-/// What an [`Overlay`] gets to build its pipeline and draw into the frame's render pass.
+/// What an [`Overlay`] gets to record its passes after the mesh pass.
 pub struct OverlayContext<'a> {
     /// The renderer's device.
     pub device: &'a wgpu::Device,
     /// The renderer's queue.
     pub queue: &'a wgpu::Queue,
-    /// Colour attachment format ([`COLOR_FORMAT`]).
+    /// Format of `color_view` ([`COLOR_FORMAT`]).
     pub color_format: wgpu::TextureFormat,
-    /// Depth attachment format ([`DEPTH_FORMAT`]; the mesh writes depth with compare `Less`).
+    /// Format of `depth_view` ([`DEPTH_FORMAT`]).
     pub depth_format: wgpu::TextureFormat,
-    /// Samples per pixel of the pass (1 or 4): the overlay's pipeline must use the same.
+    /// Samples per pixel of the mesh pass, and so of `depth_view` (1 or 4).
     pub sample_count: u32,
     /// Image width in pixels.
     pub width: u32,
@@ -132,22 +133,60 @@ pub struct OverlayContext<'a> {
     pub height: u32,
     /// The frame's camera.
     pub camera: &'a Camera,
+    /// The single-sample colour image (MSAA already resolved), holding the shaded mesh; load it
+    /// (`LoadOp::Load`) to draw over it. It is what gets read back.
+    pub color_view: &'a wgpu::TextureView,
+    /// The scene depth the mesh wrote (depth 0 near, 1 far), `sample_count` samples, bindable
+    /// as `texture_depth_2d` (or `texture_depth_multisampled_2d` when `sample_count > 1`). On
+    /// the GL backend, frames with an overlay are single-sampled so that this stays bindable.
+    pub depth_view: &'a wgpu::TextureView,
     /// Layout of the frame uniform bind group (group 0 of mesh.wgsl).
     pub frame_layout: &'a wgpu::BindGroupLayout,
     /// The frame uniform bind group (view-projection, view, light), usable as group 0.
     pub frame_bind_group: &'a wgpu::BindGroup,
 }
 
-/// Extra drawing in the frame's render pass, after the mesh (the hook for strokes).
+/// Extra passes after the mesh pass, in the same command encoder and before the readback: the
+/// hook for the stroke layer.
 pub trait Overlay {
-    /// Called before the pass: create or update pipelines and buffers for this frame.
+    /// Records this overlay's passes into `encoder`; they run after the mesh pass and before
+    /// the image is copied out.
     ///
     /// # Errors
     /// Whatever the overlay cannot prepare; the frame is abandoned with that error.
-    fn prepare(&mut self, ctx: &OverlayContext<'_>) -> Result<(), GpuError>;
+    fn encode(
+        &mut self,
+        ctx: &OverlayContext<'_>,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<(), GpuError>;
+}
 
-    /// Records draws into the pass, which already holds the mesh's colour and depth.
-    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, ctx: &OverlayContext<'_>);
+/// The stroke layer as an [`Overlay`]: its stroke and composite passes after the mesh pass.
+struct StrokeOverlay<'a> {
+    layer: StrokeLayer,
+    strokes: &'a StrokeMesh,
+    depth: StrokeDepth,
+}
+
+impl Overlay for StrokeOverlay<'_> {
+    fn encode(
+        &mut self,
+        ctx: &OverlayContext<'_>,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<(), GpuError> {
+        self.layer.encode(
+            ctx.device,
+            ctx.queue,
+            encoder,
+            self.strokes,
+            self.depth,
+            ctx.depth_view,
+            ctx.sample_count,
+            ctx.color_view,
+            (ctx.width, ctx.height),
+        );
+        Ok(())
+    }
 }
 
 /// The frame uniform (`Frame` in mesh.wgsl), 416 bytes.
@@ -239,6 +278,8 @@ struct Targets {
 struct PipelineKey {
     samples: u32,
     evaluate: Evaluate,
+    /// Colour writes on (false: depth only).
+    surface: bool,
 }
 
 /// The offscreen renderer: one wgpu device, its pipelines, and reusable targets.
@@ -256,7 +297,12 @@ pub struct Renderer {
     sampler: wgpu::Sampler,
     white: wgpu::TextureView,
     msaa_supported: bool,
+    /// The GL backend: there (wgpu 30 on llvmpipe, Mesa 22.3) a multisampled depth target
+    /// that is also bindable as a texture leaves the resolved image black, so MSAA depth is not
+    /// made sampleable and frames with an overlay render single-sampled.
+    gl: bool,
     targets: Option<Targets>,
+    /// The stroke layer's pipelines and buffers, made on the first frame with strokes.
     stroke_layer: Option<StrokeLayer>,
     init_time: Duration,
     last_timings: FrameTimings,
@@ -302,10 +348,15 @@ fn describe(info: &wgpu::AdapterInfo) -> String {
 }
 
 fn device_error(stage: &'static str, e: wgpu::Error) -> GpuError {
-    GpuError::Device {
-        stage,
-        message: e.to_string(),
-    }
+    // `Display` says only "Validation Error"; the description has the details.
+    let message = match e {
+        wgpu::Error::Validation { description, .. } => description,
+        wgpu::Error::Internal { description, .. } => description,
+        wgpu::Error::OutOfMemory { .. } => {
+            "out of GPU memory; render a smaller image or a smaller mesh".to_owned()
+        }
+    };
+    GpuError::Device { stage, message }
 }
 
 impl Renderer {
@@ -466,6 +517,7 @@ impl Renderer {
                 .get_texture_format_features(COLOR_FORMAT)
                 .flags
                 .contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE);
+        let gl = adapter.get_info().backend == wgpu::Backend::Gl;
         Renderer {
             adapter,
             device,
@@ -480,6 +532,7 @@ impl Renderer {
             sampler,
             white,
             msaa_supported,
+            gl,
             targets: None,
             stroke_layer: None,
             init_time: start.elapsed(),
@@ -603,7 +656,11 @@ impl Renderer {
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
                         blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
+                        write_mask: if key.surface {
+                            wgpu::ColorWrites::ALL
+                        } else {
+                            wgpu::ColorWrites::empty()
+                        },
                     })],
                 }),
                 multiview_mask: None,
@@ -676,11 +733,17 @@ impl Renderer {
                 samples,
             ))
         });
+        // Sampled by overlays (the stroke layer's visibility test), except where a sampleable
+        // multisampled depth breaks rendering (see `Renderer::gl`).
+        let depth_usage = if samples > 1 && self.gl {
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+        } else {
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING
+        };
         let depth_view = view(&texture(
             "inkshade depth",
             DEPTH_FORMAT,
-            // Sampled by the stroke pass's centre-line visibility test.
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            depth_usage,
             samples,
         ));
         let padded = padded_row(width);
@@ -718,9 +781,10 @@ impl Renderer {
         self.render_with(mesh, camera, params, opts, None)
     }
 
-    /// Renders one frame: clears to the background, draws the mesh, then lets `overlay` draw
-    /// into the same pass (same colour and depth attachments, same sample count), resolves
-    /// MSAA and reads the image back. Stage times go to [`Renderer::last_timings`].
+    /// Renders one frame: clears to the background, draws the mesh (resolving MSAA), lets
+    /// `overlay` record its passes over the result with the scene depth, and reads the image
+    /// back. Stage times go to [`Renderer::last_timings`] (the overlay's encoding counts as
+    /// render).
     ///
     /// The camera's viewport should match `opts.width` × `opts.height` (the projection's aspect
     /// comes from the camera).
@@ -728,7 +792,7 @@ impl Renderer {
     /// # Errors
     /// [`GpuError::InvalidParams`] when `params.validate()` fails, [`GpuError::InvalidSize`] for
     /// a zero or too large size, [`GpuError::Device`] when wgpu reports an error, and whatever
-    /// the overlay's `prepare` returns.
+    /// the overlay's `encode` returns.
     pub fn render_with(
         &mut self,
         mesh: &GpuMesh,
@@ -747,9 +811,19 @@ impl Renderer {
             )));
         }
         let t0 = Instant::now();
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.frame(mesh, camera, params, opts, overlay, None, t0);
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        // Every kind of wgpu error becomes a GpuError instead of the default panic (shader
+        // translation failures, for one, are `Internal`). Scopes pop in reverse order.
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let internal = self.device.push_error_scope(wgpu::ErrorFilter::Internal);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let result = self.frame(mesh, camera, params, opts, overlay, t0);
+        let validation = pollster::block_on(validation.pop());
+        let internal = pollster::block_on(internal.pop());
+        let oom = pollster::block_on(oom.pop());
+        // The root cause first: an internal error (a shader that cannot be translated) makes
+        // the later commands fail validation too.
+        let errors = [internal, oom, validation];
+        if let Some(e) = errors.into_iter().flatten().next() {
             return Err(device_error("rendering", e));
         }
         result
@@ -758,6 +832,7 @@ impl Renderer {
     /// Renders one frame with stylized strokes: the mesh, then `strokes` (screen-space
     /// triangles from `inkshade_core::stroke`, in pixels of this frame) drawn through the
     /// stroke layer (max-blended coverage, centre-line depth test, composited over the image).
+    /// `None` renders the mesh alone.
     ///
     /// With `opts.surface == false` the mesh only fills the depth buffer, so the image shows
     /// the lines on the background with hidden lines still removed.
@@ -773,32 +848,25 @@ impl Renderer {
         strokes: Option<&StrokeMesh>,
         depth: StrokeDepth,
     ) -> Result<Image, GpuError> {
-        params.validate().map_err(GpuError::InvalidParams)?;
-        self.check_size(opts.width, opts.height)?;
-        if opts.background.iter().any(|c| !c.is_finite()) {
-            return Err(GpuError::InvalidParams(format!(
-                "background {:?} must be four finite numbers",
-                opts.background
-            )));
-        }
-        let t0 = Instant::now();
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let result = self.frame(
-            mesh,
-            camera,
-            params,
-            opts,
-            None,
-            strokes.map(|s| (s, depth)),
-            t0,
-        );
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(device_error("rendering", e));
-        }
+        let Some(strokes) = strokes else {
+            return self.render_with(mesh, camera, params, opts, None);
+        };
+        // The layer is moved out for the frame so the overlay can borrow it mutably while the
+        // renderer is borrowed too; it goes back afterwards, also on error.
+        let layer = match self.stroke_layer.take() {
+            Some(l) => l,
+            None => StrokeLayer::new(&self.device),
+        };
+        let mut overlay = StrokeOverlay {
+            layer,
+            strokes,
+            depth,
+        };
+        let result = self.render_with(mesh, camera, params, opts, Some(&mut overlay));
+        self.stroke_layer = Some(overlay.layer);
         result
     }
 
-    #[allow(clippy::too_many_arguments, reason = "private; the public entry points are narrow")]
     fn frame(
         &mut self,
         mesh: &GpuMesh,
@@ -806,11 +874,11 @@ impl Renderer {
         params: &ShadingParams,
         opts: &FrameOptions,
         overlay: Option<&mut dyn Overlay>,
-        strokes: Option<(&StrokeMesh, StrokeDepth)>,
         t0: Instant,
     ) -> Result<Image, GpuError> {
         let (width, height) = (opts.width, opts.height);
-        let samples = if params.aa.msaa() && self.msaa_supported {
+        let samples = if params.aa.msaa() && self.msaa_supported && !(self.gl && overlay.is_some())
+        {
             MSAA_SAMPLES
         } else {
             1
@@ -823,6 +891,7 @@ impl Renderer {
         let key = PipelineKey {
             samples,
             evaluate: params.evaluate,
+            surface: opts.surface,
         };
         self.pipeline(key);
         let Some(targets) = self.targets.as_ref() else {
@@ -837,28 +906,9 @@ impl Renderer {
                 message: "no pipeline".to_owned(),
             });
         };
-        let ctx = OverlayContext {
-            device: &self.device,
-            queue: &self.queue,
-            color_format: COLOR_FORMAT,
-            depth_format: DEPTH_FORMAT,
-            sample_count: samples,
-            width,
-            height,
-            camera,
-            frame_layout: &self.frame_layout,
-            frame_bind_group: &self.frame_bind_group,
-        };
-        let overlay = match overlay {
-            Some(o) => {
-                o.prepare(&ctx)?;
-                Some(o)
-            }
-            None => None,
-        };
         let upload = t0.elapsed();
 
-        // The frame's one render pass: mesh, then the overlay (strokes), same attachments.
+        // The mesh pass, then the overlay's passes (strokes), in one encoder.
         let t1 = Instant::now();
         let [r, g, b, a] = opts.background.map(|c| c as f64);
         let clear = wgpu::Color {
@@ -908,44 +958,23 @@ impl Renderer {
                 pass.set_bind_group(1, &draw.bind_group, &[]);
                 pass.draw_indexed(draw.indices.clone(), 0, 0..1);
             }
-            if let Some(o) = &overlay {
-                o.draw(&mut pass, &ctx);
-            }
         }
-        if !opts.surface {
-            // Lines only: the mesh has filled the depth buffer; put the background back.
-            encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("inkshade clear surface"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &targets.color_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(clear),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-        }
-        if let Some((stroke_mesh, depth)) = strokes {
-            let layer = self
-                .stroke_layer
-                .get_or_insert_with(|| StrokeLayer::new(&self.device));
-            layer.encode(
-                &self.device,
-                &self.queue,
-                &mut encoder,
-                stroke_mesh,
-                depth,
-                &targets.depth_view,
-                samples,
-                &targets.color_view,
-                (width, height),
-            );
+        if let Some(o) = overlay {
+            let ctx = OverlayContext {
+                device: &self.device,
+                queue: &self.queue,
+                color_format: COLOR_FORMAT,
+                depth_format: DEPTH_FORMAT,
+                sample_count: samples,
+                width,
+                height,
+                camera,
+                color_view: &targets.color_view,
+                depth_view: &targets.depth_view,
+                frame_layout: &self.frame_layout,
+                frame_bind_group: &self.frame_bind_group,
+            };
+            o.encode(&ctx, &mut encoder)?;
         }
         self.queue.submit([encoder.finish()]);
         self.device
@@ -1022,7 +1051,10 @@ impl Renderer {
                 .readback
                 .get_mapped_range(..)
                 .map_err(|e| map_err(e.to_string()))?;
-            for chunk in data.chunks(targets.padded_row as usize).take(height as usize) {
+            for chunk in data
+                .chunks(targets.padded_row as usize)
+                .take(height as usize)
+            {
                 rgba8.extend_from_slice(chunk.get(..row).unwrap_or(chunk));
             }
         }
@@ -1075,8 +1107,8 @@ mod tests {
         // Linear 0.5 red at alpha 0.5, premultiplied: linear 0.25 -> sRGB 137.
         let mut px = vec![137, 0, 0, 128, 10, 20, 30, 255, 0, 0, 0, 0];
         unpremultiply(&mut px);
-        let want = (linear_to_srgb(srgb_to_linear(137.0 / 255.0) / (128.0 / 255.0)) * 255.0)
-            .round() as u8;
+        let want =
+            (linear_to_srgb(srgb_to_linear(137.0 / 255.0) / (128.0 / 255.0)) * 255.0).round() as u8;
         assert_eq!(px[0], want);
         assert!((px[0] as i32 - 188).abs() <= 2, "{}", px[0]);
         assert_eq!(&px[4..], &[10, 20, 30, 255, 0, 0, 0, 0]);
@@ -1085,6 +1117,9 @@ mod tests {
     #[test]
     fn frame_uniform_matches_the_wgsl_layout() {
         // mesh.wgsl: 2 mat4 + 8 vec4<f32> + 2 vec4<u32> + 8 bands.
-        assert_eq!(std::mem::size_of::<FrameUniform>(), 2 * 64 + 8 * 16 + 2 * 16 + 8 * 16);
+        assert_eq!(
+            std::mem::size_of::<FrameUniform>(),
+            2 * 64 + 8 * 16 + 2 * 16 + 8 * 16
+        );
     }
 }

@@ -328,12 +328,15 @@ impl StrokeLayer {
             });
             self.layer = Some((width, height, tex.create_view(&Default::default())));
         }
-        let sp = self.pipeline(device, samples);
-        let (layout, pipeline) = (sp.layout.clone(), sp.pipeline.clone());
+        // The pipeline first: it borrows `self` mutably (a cached entry may be created).
+        self.pipeline(device, samples);
         let uniform = self.uniform.as_entire_binding();
+        let Some(sp) = self.pipelines.get(&samples) else {
+            return;
+        };
         let stroke_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("inkshade stroke bind group"),
-            layout: &layout,
+            layout: &sp.layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -345,6 +348,7 @@ impl StrokeLayer {
                 },
             ],
         });
+        let pipeline = sp.pipeline.clone();
         let (Some((_, _, layer)), Some((vb, _)), Some((ib, _))) =
             (&self.layer, &self.vertices, &self.indices)
         else {

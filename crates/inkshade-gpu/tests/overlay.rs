@@ -1,0 +1,205 @@
+//! The overlay hook (where the stroke layer plugs in) and the depth-only surface mode.
+
+mod common;
+
+use common::{renderer, unit_bounds};
+use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::illum::{AaMode, ShadingParams};
+use inkshade_core::procedural;
+use inkshade_gpu::{FrameOptions, GpuError, Overlay, OverlayContext};
+
+/// Clears the image to red after binding the scene depth the way the stroke layer does (which
+/// needs the depth target to be sampleable).
+struct ClearToRed {
+    calls: usize,
+    samples: u32,
+}
+
+impl Overlay for ClearToRed {
+    fn encode(
+        &mut self,
+        ctx: &OverlayContext<'_>,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<(), GpuError> {
+        self.calls += 1;
+        self.samples = ctx.sample_count;
+        let layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("test depth layout"),
+                entries: &[wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: ctx.sample_count > 1,
+                    },
+                    count: None,
+                }],
+            });
+        let _depth = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("test depth bind group"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(ctx.depth_view),
+            }],
+        });
+        // Clearing the colour image proves the pass runs after the mesh and before readback.
+        let _pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("test overlay"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: ctx.color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::RED),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        Ok(())
+    }
+}
+
+#[test]
+fn overlay_runs_after_the_mesh_pass() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.upload(&procedural::uv_sphere(16, 32)).expect("upload");
+    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 64);
+    let opts = FrameOptions {
+        width: 64,
+        height: 64,
+        ..Default::default()
+    };
+    for (aa, samples) in [(AaMode::None, 1), (AaMode::All, 4)] {
+        let params = ShadingParams {
+            aa,
+            ..ShadingParams::default()
+        };
+        let mut overlay = ClearToRed {
+            calls: 0,
+            samples: 0,
+        };
+        let img = r
+            .render_with(&mesh, &cam, &params, &opts, Some(&mut overlay))
+            .expect("render with overlay");
+        assert_eq!(overlay.calls, 1);
+        // lavapipe and llvmpipe both support 4x; a GPU without it renders single-sampled.
+        assert!(overlay.samples == samples || overlay.samples == 1);
+        assert!(img.rgba8.chunks_exact(4).all(|p| p == [255, 0, 0, 255]));
+    }
+}
+
+#[test]
+fn surface_off_draws_only_the_background() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.upload(&procedural::uv_sphere(16, 32)).expect("upload");
+    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 64);
+    let mut opts = FrameOptions {
+        width: 64,
+        height: 64,
+        background: [0.0, 0.0, 1.0, 1.0],
+        ..Default::default()
+    };
+    let params = ShadingParams::default();
+    let shaded = r.render(&mesh, &cam, &params, &opts).expect("render");
+    assert!(shaded.rgba8.chunks_exact(4).any(|p| p != [0, 0, 255, 255]));
+    opts.surface = false;
+    let img = r.render(&mesh, &cam, &params, &opts).expect("render");
+    assert!(img.rgba8.chunks_exact(4).all(|p| p == [0, 0, 255, 255]));
+}
+
+/// A horizontal black stroke 6 px wide across the whole image at row `y`, at NDC depth `depth`.
+fn line_across(width: u32, y: f32, depth: f32) -> inkshade_core::stroke::StrokeMesh {
+    use inkshade_core::stroke::{StrokeMesh, StrokeVertex};
+    let w = width as f32;
+    let v = |x: f32, dy: f32| StrokeVertex {
+        pos: glam::Vec2::new(x, y + dy),
+        depth,
+        dist: dy,
+        half_width: 3.0,
+        color: [0.0, 0.0, 0.0, 1.0],
+        stroke_id: 0,
+        center: glam::Vec2::new(x, y),
+    };
+    StrokeMesh {
+        vertices: vec![v(0.0, -3.0), v(w, -3.0), v(w, 3.0), v(0.0, 3.0)],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+#[test]
+fn strokes_are_hidden_by_the_surface() {
+    use inkshade_gpu::StrokeDepth;
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.upload(&procedural::uv_sphere(32, 64)).expect("upload");
+    let size = 128;
+    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), size, size);
+    let y = size as f32 / 2.0;
+    for aa in [AaMode::None, AaMode::All] {
+        let params = ShadingParams {
+            aa,
+            ..ShadingParams::default()
+        };
+        for surface in [true, false] {
+            let opts = FrameOptions {
+                width: size,
+                height: size,
+                surface,
+                ..Default::default()
+            };
+            let dark = |img: &inkshade_gpu::Image, x: u32| {
+                img.pixel(x, y as u32)
+                    .is_some_and(|p| p[0] < 40 && p[3] == 255)
+            };
+            // In front of the sphere: drawn across it.
+            let near = line_across(size, y, 0.0);
+            let img = match r.render_lines(
+                &mesh,
+                &cam,
+                &params,
+                &opts,
+                Some(&near),
+                StrokeDepth::default(),
+            ) {
+                Ok(img) => img,
+                // stroke.wgsl loads from a depth texture, which naga cannot write as GLSL.
+                Err(e) if r.adapter_summary().contains("Gl,") => {
+                    eprintln!("SKIP: the stroke layer does not run on the GL backend: {e}");
+                    return;
+                }
+                Err(e) => panic!("render near stroke: {e}"),
+            };
+            assert!(
+                dark(&img, 2) && dark(&img, size / 2),
+                "{aa:?} surface {surface}"
+            );
+            // Behind it: visible beside the sphere, hidden where the sphere is.
+            let far = line_across(size, y, 0.9999);
+            let img = r
+                .render_lines(
+                    &mesh,
+                    &cam,
+                    &params,
+                    &opts,
+                    Some(&far),
+                    StrokeDepth::default(),
+                )
+                .expect("render far stroke");
+            assert!(
+                dark(&img, 2),
+                "{aa:?} surface {surface}: stroke beside the sphere"
+            );
+            assert!(
+                !dark(&img, size / 2),
+                "{aa:?} surface {surface}: hidden stroke drawn"
+            );
+        }
+    }
+}
