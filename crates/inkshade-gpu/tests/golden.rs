@@ -18,9 +18,11 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::{ShadingModel, ShadingParams};
-use inkshade_core::mesh::Mesh;
+use inkshade_core::linework::Linework;
+use inkshade_core::style::LineStyle;
+use inkshade_core::topology::Prepared;
 use inkshade_core::procedural::Builtin;
-use inkshade_gpu::{FrameOptions, Image};
+use inkshade_gpu::{FrameOptions, Image, StrokeDepth};
 
 const SIZE: u32 = 256;
 const MAX_MEAN_DIFF: f64 = 1.0;
@@ -33,6 +35,8 @@ enum Model {
     Builtin(&'static str),
     /// A file under `INKSHADE_MODELS` (the test is skipped when it is missing).
     File(&'static str),
+    /// A file and a texture for all its materials (Spot's OBJ has no .mtl).
+    Textured(&'static str, &'static str),
 }
 
 struct Case {
@@ -40,6 +44,8 @@ struct Case {
     model: Model,
     camera: CameraParams,
     style: ShadingParams,
+    /// Stylized lines drawn over the shading (`None`: shading only).
+    lines: Option<LineStyle>,
 }
 
 fn toon() -> ShadingParams {
@@ -71,6 +77,23 @@ fn case(name: &'static str, model: Model, camera: CameraParams, style: ShadingPa
         model,
         camera,
         style,
+        lines: None,
+    }
+}
+
+fn with_lines(mut c: Case) -> Case {
+    c.lines = Some(LineStyle {
+        enabled: true,
+        ..LineStyle::default()
+    });
+    c
+}
+
+fn side() -> CameraParams {
+    CameraParams {
+        yaw_deg: 120.0,
+        pitch_deg: 10.0,
+        ..CameraParams::default()
     }
 }
 
@@ -83,6 +106,11 @@ fn cases() -> Vec<Case> {
         case("torus_toon", Builtin("torus"), above(), toon()),
         case("torus_phong", Builtin("torus"), above(), phong()),
         case("bunny_toon", File("bun_zipper.ply"), front(), toon()),
+        case("bunny_phong", File("bun_zipper.ply"), front(), phong()),
+        with_lines(case("bunny_toon_lines", File("bun_zipper.ply"), front(), toon())),
+        with_lines(case("knot_toon_lines", Builtin("knot"), above(), toon())),
+        case("spot_toon", Textured("spot/spot_triangulated.obj", "spot/spot_texture.png"), side(), toon()),
+        case("spot_phong", Textured("spot/spot_triangulated.obj", "spot/spot_texture.png"), side(), phong()),
     ]
 }
 
@@ -98,26 +126,36 @@ fn models_dir() -> PathBuf {
         })
 }
 
-/// The case's mesh, with normals (files go through the topology stage), or `None` to skip.
-fn load(model: &Model) -> Option<Mesh> {
-    match model {
+/// The case's mesh and topology (files go through the topology stage), or `None` to skip.
+fn load(model: &Model) -> Option<Prepared> {
+    let mesh = match model {
         Model::Builtin(spec) => match Builtin::parse(spec) {
-            Some(Ok((b, res))) => Some(b.build(res)),
+            Some(Ok((b, res))) => b.build(res),
             other => panic!("bad built-in spec {spec:?}: {other:?}"),
         },
-        Model::File(rel) => {
+        Model::File(rel) | Model::Textured(rel, _) => {
             let path = models_dir().join(rel);
             if !path.exists() {
                 eprintln!("SKIP: golden model {} is missing", path.display());
                 return None;
             }
-            let loaded = inkshade_core::load(&path).unwrap_or_else(|e| panic!("{e}"));
-            let prepared =
-                inkshade_core::prepare(loaded.mesh, &inkshade_core::PrepareOptions::default())
-                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            Some(prepared.mesh)
+            let mut mesh = inkshade_core::load(&path)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .mesh;
+            if let Model::Textured(_, tex) = model {
+                let tex = inkshade_core::io::image::load_texture_file(&models_dir().join(tex))
+                    .unwrap_or_else(|e| panic!("{tex}: {e}"));
+                for m in &mut mesh.materials {
+                    m.texture = Some(tex.clone());
+                }
+            }
+            mesh
         }
-    }
+    };
+    Some(
+        inkshade_core::prepare(mesh, &inkshade_core::PrepareOptions::default())
+            .unwrap_or_else(|e| panic!("{e}")),
+    )
 }
 
 fn golden_dir() -> PathBuf {
@@ -204,10 +242,11 @@ fn golden_images() {
     let bless = std::env::var("INKSHADE_BLESS").is_ok_and(|v| v == "1");
     let mut failures = Vec::new();
     for case in cases() {
-        let Some(mesh) = load(&case.model) else {
+        let Some(prepared) = load(&case.model) else {
             continue;
         };
-        let gpu = renderer.upload(&mesh).expect("upload");
+        let mesh = &prepared.mesh;
+        let gpu = renderer.upload(mesh).expect("upload");
         let bounds = gpu.bounds().unwrap_or(common::unit_bounds());
         let camera = Camera::frame(bounds, &case.camera, SIZE, SIZE);
         let opts = FrameOptions {
@@ -216,9 +255,27 @@ fn golden_images() {
             background: [1.0, 1.0, 1.0, 1.0],
             ..Default::default()
         };
-        let img = renderer
-            .render(&gpu, &camera, &case.style, &opts)
-            .expect("render");
+        let mut linework = Linework::new();
+        let strokes = case.lines.as_ref().map(|l| {
+            linework
+                .frame(mesh, &prepared.topology, &camera, &case.style, l)
+                .expect("lines")
+        });
+        let img = match renderer.render_lines(
+            &gpu,
+            &camera,
+            &case.style,
+            &opts,
+            strokes,
+            StrokeDepth::default(),
+        ) {
+            Ok(img) => img,
+            Err(e) if strokes.is_some() => {
+                eprintln!("SKIP: {}: this adapter cannot draw strokes ({e})", case.name);
+                continue;
+            }
+            Err(e) => panic!("{}: {e}", case.name),
+        };
         // A sanity check that does not depend on the reference: the model is in the picture.
         let centre = img.pixel(SIZE / 2, SIZE / 2).expect("centre pixel");
         let bg = common::srgb8(Vec3::ONE);
