@@ -5,11 +5,15 @@
 pub mod camera;
 pub mod illum;
 pub mod io;
+pub mod lines;
 pub mod mesh;
+pub mod procedural;
+pub mod stroke;
 pub mod topology;
 
 pub use camera::{Camera, CameraParams};
 pub use illum::{ShadingParams, paper_preset, shade};
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
+pub use procedural::Builtin;
 pub use topology::Topology;
