@@ -16,4 +16,4 @@ pub use illum::{ShadingParams, paper_preset, shade};
 pub use io::{LoadError, Loaded, Location, load};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
-pub use topology::Topology;
+pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};
