@@ -13,7 +13,7 @@ pub mod topology;
 
 pub use camera::{Camera, CameraParams};
 pub use illum::{ShadingParams, paper_preset, shade};
-pub use io::{LoadError, Loaded, Location, load};
+pub use io::{Format, LoadError, Loaded, Location, load, load_bytes};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
 pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};
