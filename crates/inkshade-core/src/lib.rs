@@ -6,9 +6,11 @@ pub mod camera;
 pub mod illum;
 pub mod io;
 pub mod lines;
+pub mod linework;
 pub mod mesh;
 pub mod procedural;
 pub mod stroke;
+pub mod style;
 pub mod topology;
 
 pub use camera::{Camera, CameraParams};

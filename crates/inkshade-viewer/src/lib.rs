@@ -1,1 +1,117 @@
-//! viewer
+//! `inkshade view`: an interactive viewer for the cartoon renderer.
+//!
+//! A winit window with an egui side panel holding every shading and line parameter; the 3D view
+//! is rendered offscreen by [`inkshade_gpu::Renderer`] and shown in the central area. The camera
+//! orbits with the left mouse button, pans with the right or middle button and zooms with the
+//! wheel; `F` frames the model, `R` resets the view, `Tab` hides the panel. Lines are recomputed
+//! from the current camera every frame (the paper's object-space silhouettes, Eq. 6).
+//!
+//! Work is split over three threads so that each stage overlaps the others: the UI thread
+//! (events, egui, presenting), a lines thread (silhouette extraction, chaining, stroke widths and
+//! tessellation for frame `k + 1`) and a render thread (the GPU frame `k`, read back). See
+//! `pipeline.rs`.
+//!
+//! ```no_run
+//! use inkshade_viewer::{ViewerOptions, run};
+//! let opts = ViewerOptions {
+//!     model: "knot".into(),
+//!     ..ViewerOptions::default()
+//! };
+//! run(opts)?;
+//! # Ok::<(), inkshade_viewer::ViewerError>(())
+//! ```
+#![warn(missing_docs)]
+
+mod app;
+mod command;
+mod error;
+mod gfx;
+mod model;
+mod orbit;
+mod panel;
+mod pipeline;
+mod snapshot;
+mod stats;
+
+use std::path::PathBuf;
+
+pub use error::ViewerError;
+pub use snapshot::write_png_atomic;
+
+use inkshade_core::camera::CameraParams;
+use inkshade_core::style::Style;
+use inkshade_gpu::BackendChoice;
+
+/// Everything `inkshade view` needs to start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewerOptions {
+    /// A model file (.obj, .ply, .stl, .gltf, .glb) or a built-in name (`knot`, `sphere:64`,
+    /// ...). Default: `"knot"`.
+    pub model: String,
+    /// The style the viewer starts with (shading and lines); the panel edits a copy.
+    /// Default: [`Style::default`] with lines turned on.
+    pub style: Style,
+    /// Where the camera starts, and where `R` returns to. Default: [`CameraParams::default`].
+    pub camera: CameraParams,
+    /// Background colour, linear RGBA (straight alpha). Default: opaque white.
+    pub background: [f32; 4],
+    /// Smoke-test mode: render this many 3D frames, save [`ViewerOptions::screenshot`] (if
+    /// set) and exit. `None` runs until the window is closed. Default: `None`.
+    pub frames: Option<u32>,
+    /// Where `frames` mode saves its screenshot (PNG), and the default path of the panel's
+    /// screenshot button. Default: `None` (the button uses `inkshade-view.png`).
+    pub screenshot: Option<PathBuf>,
+    /// Size of the screenshot in pixels; `None` uses the 3D view's size. Default: `None`.
+    pub screenshot_size: Option<(u32, u32)>,
+    /// Turn the camera 2° about the vertical axis every frame. Default: false.
+    pub spin: bool,
+    /// Print frame time, triangles, line edges and strokes to stderr once a second.
+    /// Default: false.
+    pub stats: bool,
+    /// Inner size of the window in physical pixels (width, height), each at least 64.
+    /// Default: `(1280, 800)`.
+    pub size: (u32, u32),
+    /// Show the side panel at start (`Tab` toggles it). Default: true.
+    pub panel: bool,
+    /// The wgpu backend, for both the window and the renderer. Default:
+    /// [`BackendChoice::Auto`].
+    pub backend: BackendChoice,
+}
+
+impl Default for ViewerOptions {
+    fn default() -> Self {
+        let mut style = Style::default();
+        style.lines.enabled = true;
+        Self {
+            model: "knot".to_owned(),
+            style,
+            camera: CameraParams::default(),
+            background: [1.0; 4],
+            frames: None,
+            screenshot: None,
+            screenshot_size: None,
+            spin: false,
+            stats: false,
+            size: (1280, 800),
+            panel: true,
+            backend: BackendChoice::Auto,
+        }
+    }
+}
+
+/// Opens the viewer window and runs until it is closed (or, with
+/// [`ViewerOptions::frames`], until that many frames are rendered and the screenshot is saved).
+///
+/// Must be called from the main thread (winit's rule). Problems with the model or a style file
+/// are shown in the window and never end the viewer; only problems that leave nothing to show
+/// are returned.
+///
+/// # Errors
+/// [`ViewerError::Options`] for bad options, [`ViewerError::EventLoop`] /
+/// [`ViewerError::Window`] when no window can be opened (no display: set `DISPLAY`, or run under
+/// `xvfb-run`), [`ViewerError::Surface`] when wgpu cannot present to it, [`ViewerError::Gpu`]
+/// when the renderer cannot start, and in `frames` mode [`ViewerError::Smoke`] when the model
+/// fails to load or the screenshot cannot be written.
+pub fn run(opts: ViewerOptions) -> Result<(), ViewerError> {
+    app::run(opts)
+}

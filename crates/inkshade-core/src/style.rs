@@ -1,0 +1,300 @@
+//! Styles: every shading and line parameter in one TOML document, and the built-in presets.
+//!
+//! A style file has two tables, both optional, and every key in them is optional too (missing
+//! keys take their defaults):
+//!
+//! ```toml
+//! [shading]              # illum::ShadingParams
+//! shading = "toon"
+//! diffuse_threshold = 0.5
+//! light = [1.0, 1.0, 2.0]
+//!
+//! [lines]                # LineStyle
+//! enabled = true
+//! width_min = 1.0
+//! width_max = 3.0
+//! ```
+//!
+//! Unknown keys are errors that name the key and the line, so a typo never passes silently.
+
+use glam::Vec4;
+use serde::{Deserialize, Serialize};
+
+use crate::illum::ShadingParams;
+
+/// Where a stroke's darkness (which sets its width) comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LineDarkness {
+    /// The toon band: 1 in the shadow tone, 0 in the lit tone (so strokes are thick exactly where
+    /// the shading is dark). Default.
+    #[default]
+    Band,
+    /// The continuous `1 - max(L·n, 0)`.
+    Smooth,
+}
+
+/// How lines are drawn: the paper's Section III.B, plus the line types beyond silhouettes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LineStyle {
+    /// Whether lines are drawn at all. Default: false (the `--lines` flag turns them on).
+    pub enabled: bool,
+    /// Silhouette edges (Eq. 6). Default: true.
+    pub silhouette: bool,
+    /// Boundary edges (edges with one face). Default: true.
+    pub boundary: bool,
+    /// Crease edges (dihedral angle above `crease_angle_deg`). Default: false.
+    pub crease: bool,
+    /// Borders between materials. Default: false.
+    pub material: bool,
+    /// Dihedral angle in degrees above which an edge is a crease, in `(0, 180)`. Default: 60.
+    pub crease_angle_deg: f32,
+    /// Stroke width in pixels where the surface is lit (darkness 0), `> 0`. Default: 1.5.
+    pub width_min: f32,
+    /// Stroke width in pixels where the surface is darkest (darkness 1), `>= width_min`.
+    /// Default: 4.0.
+    pub width_max: f32,
+    /// Length in pixels over which open stroke ends taper to a point, `>= 0`. Default: 6.
+    pub taper_px: f32,
+    /// Linear RGBA line colour. Default: opaque black.
+    pub color: Vec4,
+    /// What darkness follows. Default: [`LineDarkness::Band`].
+    pub darkness: LineDarkness,
+    /// Whether width follows darkness (the paper's stylization); false draws every stroke at
+    /// `width_min`. Default: true.
+    pub stylized: bool,
+}
+
+impl Default for LineStyle {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            silhouette: true,
+            boundary: true,
+            crease: false,
+            material: false,
+            crease_angle_deg: 60.0,
+            width_min: 1.5,
+            width_max: 4.0,
+            taper_px: 6.0,
+            color: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            darkness: LineDarkness::Band,
+            stylized: true,
+        }
+    }
+}
+
+impl LineStyle {
+    /// Checks every value, returning a message that names the bad field and its range.
+    ///
+    /// # Errors
+    /// A message for the first bad value.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.crease_angle_deg > 0.0 && self.crease_angle_deg < 180.0) {
+            return Err(format!(
+                "crease_angle_deg is {}; it must be a number of degrees in (0, 180), e.g. 60",
+                self.crease_angle_deg
+            ));
+        }
+        if !(self.width_min.is_finite() && self.width_min > 0.0 && self.width_min <= 256.0) {
+            return Err(format!(
+                "width_min is {}; it must be a width in pixels in (0, 256]",
+                self.width_min
+            ));
+        }
+        if !(self.width_max.is_finite() && self.width_max >= self.width_min && self.width_max <= 256.0)
+        {
+            return Err(format!(
+                "width_max is {}; it must be a width in pixels from width_min ({}) to 256",
+                self.width_max, self.width_min
+            ));
+        }
+        if !(self.taper_px.is_finite() && self.taper_px >= 0.0) {
+            return Err(format!(
+                "taper_px is {}; it must be a length in pixels >= 0",
+                self.taper_px
+            ));
+        }
+        if !self.color.is_finite() || self.color.min_element() < 0.0 || self.color.w > 1.0 {
+            return Err(format!(
+                "line colour is {}; components must be finite and >= 0, alpha at most 1",
+                self.color
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A complete style: shading plus lines.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Style {
+    /// The illumination model's parameters.
+    pub shading: ShadingParams,
+    /// The line parameters.
+    pub lines: LineStyle,
+}
+
+/// The built-in presets: name, one-line description, TOML text.
+///
+/// Each is a style file, so `inkshade styles show NAME` can print it for users to copy.
+pub const PRESETS: [(&str, &str, &str); 2] = [
+    (
+        "default",
+        "toon shading, phong highlight, silhouette and boundary lines",
+        include_str!("presets/default.toml"),
+    ),
+    (
+        "paper",
+        "the paper's model exactly: 2 tones plus highlight, per pixel, no AA extras",
+        include_str!("presets/paper.toml"),
+    ),
+];
+
+/// A style could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum StyleError {
+    /// The name is neither a preset nor an existing file.
+    #[error("unknown style `{0}`: it is not a preset ({list}) and no such file exists", list = preset_names())]
+    Unknown(String),
+    /// The TOML is malformed or has an unknown key or a bad value type. The message names the
+    /// line.
+    #[error("{source_name}: {message}")]
+    Parse {
+        /// The file or preset name.
+        source_name: String,
+        /// toml's message, with the line, column and the offending text.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{source_name}: {message}")]
+    Invalid {
+        /// The file or preset name.
+        source_name: String,
+        /// Which value, and its allowed range.
+        message: String,
+    },
+    /// The file could not be read.
+    #[error("{path}: cannot read the style file: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// The preset names, comma-separated.
+pub fn preset_names() -> String {
+    PRESETS.iter().map(|p| p.0).collect::<Vec<_>>().join(", ")
+}
+
+impl Style {
+    /// Parses a style from TOML text; `source_name` names it in messages.
+    ///
+    /// # Errors
+    /// [`StyleError::Parse`] for malformed TOML or unknown keys (with the line), and
+    /// [`StyleError::Invalid`] for values out of range.
+    pub fn from_toml(text: &str, source_name: &str) -> Result<Style, StyleError> {
+        let style: Style = toml::from_str(text).map_err(|e| StyleError::Parse {
+            source_name: source_name.to_owned(),
+            message: e.to_string().trim_end().to_owned(),
+        })?;
+        style.validate().map_err(|message| StyleError::Invalid {
+            source_name: source_name.to_owned(),
+            message,
+        })?;
+        Ok(style)
+    }
+
+    /// A preset by name, or a TOML file by path (a preset name wins unless the path exists and
+    /// has a `.toml` extension or a path separator).
+    ///
+    /// # Errors
+    /// [`StyleError`] for an unknown name, an unreadable file, or a bad file.
+    pub fn load(name_or_path: &str) -> Result<Style, StyleError> {
+        let path = std::path::Path::new(name_or_path);
+        let looks_like_path = name_or_path.contains(['/', '\\']) || name_or_path.ends_with(".toml");
+        if !looks_like_path && let Some(text) = preset(name_or_path) {
+            return Style::from_toml(text, &format!("preset `{name_or_path}`"));
+        }
+        if looks_like_path || path.exists() {
+            let text = std::fs::read_to_string(path).map_err(|source| StyleError::Io {
+                path: name_or_path.to_owned(),
+                source,
+            })?;
+            return Style::from_toml(&text, name_or_path);
+        }
+        Err(StyleError::Unknown(name_or_path.to_owned()))
+    }
+
+    /// Checks the shading and line values.
+    ///
+    /// # Errors
+    /// A message naming the first bad value.
+    pub fn validate(&self) -> Result<(), String> {
+        self.shading.validate()?;
+        self.lines.validate().map_err(|e| format!("lines: {e}"))
+    }
+
+    /// The style as TOML, in the format [`Style::from_toml`] reads.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialize: {e}\n"))
+    }
+}
+
+/// The TOML text of preset `name`.
+pub fn preset(name: &str) -> Option<&'static str> {
+    PRESETS
+        .iter()
+        .find(|p| p.0.eq_ignore_ascii_case(name))
+        .map(|p| p.2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_parses_and_validates() {
+        for (name, _, text) in PRESETS {
+            let s = Style::from_toml(text, name).unwrap_or_else(|e| panic!("{e}"));
+            s.validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn round_trip() {
+        let mut s = Style::default();
+        s.shading.diffuse_threshold = -0.25;
+        s.lines.enabled = true;
+        s.lines.width_max = 7.0;
+        let back = Style::from_toml(&s.to_toml(), "rt").unwrap();
+        assert_eq!(s, back);
+    }
+
+    #[test]
+    fn unknown_key_names_key_and_line() {
+        let text = "[shading]\ndiffuse_threshold = 0.2\ndifuse_light = [1, 1, 1]\n";
+        let err = Style::from_toml(text, "my.toml").unwrap_err().to_string();
+        assert!(err.contains("difuse_light"), "{err}");
+        assert!(err.contains("line 3"), "{err}");
+        let err = Style::from_toml("[shadin]\n", "x").unwrap_err().to_string();
+        assert!(err.contains("shadin") && err.contains("line 1"), "{err}");
+    }
+
+    #[test]
+    fn out_of_range_is_refused() {
+        let err = Style::from_toml("[shading]\ndiffuse_threshold = 1.5\n", "x").unwrap_err();
+        assert!(matches!(err, StyleError::Invalid { .. }), "{err}");
+        let err = Style::from_toml("[lines]\nwidth_min = 0\n", "x").unwrap_err();
+        assert!(err.to_string().contains("width_min"), "{err}");
+    }
+
+    #[test]
+    fn unknown_preset_lists_presets() {
+        let err = Style::load("nosuchstyle").unwrap_err().to_string();
+        assert!(err.contains("paper"), "{err}");
+    }
+}

@@ -1,0 +1,115 @@
+//! Turning a MODEL argument (a file path or a built-in name) into a prepared mesh, without ever
+//! panicking: a broken file dropped on the window becomes a message.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use inkshade_core::Builtin;
+use inkshade_core::topology::{PrepareOptions, Prepared, prepare};
+
+/// A model ready to show.
+pub(crate) struct LoadedModel {
+    /// What the user gave (path or built-in name).
+    pub spec: String,
+    /// The mesh and its topology.
+    pub prepared: Prepared,
+    /// Loader warnings.
+    pub warnings: Vec<String>,
+    /// Reading, parsing and preparing together.
+    pub load_time: Duration,
+}
+
+fn builtin_names() -> String {
+    Builtin::ALL
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Loads `spec`: an existing file wins; otherwise a built-in such as `sphere` or `knot:96`.
+///
+/// # Errors
+/// A message naming the file (or name), the place in it, and what to do.
+pub(crate) fn load_model(spec: &str) -> Result<LoadedModel, String> {
+    let start = Instant::now();
+    let path = Path::new(spec);
+    let (mesh, warnings) = if path.exists() {
+        let loaded = catch_panic(spec, || inkshade_core::load(path))?.map_err(|e| e.to_string())?;
+        (loaded.mesh, loaded.warnings)
+    } else if let Some(b) = Builtin::parse(spec) {
+        let (b, res) = b?;
+        (catch_panic(spec, || b.build(res))?, Vec::new())
+    } else {
+        return Err(format!(
+            "{spec}: no such file, and not a built-in model (built-ins: {}; add `:N` for the \
+             resolution, e.g. `sphere:128`)",
+            builtin_names()
+        ));
+    };
+    if mesh.indices.is_empty() {
+        return Err(format!(
+            "{spec}: the model has no triangles, so there is nothing to show"
+        ));
+    }
+    let prepared = catch_panic(spec, || prepare(mesh, &PrepareOptions::default()))?
+        .map_err(|e| format!("{spec}: the mesh cannot be used: {e}"))?;
+    if prepared.mesh.bounds().is_none() {
+        return Err(format!(
+            "{spec}: the model has no usable triangles after clean-up"
+        ));
+    }
+    Ok(LoadedModel {
+        spec: spec.to_owned(),
+        prepared,
+        warnings,
+        load_time: start.elapsed(),
+    })
+}
+
+/// Runs `f`, turning a panic (a bug in inkshade, never the user's fault) into a message that
+/// names the input, so one bad file cannot take the viewer down.
+pub(crate) fn catch_panic<T>(spec: &str, f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_owned());
+        format!(
+            "{spec}: internal error while reading this model ({what}); this is a bug in \
+             inkshade, please report it with the file"
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_load_and_bad_inputs_are_messages() {
+        let m = load_model("sphere:8").unwrap();
+        assert!(m.prepared.mesh.triangle_count() > 0);
+        assert_eq!(
+            m.prepared.topology.face_edges.len(),
+            m.prepared.mesh.triangle_count()
+        );
+        let e = load_model("no-such-model-xyz").err().unwrap();
+        assert!(e.contains("no-such-model-xyz") && e.contains("sphere"), "{e}");
+        let e = load_model("sphere:0").err().unwrap();
+        assert!(e.contains("sphere"), "{e}");
+
+        // A broken OBJ on disk: an error naming the file, never a panic.
+        let dir = std::env::temp_dir().join(format!("inkshade-viewer-m-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bad = dir.join("broken.obj");
+        std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nf 1 2 7\nf x y z\n").unwrap();
+        let e = load_model(bad.to_str().unwrap()).err().unwrap();
+        assert!(e.contains("broken.obj"), "{e}");
+        let junk = dir.join("junk.ply");
+        std::fs::write(&junk, [0xffu8, 0, 1, 2, 3]).unwrap();
+        let e = load_model(junk.to_str().unwrap()).err().unwrap();
+        assert!(e.contains("junk.ply"), "{e}");
+    }
+}

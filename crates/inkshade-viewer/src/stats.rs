@@ -1,0 +1,169 @@
+//! Frame statistics: what the overlay shows and `--stats` prints once a second.
+
+use std::time::{Duration, Instant};
+
+/// What one delivered 3D frame cost and held.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct FrameInfo {
+    /// Mesh triangles.
+    pub triangles: usize,
+    /// Line edges extracted (all enabled line types).
+    pub line_edges: usize,
+    /// Strokes after chaining.
+    pub strokes: usize,
+    /// Triangles of stroke geometry.
+    pub stroke_triangles: usize,
+    /// Lines thread: extraction, chaining, widths, projection, tessellation.
+    pub lines: Duration,
+    /// Render thread: the GPU frame including upload of the strokes and the read-back.
+    pub render: Duration,
+}
+
+/// Averages over the last second, and the time of the last report.
+#[derive(Debug)]
+pub(crate) struct Stats {
+    window_start: Instant,
+    frames: u32,
+    lines: Duration,
+    render: Duration,
+    ui: Duration,
+    ui_frames: u32,
+    last: FrameInfo,
+    /// The last completed second's summary.
+    pub summary: Summary,
+}
+
+/// One second's averages.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Summary {
+    /// Delivered 3D frames per second.
+    pub fps: f64,
+    /// Mean time between delivered 3D frames, ms.
+    pub frame_ms: f64,
+    /// Mean lines-thread time per frame, ms.
+    pub lines_ms: f64,
+    /// Mean render-thread time per frame, ms.
+    pub render_ms: f64,
+    /// Mean UI (egui + present) time per window frame, ms.
+    pub ui_ms: f64,
+    /// The newest frame's counts.
+    pub last: FrameInfo,
+}
+
+impl Stats {
+    /// Empty statistics starting now.
+    pub fn new() -> Self {
+        Self {
+            window_start: Instant::now(),
+            frames: 0,
+            lines: Duration::ZERO,
+            render: Duration::ZERO,
+            ui: Duration::ZERO,
+            ui_frames: 0,
+            last: FrameInfo::default(),
+            summary: Summary::default(),
+        }
+    }
+
+    /// Records a delivered 3D frame.
+    pub fn frame(&mut self, info: FrameInfo) {
+        self.frames += 1;
+        self.lines += info.lines;
+        self.render += info.render;
+        self.last = info;
+    }
+
+    /// Records one UI frame's time.
+    pub fn ui(&mut self, t: Duration) {
+        self.ui += t;
+        self.ui_frames += 1;
+    }
+
+    /// Closes the current one-second window when it is over, returning its summary.
+    pub fn tick(&mut self, now: Instant) -> Option<Summary> {
+        let span = now.saturating_duration_since(self.window_start);
+        if span < Duration::from_secs(1) {
+            return None;
+        }
+        let secs = span.as_secs_f64();
+        let per = |d: Duration, n: u32| {
+            if n == 0 {
+                0.0
+            } else {
+                d.as_secs_f64() * 1e3 / f64::from(n)
+            }
+        };
+        let s = Summary {
+            fps: f64::from(self.frames) / secs,
+            frame_ms: if self.frames == 0 {
+                0.0
+            } else {
+                secs * 1e3 / f64::from(self.frames)
+            },
+            lines_ms: per(self.lines, self.frames),
+            render_ms: per(self.render, self.frames),
+            ui_ms: per(self.ui, self.ui_frames),
+            last: self.last,
+        };
+        self.summary = s;
+        self.window_start = now;
+        self.frames = 0;
+        self.ui_frames = 0;
+        self.lines = Duration::ZERO;
+        self.render = Duration::ZERO;
+        self.ui = Duration::ZERO;
+        Some(s)
+    }
+}
+
+impl Summary {
+    /// The one-line report `--stats` prints.
+    pub fn line(&self) -> String {
+        format!(
+            "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms, ui {:5.1} ms)  \
+             triangles {}  line edges {}  strokes {}  stroke triangles {}",
+            self.fps,
+            self.frame_ms,
+            self.lines_ms,
+            self.render_ms,
+            self.ui_ms,
+            self.last.triangles,
+            self.last.line_edges,
+            self.last.strokes,
+            self.last.stroke_triangles
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_second_windows_average_frames() {
+        let mut s = Stats::new();
+        let t0 = s.window_start;
+        for _ in 0..20 {
+            s.frame(FrameInfo {
+                triangles: 7,
+                lines: Duration::from_millis(2),
+                render: Duration::from_millis(10),
+                ..FrameInfo::default()
+            });
+            s.ui(Duration::from_millis(4));
+        }
+        assert!(s.tick(t0 + Duration::from_millis(500)).is_none());
+        let sum = s.tick(t0 + Duration::from_secs(2)).unwrap();
+        assert!((sum.fps - 10.0).abs() < 1e-9);
+        assert!((sum.frame_ms - 100.0).abs() < 1e-9);
+        assert!((sum.lines_ms - 2.0).abs() < 1e-9);
+        assert!((sum.render_ms - 10.0).abs() < 1e-9);
+        assert!((sum.ui_ms - 4.0).abs() < 1e-9);
+        assert_eq!(sum.last.triangles, 7);
+        assert!(sum.line().contains("triangles 7"));
+        // The next window starts empty.
+        let next = s.tick(t0 + Duration::from_secs(4)).unwrap();
+        assert_eq!(next.fps, 0.0);
+        assert_eq!(next.frame_ms, 0.0);
+    }
+}
