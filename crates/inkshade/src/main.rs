@@ -1,7 +1,18 @@
 //! `inkshade`: a cartoon renderer. Toon shading and stylized ink lines for 3D models.
 
+mod args;
 mod info;
 mod model;
+mod output;
+mod render;
+mod render_args;
+mod styles;
+mod batch;
+mod bench;
+mod caption;
+mod compare;
+mod scene;
+mod turntable;
 
 use std::process::ExitCode;
 
@@ -24,12 +35,27 @@ enum Command {
     /// Print what a model holds: counts, bounds, topology (welded vertices, components,
     /// boundary and non-manifold edges), and the load time.
     Info(info::InfoArgs),
+    /// Render a model to an image with toon or Phong shading and optional stylized lines.
+    Render(Box<render::RenderCmd>),
+    /// The paper's comparison figure: Phong, toon, and toon with stylized lines, side by side.
+    Compare(Box<compare::CompareArgs>),
+    /// Render the model spinning about its vertical axis to a GIF, an animated PNG or frames.
+    Turntable(Box<turntable::TurntableArgs>),
+    /// Time each stage (load, topology, upload, render, readback, PNG, lines) on real models.
+    Bench(bench::BenchArgs),
+    /// List the built-in style presets, or print one as TOML.
+    Styles(styles::StylesArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
+        Command::Render(cmd) => render::run(cmd),
+        Command::Bench(args) => bench::run(args),
+        Command::Compare(args) => compare::run(args),
+        Command::Turntable(args) => turntable::run(args),
+        Command::Styles(args) => styles::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
