@@ -260,8 +260,11 @@ fn frame_lines(
                     &req.style.lines,
                 )
                 .map(|m| {
+                    // Copy into a recycled mesh: no allocation once the buffers have grown.
                     let mut out = spare.pop().unwrap_or_default();
-                    out.clone_from(m);
+                    out.clear();
+                    out.vertices.extend_from_slice(&m.vertices);
+                    out.indices.extend_from_slice(&m.indices);
                     out
                 })
                 .map_err(|e| e.to_string())

@@ -1,0 +1,174 @@
+//! Smoke test of the viewer under Xvfb: open the window, render a few spinning frames, save a
+//! screenshot and exit; and a broken model must end smoke mode with an error, never a panic.
+//!
+//! winit needs the main thread, so this test has its own `main` (`harness = false`) and re-runs
+//! its own binary under `xvfb-run`, with `INKSHADE_SMOKE_CHILD` telling the child what to do.
+//! Without `xvfb-run` on PATH it prints `SKIP` and passes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+use std::time::{Duration, Instant};
+
+use inkshade_viewer::{ViewerOptions, run};
+
+const CHILD: &str = "INKSHADE_SMOKE_CHILD";
+const SHOT: (u32, u32) = (320, 240);
+
+/// In the child: `SHOT_PATH|MODEL` runs smoke mode on MODEL.
+fn child(spec: &str) -> ExitCode {
+    let Some((shot, model)) = spec.split_once('|') else {
+        eprintln!("bad {CHILD} value `{spec}`");
+        return ExitCode::FAILURE;
+    };
+    let opts = ViewerOptions {
+        model: model.to_owned(),
+        frames: Some(6),
+        spin: true,
+        stats: true,
+        screenshot: Some(PathBuf::from(shot)),
+        screenshot_size: Some(SHOT),
+        size: (640, 480),
+        ..ViewerOptions::default()
+    };
+    match run(opts) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("viewer error: {e}");
+            ExitCode::from(3)
+        }
+    }
+}
+
+fn on_path(exe: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(exe).is_file()))
+}
+
+/// Runs the child under xvfb-run, killing it after `limit`.
+fn run_child(spec: &str, dir: &Path, limit: Duration) -> (Option<i32>, String) {
+    let exe = std::env::current_exe().expect("own path");
+    let runtime = dir.join("xdg");
+    std::fs::create_dir_all(&runtime).expect("runtime dir");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(&runtime, std::fs::Permissions::from_mode(0o700));
+    }
+    let mut child = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(exe)
+        .env(CHILD, spec)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_RUNTIME_DIR", &runtime)
+        .env("WGPU_VALIDATION", "0")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn xvfb-run");
+    let mut stderr = child.stderr.take().expect("stderr");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut stderr, &mut s);
+        s
+    });
+    let start = Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().expect("wait") {
+            break Some(st);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let err = reader.join().unwrap_or_default();
+    (status.and_then(|s| s.code()), err)
+}
+
+fn check_png(path: &Path) -> Result<(), String> {
+    let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(|e| e.to_string())?;
+    let mut buf = vec![0; reader.output_buffer_size().ok_or("no buffer size")?];
+    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    if (info.width, info.height) != SHOT {
+        return Err(format!("size {}x{}, want {SHOT:?}", info.width, info.height));
+    }
+    let px: Vec<[u8; 4]> = buf[..info.buffer_size()]
+        .chunks_exact(4)
+        .map(|p| [p[0], p[1], p[2], p[3]])
+        .collect();
+    // The background is white; the model must cover a real part of the image, with more than
+    // one tone (toon shading), and lines draw dark pixels.
+    let background = px.iter().filter(|p| p[..3] == [255, 255, 255]).count();
+    let covered = px.len() - background;
+    if covered * 20 < px.len() {
+        return Err(format!("only {covered} of {} pixels show the model", px.len()));
+    }
+    let mut tones: Vec<[u8; 4]> = px.clone();
+    tones.sort_unstable();
+    tones.dedup();
+    if tones.len() < 3 {
+        return Err(format!("only {} distinct colours", tones.len()));
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    if let Ok(spec) = std::env::var(CHILD) {
+        return child(&spec);
+    }
+    if !on_path("xvfb-run") {
+        eprintln!("SKIP: viewer smoke test: xvfb-run is not on PATH (apt-get install xvfb xauth)");
+        return ExitCode::SUCCESS;
+    }
+    let dir = std::env::temp_dir().join(format!("inkshade-viewer-smoke-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let mut failures = Vec::new();
+
+    // 1. A built-in model: frames, then a screenshot that shows it.
+    let shot = dir.join("knot.png");
+    let (code, err) = run_child(
+        &format!("{}|knot", shot.display()),
+        &dir,
+        Duration::from_secs(240),
+    );
+    if code != Some(0) {
+        failures.push(format!("smoke run exited with {code:?}:\n{err}"));
+    } else if let Err(e) = check_png(&shot) {
+        failures.push(format!("screenshot {}: {e}\n{err}", shot.display()));
+    } else if !err.contains("fps") {
+        failures.push(format!("--stats printed nothing:\n{err}"));
+    } else {
+        eprintln!("ok: smoke screenshot {} checks out", shot.display());
+    }
+
+    // 2. A broken file: a clean error naming it, no panic, no screenshot.
+    let broken = dir.join("broken.obj");
+    std::fs::write(&broken, "v 0 0 0\nf 1 2 9\nnot obj at all\n").expect("write fixture");
+    let shot2 = dir.join("never.png");
+    let (code, err) = run_child(
+        &format!("{}|{}", shot2.display(), broken.display()),
+        &dir,
+        Duration::from_secs(240),
+    );
+    if code != Some(3) || !err.contains("broken.obj") || err.contains("panicked") || shot2.exists()
+    {
+        failures.push(format!("broken model: exit {code:?}, stderr:\n{err}"));
+    } else {
+        eprintln!("ok: a broken model ends smoke mode with an error naming it");
+    }
+
+    let _ = std::fs::remove_dir_all(&dir);
+    if failures.is_empty() {
+        eprintln!("viewer smoke test: 2 checks passed");
+        ExitCode::SUCCESS
+    } else {
+        for f in &failures {
+            eprintln!("FAILED: {f}");
+        }
+        ExitCode::FAILURE
+    }
+}
