@@ -587,7 +587,7 @@ impl Viewer {
             });
         }
         let dropped: Option<PathBuf> =
-            ctx.input(|i| i.raw.dropped_files.iter().find_map(|f| f.path.clone()));
+            ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf()));
         if let Some(p) = dropped {
             self.panel.model_path = p.to_string_lossy().into_owned();
             actions.load_model = true;
@@ -630,13 +630,17 @@ impl Viewer {
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
         match self.texture {
-            Some((id, _)) => painter.image(
-                id,
-                rect,
-                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                egui::Color32::WHITE,
-            ),
-            None => painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40)),
+            Some((id, _)) => {
+                painter.image(
+                    id,
+                    rect,
+                    egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                    egui::Color32::WHITE,
+                );
+            }
+            None => {
+                painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
+            }
         }
         if let Some(bounds) = self.model.as_ref().map(|m| m.bounds) {
             let cam: Camera = self.orbit.camera(bounds, self.view_px.0.max(1), self.view_px.1.max(1));

@@ -139,6 +139,7 @@ impl Gfx {
                 desired_maximum_frame_latency: 2,
                 alpha_mode,
                 view_formats: Vec::new(),
+                color_space: wgpu::SurfaceColorSpace::Auto,
             };
             surface.configure(&device, &config);
             let egui = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
@@ -262,8 +263,10 @@ impl Gfx {
     ) -> Result<(), String> {
         let jobs = ctx.tessellate(shapes, ppp);
         // Texture deltas must always be applied (egui asserts on dropped deltas).
-        for (id, delta) in &textures.set {
-            self.egui.update_texture(&self.device, &self.queue, *id, delta);
+        for (id, deltas) in &textures.set {
+            for delta in deltas {
+                self.egui.update_texture(&self.device, &self.queue, *id, delta);
+            }
         }
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => {

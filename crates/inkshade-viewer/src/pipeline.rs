@@ -155,21 +155,20 @@ impl Pipeline {
                 Err(e) => spawn_error = Some(e.to_string()),
             }
         }
-        let pipeline = Pipeline {
-            jobs: Some(job_tx),
-            events: event_rx,
-            threads,
+        let events = match spawn_error {
+            None => event_rx,
+            Some(e) => {
+                // Without both threads nothing can be drawn; say so through the event stream.
+                let (tx, rx) = mpsc::channel();
+                let _ = tx.send(Event::Fatal(format!("cannot start a worker thread: {e}")));
+                rx
+            }
         };
-        if let Some(e) = spawn_error {
-            // Without both threads nothing can be drawn; say so through the event stream.
-            let (tx, rx) = mpsc::channel();
-            let _ = tx.send(Event::Fatal(format!("cannot start a worker thread: {e}")));
-            return Pipeline {
-                events: rx,
-                ..pipeline
-            };
+        Pipeline {
+            jobs: Some(job_tx),
+            events,
+            threads,
         }
-        pipeline
     }
 
     /// Queues a job. Returns false when the pipeline has stopped.
@@ -399,6 +398,7 @@ fn render_frame(
         width: req.width,
         height: req.height,
         background: req.background,
+        surface: true,
     };
     let _ = strokes;
     catch_panic("render", || {
