@@ -377,7 +377,7 @@ impl Viewer {
             .handle_platform_output(&self.gfx.window, platform_output);
         if let Err(e) = self
             .gfx
-            .paint(&ctx, shapes, &textures_delta, pixels_per_point)
+            .paint(&ctx, shapes, textures_delta, pixels_per_point)
         {
             self.error(e);
         }

@@ -258,14 +258,14 @@ impl Gfx {
         &mut self,
         ctx: &egui::Context,
         shapes: Vec<egui::epaint::ClippedShape>,
-        textures: &egui::TexturesDelta,
+        mut textures: egui::TexturesDelta,
         ppp: f32,
     ) -> Result<(), String> {
         let jobs = ctx.tessellate(shapes, ppp);
         // Texture deltas must always be applied (egui asserts on dropped deltas).
-        for (id, deltas) in &textures.set {
-            for delta in deltas {
-                self.egui.update_texture(&self.device, &self.queue, *id, delta);
+        for (id, deltas) in textures.set.drain() {
+            for delta in &deltas {
+                self.egui.update_texture(&self.device, &self.queue, id, delta);
             }
         }
         let frame = match self.surface.get_current_texture() {
@@ -332,8 +332,8 @@ impl Gfx {
                 Ok(())
             }
         };
-        for id in &textures.free {
-            self.egui.free_texture(id);
+        for id in textures.free.drain() {
+            self.egui.free_texture(&id);
         }
         result
     }
