@@ -35,7 +35,10 @@ fn parse(args: &[String]) -> Result<ViewerOptions, String> {
         match a.as_str() {
             "--frames" => {
                 let v = value("--frames")?;
-                opts.frames = Some(v.parse().map_err(|_| format!("--frames {v}: not a number"))?);
+                opts.frames = Some(
+                    v.parse()
+                        .map_err(|_| format!("--frames {v}: not a number"))?,
+                );
             }
             "--screenshot" => opts.screenshot = Some(PathBuf::from(value("--screenshot")?)),
             "--shot-size" => opts.screenshot_size = Some(size(&value("--shot-size")?)?),

@@ -243,7 +243,11 @@ impl Viewer {
             egui_ctx,
             egui_state,
             pipeline,
-            panel: PanelState::new(&opts.model, opts.screenshot.as_deref(), opts.screenshot_size),
+            panel: PanelState::new(
+                &opts.model,
+                opts.screenshot.as_deref(),
+                opts.screenshot_size,
+            ),
             show_panel: opts.panel,
             style: opts.style.clone(),
             valid_style: opts.style.clone(),
@@ -643,7 +647,9 @@ impl Viewer {
             }
         }
         if let Some(bounds) = self.model.as_ref().map(|m| m.bounds) {
-            let cam: Camera = self.orbit.camera(bounds, self.view_px.0.max(1), self.view_px.1.max(1));
+            let cam: Camera =
+                self.orbit
+                    .camera(bounds, self.view_px.0.max(1), self.view_px.1.max(1));
             let d = resp.drag_delta() * ppp;
             if d != egui::Vec2::ZERO {
                 if resp.dragged_by(egui::PointerButton::Primary) {
@@ -697,8 +703,11 @@ impl Viewer {
 
         // Messages, newest last, at the bottom; errors in red.
         let mut y = rect.max.y - pad.y;
-        let mut lines: Vec<(bool, &str)> =
-            self.messages.iter().map(|m| (m.error, m.text.as_str())).collect();
+        let mut lines: Vec<(bool, &str)> = self
+            .messages
+            .iter()
+            .map(|m| (m.error, m.text.as_str()))
+            .collect();
         let style_error = self
             .style_error
             .as_ref()
@@ -712,7 +721,8 @@ impl Viewer {
             } else {
                 egui::Color32::from_gray(230)
             };
-            let galley = painter.layout((*text).to_owned(), font.clone(), color, rect.width() - 20.0);
+            let galley =
+                painter.layout((*text).to_owned(), font.clone(), color, rect.width() - 20.0);
             y -= galley.size().y + 6.0;
             let p = egui::pos2(rect.min.x + pad.x, y);
             painter.rect_filled(

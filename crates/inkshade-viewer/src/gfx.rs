@@ -142,7 +142,8 @@ impl Gfx {
                 color_space: wgpu::SurfaceColorSpace::Auto,
             };
             surface.configure(&device, &config);
-            let egui = egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
+            let egui =
+                egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
             return Ok(Gfx {
                 window,
                 surface,
@@ -188,7 +189,10 @@ impl Gfx {
         if w == 0 || h == 0 || image.rgba8.len() != w as usize * h as usize * 4 {
             return None;
         }
-        let same = self.view.as_ref().is_some_and(|v| v.width == w && v.height == h);
+        let same = self
+            .view
+            .as_ref()
+            .is_some_and(|v| v.width == w && v.height == h);
         if !same {
             let texture = self.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("inkshade 3D view"),
@@ -265,13 +269,13 @@ impl Gfx {
         // Texture deltas must always be applied (egui asserts on dropped deltas).
         for (id, deltas) in textures.set.drain() {
             for delta in &deltas {
-                self.egui.update_texture(&self.device, &self.queue, id, delta);
+                self.egui
+                    .update_texture(&self.device, &self.queue, id, delta);
             }
         }
         let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
-                Some(f)
-            }
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.device, &self.config);
                 match self.surface.get_current_texture() {
@@ -297,9 +301,13 @@ impl Gfx {
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                             label: Some("inkshade viewer ui"),
                         });
-                let extra =
-                    self.egui
-                        .update_buffers(&self.device, &self.queue, &mut encoder, &jobs, &screen);
+                let extra = self.egui.update_buffers(
+                    &self.device,
+                    &self.queue,
+                    &mut encoder,
+                    &jobs,
+                    &screen,
+                );
                 {
                     let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                         label: Some("inkshade viewer ui"),

@@ -96,7 +96,10 @@ mod tests {
             m.prepared.mesh.triangle_count()
         );
         let e = load_model("no-such-model-xyz").err().unwrap();
-        assert!(e.contains("no-such-model-xyz") && e.contains("sphere"), "{e}");
+        assert!(
+            e.contains("no-such-model-xyz") && e.contains("sphere"),
+            "{e}"
+        );
         let e = load_model("sphere:0").err().unwrap();
         assert!(e.contains("sphere"), "{e}");
 

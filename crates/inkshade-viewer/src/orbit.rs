@@ -61,7 +61,8 @@ impl Orbit {
             cam.view = Mat4::look_at_rh(cam.eye, cam.target, cam.up);
         }
         if cam.ortho && self.ortho_zoom != 1.0 && self.ortho_zoom.is_finite() {
-            cam.proj = Mat4::from_scale(Vec3::new(self.ortho_zoom, self.ortho_zoom, 1.0)) * cam.proj;
+            cam.proj =
+                Mat4::from_scale(Vec3::new(self.ortho_zoom, self.ortho_zoom, 1.0)) * cam.proj;
         }
         cam
     }
@@ -130,7 +131,9 @@ impl Orbit {
 
 /// The camera's right and up unit vectors in world space.
 fn screen_axes(cam: &Camera) -> (Vec3, Vec3) {
-    let fwd = (cam.target - cam.eye).try_normalize().unwrap_or(Vec3::NEG_Z);
+    let fwd = (cam.target - cam.eye)
+        .try_normalize()
+        .unwrap_or(Vec3::NEG_Z);
     let right = fwd.cross(cam.up).try_normalize().unwrap_or(Vec3::X);
     (right, right.cross(fwd))
 }
@@ -166,8 +169,14 @@ mod tests {
             o.pan_by(25.0, -10.0, &cam);
             let cam2 = o.camera(unit_box(), 400, 300);
             let after = cam2.project(Vec3::ZERO);
-            assert!((after.x - before.x - 25.0).abs() < 0.5, "ortho {ortho}: {before} {after}");
-            assert!((after.y - before.y + 10.0).abs() < 0.5, "ortho {ortho}: {before} {after}");
+            assert!(
+                (after.x - before.x - 25.0).abs() < 0.5,
+                "ortho {ortho}: {before} {after}"
+            );
+            assert!(
+                (after.y - before.y + 10.0).abs() < 0.5,
+                "ortho {ortho}: {before} {after}"
+            );
             // Depth along the view axis is unchanged, so near/far still bracket the model.
             assert!((after.z - before.z).abs() < 1e-4);
             assert!(o.has_viewer_only_state());

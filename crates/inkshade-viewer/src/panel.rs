@@ -118,7 +118,8 @@ fn combo<T: PartialEq + Copy>(
 /// viewer, in the light's space). Returns whether it changed.
 pub(crate) fn light_sphere(ui: &mut egui::Ui, light: &mut Vec3, behind: bool) -> bool {
     let size = 96.0;
-    let (rect, resp) = ui.allocate_exact_size(egui::vec2(size, size), egui::Sense::click_and_drag());
+    let (rect, resp) =
+        ui.allocate_exact_size(egui::vec2(size, size), egui::Sense::click_and_drag());
     let c = rect.center();
     let r = size * 0.5 - 4.0;
     let painter = ui.painter_at(rect);
@@ -129,7 +130,11 @@ pub(crate) fn light_sphere(ui: &mut egui::Ui, light: &mut Vec3, behind: bool) ->
     if l.z >= 0.0 {
         painter.circle_filled(dot, 5.0, egui::Color32::from_rgb(255, 220, 80));
     } else {
-        painter.circle_stroke(dot, 5.0, egui::Stroke::new(2.0, egui::Color32::from_rgb(255, 220, 80)));
+        painter.circle_stroke(
+            dot,
+            5.0,
+            egui::Stroke::new(2.0, egui::Color32::from_rgb(255, 220, 80)),
+        );
     }
     let mut changed = false;
     if (resp.dragged() || resp.clicked())
@@ -161,12 +166,23 @@ fn shading_ui(ui: &mut egui::Ui, s: &mut ShadingParams, state: &mut PanelState) 
         ui,
         "shading model",
         &mut s.shading,
-        &[(ShadingModel::Toon, "toon (Eq. 3, 5)"), (ShadingModel::Phong, "Phong (Eq. 1, 4)")],
+        &[
+            (ShadingModel::Toon, "toon (Eq. 3, 5)"),
+            (ShadingModel::Phong, "Phong (Eq. 1, 4)"),
+        ],
     );
     ch |= rgb(ui, "a_l ambient light", &mut s.ambient_light);
-    ch |= optional_rgb(ui, "a_m ambient material (override)", &mut s.ambient_material);
+    ch |= optional_rgb(
+        ui,
+        "a_m ambient material (override)",
+        &mut s.ambient_material,
+    );
     ch |= rgb(ui, "d_l diffuse light", &mut s.diffuse_light);
-    ch |= optional_rgb(ui, "d_m diffuse material (override)", &mut s.diffuse_material);
+    ch |= optional_rgb(
+        ui,
+        "d_m diffuse material (override)",
+        &mut s.diffuse_material,
+    );
     ch |= rgb(ui, "S_l specular light", &mut s.specular_light);
     ch |= rgb(ui, "S_m specular material", &mut s.specular_material);
     ch |= ui
@@ -197,8 +213,12 @@ fn shading_ui(ui: &mut egui::Ui, s: &mut ShadingParams, state: &mut PanelState) 
         ],
     );
     ui.horizontal(|ui| {
-        ch |= ui.radio_value(&mut s.evaluate, Evaluate::Pixel, "per pixel").changed();
-        ch |= ui.radio_value(&mut s.evaluate, Evaluate::Vertex, "per vertex").changed();
+        ch |= ui
+            .radio_value(&mut s.evaluate, Evaluate::Pixel, "per pixel")
+            .changed();
+        ch |= ui
+            .radio_value(&mut s.evaluate, Evaluate::Vertex, "per vertex")
+            .changed();
     });
     ch |= combo(
         ui,
@@ -236,7 +256,10 @@ fn shading_ui(ui: &mut egui::Ui, s: &mut ShadingParams, state: &mut PanelState) 
         ui,
         "light space",
         &mut s.light_space,
-        &[(LightSpace::View, "view (moves with camera)"), (LightSpace::World, "world")],
+        &[
+            (LightSpace::View, "view (moves with camera)"),
+            (LightSpace::World, "world"),
+        ],
     );
     ch
 }
@@ -273,7 +296,9 @@ fn bands_ui(ui: &mut egui::Ui, bands: &mut Vec<Band>) -> bool {
                 ch = true;
             }
             ch |= ui
-                .add(egui::Slider::new(&mut b.threshold, -1.0..=1.0).text(format!("band {}", i + 1)))
+                .add(
+                    egui::Slider::new(&mut b.threshold, -1.0..=1.0).text(format!("band {}", i + 1)),
+                )
                 .changed();
         });
     }
@@ -341,7 +366,10 @@ fn lines_ui(ui: &mut egui::Ui, l: &mut LineStyle) -> bool {
             ui,
             "darkness",
             &mut l.darkness,
-            &[(LineDarkness::Band, "toon band"), (LineDarkness::Smooth, "smooth 1 - L·n")],
+            &[
+                (LineDarkness::Band, "toon band"),
+                (LineDarkness::Smooth, "smooth 1 - L·n"),
+            ],
         );
         ui.horizontal(|ui| {
             let mut c = l.color.to_array();
@@ -389,7 +417,9 @@ pub(crate) fn panel_ui(
     egui::ScrollArea::vertical().show(ui, |ui| {
         egui::CollapsingHeader::new("Shading")
             .default_open(true)
-            .show(ui, |ui| changed |= shading_ui(ui, &mut style.shading, state));
+            .show(ui, |ui| {
+                changed |= shading_ui(ui, &mut style.shading, state)
+            });
         egui::CollapsingHeader::new("Lines")
             .default_open(true)
             .show(ui, |ui| changed |= lines_ui(ui, &mut style.lines));

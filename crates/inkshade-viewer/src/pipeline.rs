@@ -86,10 +86,6 @@ pub(crate) struct ModelInfo {
 
 /// A finished frame.
 pub(crate) struct FrameDone {
-    /// The request's id.
-    pub seq: u64,
-    /// The camera used.
-    pub camera: Camera,
     /// The image, for [`Purpose::View`] (`None` for a screenshot).
     pub image: Option<Image>,
     /// Where a screenshot went.
@@ -109,7 +105,7 @@ pub(crate) enum Event {
     /// A model failed to load; the previous one stays.
     ModelFailed(String),
     /// A frame finished, or failed with a message (`seq` first).
-    Frame(Result<FrameDone, (u64, String)>),
+    Frame(Result<Box<FrameDone>, (u64, String)>),
 }
 
 /// From the lines thread to the render thread.
@@ -358,23 +354,19 @@ fn render_thread(
                     let _ = recycle.send(s);
                 }
                 let done = result.and_then(|image| match &req.purpose {
-                    Purpose::View => Ok(FrameDone {
-                        seq,
-                        camera,
+                    Purpose::View => Ok(Box::new(FrameDone {
                         image: Some(image),
                         saved: None,
                         info,
-                    }),
+                    })),
                     Purpose::Screenshot(path) => {
                         write_png_atomic(path, image.width, image.height, &image.rgba8)
                             .map_err(|e| e.to_string())?;
-                        Ok(FrameDone {
-                            seq,
-                            camera,
+                        Ok(Box::new(FrameDone {
                             image: None,
                             saved: Some(path.clone()),
                             info,
-                        })
+                        }))
                     }
                 });
                 Event::Frame(done.map_err(|e| (seq, e)))

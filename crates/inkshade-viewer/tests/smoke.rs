@@ -40,7 +40,8 @@ fn child(spec: &str) -> ExitCode {
 }
 
 fn on_path(exe: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(exe).is_file()))
+    std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(exe).is_file()))
 }
 
 /// Runs the child under xvfb-run, killing it after `limit`.
@@ -94,7 +95,10 @@ fn check_png(path: &Path) -> Result<(), String> {
     let mut buf = vec![0; reader.output_buffer_size().ok_or("no buffer size")?];
     let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
     if (info.width, info.height) != SHOT {
-        return Err(format!("size {}x{}, want {SHOT:?}", info.width, info.height));
+        return Err(format!(
+            "size {}x{}, want {SHOT:?}",
+            info.width, info.height
+        ));
     }
     let px: Vec<[u8; 4]> = buf[..info.buffer_size()]
         .chunks_exact(4)
@@ -105,7 +109,10 @@ fn check_png(path: &Path) -> Result<(), String> {
     let background = px.iter().filter(|p| p[..3] == [255, 255, 255]).count();
     let covered = px.len() - background;
     if covered * 20 < px.len() {
-        return Err(format!("only {covered} of {} pixels show the model", px.len()));
+        return Err(format!(
+            "only {covered} of {} pixels show the model",
+            px.len()
+        ));
     }
     let mut tones: Vec<[u8; 4]> = px.clone();
     tones.sort_unstable();
