@@ -347,6 +347,7 @@ fn render_thread(
                         let t0 = Instant::now();
                         let r = render_frame(&mut renderer, m, &camera, &req, strokes.as_ref());
                         info.render = t0.elapsed();
+                        info.readback = renderer.last_timings().readback;
                         r
                     }
                 };

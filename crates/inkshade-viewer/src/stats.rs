@@ -17,6 +17,8 @@ pub(crate) struct FrameInfo {
     pub lines: Duration,
     /// Render thread: the GPU frame including upload of the strokes and the read-back.
     pub render: Duration,
+    /// The read-back part of `render`.
+    pub readback: Duration,
 }
 
 /// Averages over the last second, and the time of the last report.
@@ -26,6 +28,7 @@ pub(crate) struct Stats {
     frames: u32,
     lines: Duration,
     render: Duration,
+    readback: Duration,
     ui: Duration,
     ui_frames: u32,
     last: FrameInfo,
@@ -44,6 +47,8 @@ pub(crate) struct Summary {
     pub lines_ms: f64,
     /// Mean render-thread time per frame, ms.
     pub render_ms: f64,
+    /// Mean read-back time per frame (part of `render_ms`), ms.
+    pub readback_ms: f64,
     /// Mean UI (egui + present) time per window frame, ms.
     pub ui_ms: f64,
     /// The newest frame's counts.
@@ -58,6 +63,7 @@ impl Stats {
             frames: 0,
             lines: Duration::ZERO,
             render: Duration::ZERO,
+            readback: Duration::ZERO,
             ui: Duration::ZERO,
             ui_frames: 0,
             last: FrameInfo::default(),
@@ -70,6 +76,7 @@ impl Stats {
         self.frames += 1;
         self.lines += info.lines;
         self.render += info.render;
+        self.readback += info.readback;
         self.last = info;
     }
 
@@ -102,6 +109,7 @@ impl Stats {
             },
             lines_ms: per(self.lines, self.frames),
             render_ms: per(self.render, self.frames),
+            readback_ms: per(self.readback, self.frames),
             ui_ms: per(self.ui, self.ui_frames),
             last: self.last,
         };
@@ -111,6 +119,7 @@ impl Stats {
         self.ui_frames = 0;
         self.lines = Duration::ZERO;
         self.render = Duration::ZERO;
+        self.readback = Duration::ZERO;
         self.ui = Duration::ZERO;
         Some(s)
     }
@@ -120,12 +129,13 @@ impl Summary {
     /// The one-line report `--stats` prints.
     pub fn line(&self) -> String {
         format!(
-            "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms, ui {:5.1} ms)  \
-             triangles {}  line edges {}  strokes {}  stroke triangles {}",
+            "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms incl. read-back \
+             {:4.1} ms, ui {:5.1} ms)  triangles {}  line edges {}  strokes {}  stroke triangles {}",
             self.fps,
             self.frame_ms,
             self.lines_ms,
             self.render_ms,
+            self.readback_ms,
             self.ui_ms,
             self.last.triangles,
             self.last.line_edges,
@@ -148,6 +158,7 @@ mod tests {
                 triangles: 7,
                 lines: Duration::from_millis(2),
                 render: Duration::from_millis(10),
+                readback: Duration::from_millis(3),
                 ..FrameInfo::default()
             });
             s.ui(Duration::from_millis(4));
@@ -158,6 +169,7 @@ mod tests {
         assert!((sum.frame_ms - 100.0).abs() < 1e-9);
         assert!((sum.lines_ms - 2.0).abs() < 1e-9);
         assert!((sum.render_ms - 10.0).abs() < 1e-9);
+        assert!((sum.readback_ms - 3.0).abs() < 1e-9);
         assert!((sum.ui_ms - 4.0).abs() < 1e-9);
         assert_eq!(sum.last.triangles, 7);
         assert!(sum.line().contains("triangles 7"));
