@@ -51,6 +51,8 @@ pub(crate) struct Summary {
     pub readback_ms: f64,
     /// Mean UI (egui + present) time per window frame, ms.
     pub ui_ms: f64,
+    /// Window frames per second.
+    pub ui_fps: f64,
     /// The newest frame's counts.
     pub last: FrameInfo,
 }
@@ -111,6 +113,7 @@ impl Stats {
             render_ms: per(self.render, self.frames),
             readback_ms: per(self.readback, self.frames),
             ui_ms: per(self.ui, self.ui_frames),
+            ui_fps: f64::from(self.ui_frames) / secs,
             last: self.last,
         };
         self.summary = s;
@@ -130,13 +133,14 @@ impl Summary {
     pub fn line(&self) -> String {
         format!(
             "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms incl. read-back \
-             {:4.1} ms, ui {:5.1} ms)  triangles {}  line edges {}  strokes {}  stroke triangles {}",
+             {:4.1} ms, ui {:5.1} ms at {:4.1} fps)  triangles {}  line edges {}  strokes {}  stroke triangles {}",
             self.fps,
             self.frame_ms,
             self.lines_ms,
             self.render_ms,
             self.readback_ms,
             self.ui_ms,
+            self.ui_fps,
             self.last.triangles,
             self.last.line_edges,
             self.last.strokes,
