@@ -205,11 +205,12 @@ pub enum LinesError {
     },
 }
 
-/// Facing codes: OR-ing the codes of an edge's faces gives `FRONT | BACK == 3` exactly for a
-/// silhouette; `NONMANIFOLD` marks an edge whose faces are looked up in the topology.
-const FRONT: u8 = 1;
-const BACK: u8 = 2;
-const NONMANIFOLD: u8 = 4;
+/// 2-bit facing codes, 32 faces per `u64` word: OR-ing the codes of an edge's faces gives
+/// `FRONT | BACK` exactly for a silhouette (0 is "neither": degenerate, or the missing face of a
+/// boundary edge). Packing keeps the randomly accessed facing array in cache (a quarter of a
+/// byte per face).
+const FRONT: u64 = 1;
+const BACK: u64 = 2;
 
 /// Faces per parallel task for the facing pass.
 const FACE_CHUNK: usize = 1 << 15;
@@ -262,13 +263,16 @@ pub struct LineExtractor {
     key: Option<StaticKey>,
     /// Per face `(N, -N·p)`; `w` is NaN for a degenerate face so its facing is "neither".
     planes: Vec<Vec4>,
-    /// Per edge, two indices into `facing`: the faces of a manifold edge; `[f, F]` for a
-    /// boundary (`facing[F] == 0`); `[F + 1, F]` for a non-manifold edge
-    /// (`facing[F + 1] == NONMANIFOLD`).
+    /// Per edge, two face ids: the faces of a manifold edge; `[f, F]` for a boundary (face `F`'s
+    /// code stays 0); `[F, F]` for a non-manifold edge or one without faces, so the hot loop
+    /// needs no branch.
     pairs: Vec<[u32; 2]>,
+    /// Non-manifold edges (3+ faces), sorted; tested separately against all their faces.
+    nonmanifold: Vec<u32>,
     /// View-independent lines, sorted by edge id.
     static_lines: Vec<LineEdge>,
-    facing: Vec<u8>,
+    /// Packed 2-bit facing codes of faces `0..=F`.
+    facing: Vec<u64>,
     chunk_out: Vec<Vec<u32>>,
     out: Vec<LineEdge>,
 }
@@ -325,10 +329,12 @@ impl LineExtractor {
             match f.len() {
                 2 => [f[0], f[1]],
                 1 => [f[0], faces],
-                0 => [faces, faces],
-                _ => [faces + 1, faces],
+                _ => [faces, faces],
             }
         }));
+        self.nonmanifold.clear();
+        self.nonmanifold
+            .extend((0..ne as u32).filter(|&e| faces_of(topo, e as usize).len() > 2));
         let static_mask = LineKinds(mask.0 & !LineKinds::SILHOUETTE.0);
         self.static_lines.clear();
         if !static_mask.is_empty() {
@@ -344,10 +350,7 @@ impl LineExtractor {
         }
 
         self.facing.clear();
-        self.facing.resize(nf + 2, 0);
-        if let Some(m) = self.facing.get_mut(nf + 1) {
-            *m = NONMANIFOLD;
-        }
+        self.facing.resize((nf + 1).div_ceil(32), 0);
         self.key = Some(StaticKey::new(mesh, topo, opts));
         Ok(())
     }
@@ -382,15 +385,20 @@ impl LineExtractor {
             Viewpoint::Orthographic { dir_to_eye } => (dir_to_eye, 0.0),
         };
         let q = v.extend(s);
-        let nf = self.planes.len();
-        let (faces_facing, _) = self.facing.split_at_mut(nf);
-        faces_facing
-            .par_chunks_mut(FACE_CHUNK)
+        // Chunks of FACE_CHUNK faces pair with chunks of FACE_CHUNK / 32 words; a word past the
+        // last face (face F's, when F is a multiple of 32) is never written and stays 0.
+        self.facing
+            .par_chunks_mut(FACE_CHUNK / 32)
             .zip(self.planes.par_chunks(FACE_CHUNK))
-            .for_each(|(out, planes)| {
-                for (o, p) in out.iter_mut().zip(planes) {
-                    let d = p.dot(q);
-                    *o = u8::from(d > 0.0) * FRONT | u8::from(d <= 0.0) * BACK;
+            .for_each(|(words, planes)| {
+                for (w, planes) in words.iter_mut().zip(planes.chunks(32)) {
+                    let mut bits = 0u64;
+                    for (i, p) in planes.iter().enumerate() {
+                        let d = p.dot(q);
+                        let code = (u64::from(d > 0.0) * FRONT) | (u64::from(d <= 0.0) * BACK);
+                        bits |= code << (2 * i);
+                    }
+                    *w = bits;
                 }
             });
 
@@ -400,6 +408,12 @@ impl LineExtractor {
             self.chunk_out.resize_with(chunks, Vec::new);
         }
         let facing = &self.facing;
+        let code = |f: u32| {
+            facing
+                .get((f >> 5) as usize)
+                .map_or(0, |w| (w >> ((f & 31) * 2)) & 3)
+        };
+        let nonmanifold = &self.nonmanifold;
         self.pairs
             .par_chunks(EDGE_CHUNK)
             .zip(self.chunk_out.par_iter_mut())
@@ -408,21 +422,24 @@ impl LineExtractor {
                 out.clear();
                 let base = ci * EDGE_CHUNK;
                 for (i, &[a, b]) in pairs.iter().enumerate() {
-                    let fa = facing.get(a as usize).copied().unwrap_or(0);
-                    let fb = facing.get(b as usize).copied().unwrap_or(0);
-                    let m = fa | fb;
-                    let e = base + i;
-                    let sil = if m & NONMANIFOLD == 0 {
-                        m == FRONT | BACK
-                    } else {
-                        let m = faces_of(topo, e)
-                            .iter()
-                            .fold(0, |m, &f| m | facing.get(f as usize).copied().unwrap_or(0));
-                        m & (FRONT | BACK) == FRONT | BACK
-                    };
-                    if sil {
-                        out.push(e as u32);
+                    if (code(a) | code(b)) == (FRONT | BACK) {
+                        out.push((base + i) as u32);
                     }
+                }
+                // This chunk's non-manifold edges: silhouettes when any two faces disagree.
+                let lo = nonmanifold.partition_point(|&e| (e as usize) < base);
+                let hi = nonmanifold.partition_point(|&e| (e as usize) < base + pairs.len());
+                let before = out.len();
+                for &e in &nonmanifold[lo..hi] {
+                    let m = faces_of(topo, e as usize)
+                        .iter()
+                        .fold(0, |m, &f| m | code(f));
+                    if m == FRONT | BACK {
+                        out.push(e);
+                    }
+                }
+                if out.len() > before {
+                    out.sort_unstable();
                 }
             });
 

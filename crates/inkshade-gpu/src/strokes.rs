@@ -211,11 +211,11 @@ impl StrokeLayer {
                     module: &module,
                     entry_point: Some("vs_main"),
                     compilation_options: Default::default(),
-                    buffers: &[wgpu::VertexBufferLayout {
+                    buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<StrokeVertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
                         attributes: &attrs,
-                    }],
+                    })],
                 },
                 // The tessellator does not keep a consistent winding.
                 primitive: wgpu::PrimitiveState {
@@ -328,8 +328,12 @@ impl StrokeLayer {
             });
             self.layer = Some((width, height, tex.create_view(&Default::default())));
         }
+        // The pipeline first: it borrows `self` mutably (a cached entry may be created).
+        self.pipeline(device, samples);
         let uniform = self.uniform.as_entire_binding();
-        let sp = self.pipeline(device, samples);
+        let Some(sp) = self.pipelines.get(&samples) else {
+            return;
+        };
         let stroke_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("inkshade stroke bind group"),
             layout: &sp.layout,

@@ -273,7 +273,7 @@ pub(crate) fn finish(
             Some(i) => format!("index {}", u64::from(i) + u64::from(index_base)),
         };
         format!(
-            "{out_of_range} triangle(s) reference vertices that do not exist (e.g. {example}; \
+            "{out_of_range} triangle(s) that reference vertices that do not exist (e.g. {example}; \
              the file has {n} vertices)"
         )
     };
@@ -346,6 +346,19 @@ pub(crate) fn finish(
         format,
         warnings,
     })
+}
+
+/// Reads a side file (`.mtl`, `.bin`, texture) named by a model: only regular files, so a
+/// hostile model cannot point the loader at `/dev/zero` or a FIFO.
+pub(crate) fn read_side_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        ));
+    }
+    std::fs::read(path)
 }
 
 /// Converts one sRGB-encoded channel in `[0, 1]` to linear.
