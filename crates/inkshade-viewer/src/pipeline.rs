@@ -24,7 +24,9 @@ use inkshade_core::mesh::Aabb;
 use inkshade_core::stroke::StrokeMesh;
 use inkshade_core::style::Style;
 use inkshade_core::topology::Prepared;
-use inkshade_gpu::{BackendChoice, FrameOptions, GpuMesh, GpuOptions, Image, Renderer};
+use inkshade_gpu::{
+    BackendChoice, FrameOptions, GpuMesh, GpuOptions, Image, Renderer, StrokeDepth,
+};
 
 use crate::model::{catch_panic, load_model};
 use crate::orbit::Orbit;
@@ -379,7 +381,7 @@ fn render_thread(
     }
 }
 
-/// One GPU frame, read back.
+/// One GPU frame with its strokes (depth-tested against the surface), read back.
 fn render_frame(
     renderer: &mut Renderer,
     mesh: &GpuMesh,
@@ -393,9 +395,15 @@ fn render_frame(
         background: req.background,
         surface: true,
     };
-    let _ = strokes;
     catch_panic("render", || {
-        renderer.render(mesh, camera, &req.style.shading, &opts)
+        renderer.render_lines(
+            mesh,
+            camera,
+            &req.style.shading,
+            &opts,
+            strokes,
+            StrokeDepth::default(),
+        )
     })?
     .map_err(|e| e.to_string())
 }
