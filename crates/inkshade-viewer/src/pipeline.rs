@@ -114,13 +114,16 @@ pub(crate) enum Event {
 enum Stage {
     Model(Arc<Prepared>, ModelInfo),
     Failed(String),
-    Frame {
-        req: Box<FrameRequest>,
-        camera: Camera,
-        strokes: Option<StrokeMesh>,
-        info: FrameInfo,
-    },
+    Frame(Box<LinesDone>),
     FrameFailed(u64, String),
+}
+
+/// A frame whose lines are done, on its way to the render thread.
+struct LinesDone {
+    req: Box<FrameRequest>,
+    camera: Camera,
+    strokes: Option<StrokeMesh>,
+    info: FrameInfo,
 }
 
 /// The running pipeline; dropping it stops both threads.
@@ -285,12 +288,12 @@ fn frame_lines(
     } else {
         None
     };
-    Stage::Frame {
+    Stage::Frame(Box::new(LinesDone {
         req,
         camera,
         strokes,
         info,
-    }
+    }))
 }
 
 fn render_thread(
@@ -336,12 +339,13 @@ fn render_thread(
             }
             Stage::Failed(e) => Event::ModelFailed(e),
             Stage::FrameFailed(seq, e) => Event::Frame(Err((seq, e))),
-            Stage::Frame {
-                req,
-                camera,
-                strokes,
-                mut info,
-            } => {
+            Stage::Frame(done) => {
+                let LinesDone {
+                    req,
+                    camera,
+                    strokes,
+                    mut info,
+                } = *done;
                 let seq = req.seq;
                 let result = match &mesh {
                     None => Err("no model is uploaded".to_owned()),
