@@ -166,6 +166,9 @@ impl ApplicationHandler<Wake> for App {
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         let Some(v) = self.view.as_mut() else { return };
         let response = v.egui_state.on_window_event(&v.gfx.window, &event);
+        // egui-winit asks for a repaint after every RedrawRequested; honouring that would
+        // redraw the window in a loop and starve the render thread of CPU.
+        let repaint = response.repaint && !matches!(event, WindowEvent::RedrawRequested);
         match event {
             WindowEvent::CloseRequested => {
                 if v.smoke.is_some() {
@@ -189,7 +192,7 @@ impl ApplicationHandler<Wake> for App {
             },
             _ => {}
         }
-        if response.repaint {
+        if repaint {
             v.gfx.window.request_redraw();
         }
     }
