@@ -366,6 +366,11 @@ impl Viewer {
         let t0 = Instant::now();
         self.drain_events()?;
         if self.smoke_done {
+            if opts.stats
+                && let Some(s) = self.stats.finish(Instant::now())
+            {
+                eprintln!("{}", s.line());
+            }
             return Ok(false);
         }
         let raw = self.egui_state.take_egui_input(&self.gfx.window);

@@ -90,8 +90,20 @@ impl Stats {
 
     /// Closes the current one-second window when it is over, returning its summary.
     pub fn tick(&mut self, now: Instant) -> Option<Summary> {
+        self.close(now, Duration::from_secs(1))
+    }
+
+    /// Closes the current window however short it is (at exit), if it saw a frame.
+    pub fn finish(&mut self, now: Instant) -> Option<Summary> {
+        if self.frames == 0 && self.ui_frames == 0 {
+            return None;
+        }
+        self.close(now, Duration::from_nanos(1))
+    }
+
+    fn close(&mut self, now: Instant, min: Duration) -> Option<Summary> {
         let span = now.saturating_duration_since(self.window_start);
-        if span < Duration::from_secs(1) {
+        if span < min {
             return None;
         }
         let secs = span.as_secs_f64();
@@ -181,5 +193,10 @@ mod tests {
         let next = s.tick(t0 + Duration::from_secs(4)).unwrap();
         assert_eq!(next.fps, 0.0);
         assert_eq!(next.frame_ms, 0.0);
+        // At exit a short window still reports, but only if it saw frames.
+        assert!(s.finish(t0 + Duration::from_secs(5)).is_none());
+        s.frame(FrameInfo::default());
+        let last = s.finish(t0 + Duration::from_millis(4500)).unwrap();
+        assert!((last.fps - 2.0).abs() < 1e-9);
     }
 }
