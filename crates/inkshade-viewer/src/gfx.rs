@@ -209,20 +209,23 @@ impl Gfx {
                 view_formats: &[],
             });
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            // Nearest: the texture is the view's size, so this is a 1:1 copy (and the cheapest
+            // sampling on a software rasterizer); only a resize in progress stretches it.
             let id = match self.view.take() {
                 Some(old) => {
                     self.egui.update_egui_texture_from_wgpu_texture(
                         &self.device,
                         &view,
-                        wgpu::FilterMode::Linear,
+                        wgpu::FilterMode::Nearest,
                         old.id,
                     );
                     old.id
                 }
-                None => {
-                    self.egui
-                        .register_native_texture(&self.device, &view, wgpu::FilterMode::Linear)
-                }
+                None => self.egui.register_native_texture(
+                    &self.device,
+                    &view,
+                    wgpu::FilterMode::Nearest,
+                ),
             };
             self.view = Some(ViewTexture {
                 texture,
