@@ -14,6 +14,7 @@ mod caption;
 mod compare;
 mod scene;
 mod turntable;
+mod view;
 
 use std::process::ExitCode;
 
@@ -42,6 +43,9 @@ enum Command {
     Compare(Box<compare::CompareArgs>),
     /// Render the model spinning about its vertical axis to a GIF, an animated PNG or frames.
     Turntable(Box<turntable::TurntableArgs>),
+    /// Open the interactive viewer: orbit, tune every parameter live, save styles and
+    /// screenshots.
+    View(Box<view::ViewCmd>),
     /// Time each stage (load, topology, upload, render, readback, PNG, lines) on real models.
     Bench(bench::BenchArgs),
     /// List the built-in style presets, or print one as TOML.
@@ -56,6 +60,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Turntable(args) => turntable::run(args),
+        Command::View(cmd) => view::run(cmd),
         Command::Styles(args) => styles::run(args),
     };
     match result {

@@ -1,0 +1,65 @@
+//! `inkshade view`: the interactive viewer.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use crate::render::gpu_options;
+use crate::render_args::RenderArgs;
+
+/// Arguments of `inkshade view`.
+#[derive(Args, Debug)]
+pub struct ViewCmd {
+    /// A model file or built-in. Default: knot. Drop another file on the window to load it.
+    #[arg(value_name = "MODEL")]
+    pub model: Option<String>,
+    /// Window size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = crate::args::size)]
+    pub window: (u32, u32),
+    /// Start without lines (the viewer shows silhouettes and boundaries by default).
+    #[arg(long)]
+    pub no_lines: bool,
+    /// Render this many frames, save --screenshot and exit (a headless smoke test under Xvfb).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u32>,
+    /// Where --frames saves its screenshot, and the screenshot button's default path.
+    #[arg(long, value_name = "OUT.png")]
+    pub screenshot: Option<PathBuf>,
+    /// Take screenshots at the window's view size instead of --size.
+    #[arg(long)]
+    pub screenshot_at_window_size: bool,
+    /// Orbit 2 degrees every frame.
+    #[arg(long)]
+    pub spin: bool,
+    /// Print frame time, triangles, line edges and strokes once a second.
+    #[arg(long)]
+    pub stats: bool,
+    /// The starting style and camera (`--size` is the screenshot size).
+    #[command(flatten)]
+    pub render: RenderArgs,
+}
+
+/// Runs `inkshade view`.
+pub fn run(cmd: &ViewCmd) -> Result<()> {
+    let mut style = cmd.render.style()?;
+    style.lines.enabled |= !cmd.no_lines;
+    inkshade_viewer::run(inkshade_viewer::ViewerOptions {
+        model: cmd
+            .model
+            .clone()
+            .unwrap_or_else(|| crate::render::DEFAULT_MODEL.into()),
+        style,
+        camera: cmd.render.camera()?,
+        background: cmd.render.background.to_array(),
+        frames: cmd.frames,
+        screenshot: cmd.screenshot.clone(),
+        screenshot_size: (!cmd.screenshot_at_window_size).then_some(cmd.render.size),
+        spin: cmd.spin,
+        stats: cmd.stats,
+        size: cmd.window,
+        panel: true,
+        backend: gpu_options(cmd.render.backend).backend.unwrap_or_default(),
+    })?;
+    Ok(())
+}
