@@ -119,7 +119,13 @@ impl Camera {
     /// positive fraction of the scene size, so a camera inside the model still gives finite
     /// matrices.
     pub fn frame(bounds: Aabb, params: &CameraParams, width: u32, height: u32) -> Camera {
-        Self::frame_sphere(bounds.center(), 0.5 * bounds.diagonal(), params, width, height)
+        Self::frame_sphere(
+            bounds.center(),
+            0.5 * bounds.diagonal(),
+            params,
+            width,
+            height,
+        )
     }
 
     /// Like [`Camera::frame`], for the sphere of `radius` around `center` (e.g. the tight

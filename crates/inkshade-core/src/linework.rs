@@ -10,8 +10,10 @@ use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::illum::ShadingParams;
-use crate::lines::{Chainer, LineExtractor, LineOptions, LineTypes, LinesError, StrokeSet, Viewpoint};
 use crate::lines::welded_vertex_normals;
+use crate::lines::{
+    Chainer, LineExtractor, LineOptions, LineTypes, LinesError, StrokeSet, Viewpoint,
+};
 use crate::mesh::Mesh;
 use crate::stroke::{
     ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, project_strokes, stroke_widths,

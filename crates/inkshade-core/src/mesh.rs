@@ -152,7 +152,9 @@ impl Mesh {
             .enumerate()
             .find(|(_, tri)| tri.iter().any(|&i| i as usize >= n))
         {
-            return Err(format!("triangle {t} has an index out of range (vertices: {n})"));
+            return Err(format!(
+                "triangle {t} has an index out of range (vertices: {n})"
+            ));
         }
         if self.material_ids.len() != self.indices.len() {
             return Err(format!(

@@ -88,7 +88,9 @@ impl Builtin {
     /// Builds the mesh. `resolution` scales the tessellation (see each generator); `None` uses
     /// [`Builtin::default_resolution`]. Values are clamped to a sane minimum.
     pub fn build(self, resolution: Option<u32>) -> Mesh {
-        let r = resolution.unwrap_or(self.default_resolution()).clamp(1, 4096);
+        let r = resolution
+            .unwrap_or(self.default_resolution())
+            .clamp(1, 4096);
         match self {
             Builtin::Sphere => uv_sphere(r.max(2), (2 * r).max(3)),
             Builtin::Torus => torus(1.0, 0.35, (2 * r).max(3), r.max(3)),
@@ -160,7 +162,11 @@ pub fn uv_sphere(stacks: u32, slices: u32) -> Mesh {
     let point = |i: u32, j: u32| {
         let theta = PI * i as f32 / stacks as f32;
         let phi = TAU * j as f32 / slices as f32;
-        Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+        Vec3::new(
+            theta.sin() * phi.cos(),
+            theta.sin() * phi.sin(),
+            theta.cos(),
+        )
     };
     // Rows 1..stacks-1 are rings of slices+1 vertices; each pole gets one vertex per slice so
     // its UVs stay sensible.
@@ -210,7 +216,11 @@ pub fn torus(major: f32, minor: f32, rings: u32, sides: u32) -> Mesh {
     let mesh = param_grid(sides.max(3), rings.max(3), |u, v| {
         let (phi, theta) = (TAU * u, TAU * v);
         let centre = Vec3::new(phi.cos(), phi.sin(), 0.0) * major;
-        let n = Vec3::new(theta.cos() * phi.cos(), theta.cos() * phi.sin(), theta.sin());
+        let n = Vec3::new(
+            theta.cos() * phi.cos(),
+            theta.cos() * phi.sin(),
+            theta.sin(),
+        );
         (centre + n * minor, n)
     });
     finish(mesh, "torus")
@@ -324,7 +334,10 @@ mod tests {
             assert!(signed_volume(&m) > 0.0, "{name} is inside out");
             for t in 0..m.triangle_count() {
                 let [a, b, c] = m.indices[t].map(|i| m.positions[i as usize]);
-                assert!((b - a).cross(c - a).length() > 1e-9, "{name}: degenerate {t}");
+                assert!(
+                    (b - a).cross(c - a).length() > 1e-9,
+                    "{name}: degenerate {t}"
+                );
             }
         }
     }
@@ -368,7 +381,10 @@ mod tests {
     #[test]
     fn parse_names_and_resolutions() {
         assert_eq!(Builtin::parse("sphere"), Some(Ok((Builtin::Sphere, None))));
-        assert_eq!(Builtin::parse("Knot:12"), Some(Ok((Builtin::Knot, Some(12)))));
+        assert_eq!(
+            Builtin::parse("Knot:12"),
+            Some(Ok((Builtin::Knot, Some(12))))
+        );
         assert!(matches!(Builtin::parse("sphere:0"), Some(Err(_))));
         assert!(matches!(Builtin::parse("torus:abc"), Some(Err(_))));
         assert_eq!(Builtin::parse("bunny.obj"), None);

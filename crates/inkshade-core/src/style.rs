@@ -103,7 +103,9 @@ impl LineStyle {
                 self.width_min
             ));
         }
-        if !(self.width_max.is_finite() && self.width_max >= self.width_min && self.width_max <= 256.0)
+        if !(self.width_max.is_finite()
+            && self.width_max >= self.width_min
+            && self.width_max <= 256.0)
         {
             return Err(format!(
                 "width_max is {}; it must be a width in pixels from width_min ({}) to 256",

@@ -271,7 +271,10 @@ impl StrokeLayer {
     }
 
     /// Records the stroke and composite passes into `encoder`.
-    #[allow(clippy::too_many_arguments, reason = "one call site, in the renderer's frame")]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "one call site, in the renderer's frame"
+    )]
     pub(crate) fn encode(
         &mut self,
         device: &wgpu::Device,

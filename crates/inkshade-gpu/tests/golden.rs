@@ -19,9 +19,9 @@ use glam::Vec3;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::{ShadingModel, ShadingParams};
 use inkshade_core::linework::Linework;
+use inkshade_core::procedural::Builtin;
 use inkshade_core::style::LineStyle;
 use inkshade_core::topology::Prepared;
-use inkshade_core::procedural::Builtin;
 use inkshade_gpu::{FrameOptions, Image, StrokeDepth};
 
 const SIZE: u32 = 256;
@@ -107,10 +107,25 @@ fn cases() -> Vec<Case> {
         case("torus_phong", Builtin("torus"), above(), phong()),
         case("bunny_toon", File("bun_zipper.ply"), front(), toon()),
         case("bunny_phong", File("bun_zipper.ply"), front(), phong()),
-        with_lines(case("bunny_toon_lines", File("bun_zipper.ply"), front(), toon())),
+        with_lines(case(
+            "bunny_toon_lines",
+            File("bun_zipper.ply"),
+            front(),
+            toon(),
+        )),
         with_lines(case("knot_toon_lines", Builtin("knot"), above(), toon())),
-        case("spot_toon", Textured("spot/spot_triangulated.obj", "spot/spot_texture.png"), side(), toon()),
-        case("spot_phong", Textured("spot/spot_triangulated.obj", "spot/spot_texture.png"), side(), phong()),
+        case(
+            "spot_toon",
+            Textured("spot/spot_triangulated.obj", "spot/spot_texture.png"),
+            side(),
+            toon(),
+        ),
+        case(
+            "spot_phong",
+            Textured("spot/spot_triangulated.obj", "spot/spot_texture.png"),
+            side(),
+            phong(),
+        ),
     ]
 }
 
@@ -271,7 +286,10 @@ fn golden_images() {
         ) {
             Ok(img) => img,
             Err(e) if strokes.is_some() => {
-                eprintln!("SKIP: {}: this adapter cannot draw strokes ({e})", case.name);
+                eprintln!(
+                    "SKIP: {}: this adapter cannot draw strokes ({e})",
+                    case.name
+                );
                 continue;
             }
             Err(e) => panic!("{}: {e}", case.name),

@@ -46,13 +46,7 @@ fn render(shading: &ShadingParams, lines: &LineStyle, surface: bool) -> Option<I
     );
     let mut linework = Linework::new();
     let strokes = linework
-        .frame(
-            &prepared.mesh,
-            &prepared.topology,
-            &camera,
-            shading,
-            lines,
-        )
+        .frame(&prepared.mesh, &prepared.topology, &camera, shading, lines)
         .expect("lines");
     let gpu = renderer.upload(&prepared.mesh).expect("upload");
     let opts = FrameOptions {
@@ -61,8 +55,14 @@ fn render(shading: &ShadingParams, lines: &LineStyle, surface: bool) -> Option<I
         background: [1.0; 4],
         surface,
     };
-    match renderer.render_lines(&gpu, &camera, shading, &opts, Some(strokes), StrokeDepth::default())
-    {
+    match renderer.render_lines(
+        &gpu,
+        &camera,
+        shading,
+        &opts,
+        Some(strokes),
+        StrokeDepth::default(),
+    ) {
         Ok(img) => Some(img),
         Err(e) => {
             eprintln!("SKIP: this adapter cannot draw strokes ({e})");
@@ -99,7 +99,10 @@ fn strokes_are_thicker_on_the_dark_side() {
     );
     // And the widths are about what was asked (anti-aliasing adds up to a pixel).
     assert!((5..=9).contains(&left), "dark side {left} px for width 7");
-    assert!((1..=3).contains(&right), "lit side {right} px for width 1.5");
+    assert!(
+        (1..=3).contains(&right),
+        "lit side {right} px for width 1.5"
+    );
 
     // Constant width: both sides the same.
     let flat = LineStyle {
@@ -112,7 +115,10 @@ fn strokes_are_thicker_on_the_dark_side() {
     };
     let runs = dark_runs(&img, SIZE / 2);
     assert_eq!(runs.len(), 2, "{runs:?}");
-    assert!(runs[0].abs_diff(runs[1]) <= 1, "constant width differs: {runs:?}");
+    assert!(
+        runs[0].abs_diff(runs[1]) <= 1,
+        "constant width differs: {runs:?}"
+    );
 }
 
 #[test]
@@ -131,13 +137,19 @@ fn silhouette_hugs_the_shaded_disk() {
     };
     for y in (SIZE / 4..3 * SIZE / 4).step_by(8) {
         let row: Vec<[u8; 4]> = (0..SIZE).map(|x| img.pixel(x, y).unwrap()).collect();
-        let first_dark = row.iter().position(|p| p[0] < 100).expect("outline on the row");
+        let first_dark = row
+            .iter()
+            .position(|p| p[0] < 100)
+            .expect("outline on the row");
         // After the stroke comes the surface, not white background.
         let after = row[first_dark..]
             .iter()
             .position(|p| p[0] >= 100)
             .map(|i| row[first_dark + i])
             .expect("surface after the stroke");
-        assert!(after[0] < 255 || after[1] < 255, "row {y}: background inside the outline");
+        assert!(
+            after[0] < 255 || after[1] < 255,
+            "row {y}: background inside the outline"
+        );
     }
 }

@@ -13,7 +13,9 @@ pub fn size(s: &str) -> Result<(u32, u32), String> {
             Ok(n) => Err(format!(
                 "size side {n} is out of range; each side must be 1 to 16384 pixels"
             )),
-            Err(_) => Err(format!("`{v}` in size `{s}` is not a whole number of pixels")),
+            Err(_) => Err(format!(
+                "`{v}` in size `{s}` is not a whole number of pixels"
+            )),
         }
     };
     Ok((side(w)?, side(h)?))
@@ -47,7 +49,9 @@ pub fn vec3(s: &str) -> Result<Vec3, String> {
 pub fn direction(s: &str) -> Result<Vec3, String> {
     let v = vec3(s)?;
     if v.length_squared() < 1e-12 {
-        return Err(format!("direction `{s}` is zero; give a direction such as 0,0,1"));
+        return Err(format!(
+            "direction `{s}` is zero; give a direction such as 0,0,1"
+        ));
     }
     Ok(v)
 }
@@ -71,7 +75,9 @@ pub fn color(s: &str) -> Result<Vec4, String> {
                 .ok_or_else(|| format!("`{s}` is not a hex colour; write #RRGGBB or #RRGGBBAA"))
         };
         if hex.len() != 6 && hex.len() != 8 {
-            return Err(format!("`{s}` is not a hex colour; write #RRGGBB or #RRGGBBAA"));
+            return Err(format!(
+                "`{s}` is not a hex colour; write #RRGGBB or #RRGGBBAA"
+            ));
         }
         let a = if hex.len() == 8 { byte(6)? } else { 1.0 };
         return Ok(Vec4::new(
@@ -116,7 +122,9 @@ pub fn threshold(s: &str, allow_one: bool) -> Result<f32, String> {
     let ok = v >= -1.0 && (v < 1.0 || (allow_one && v == 1.0));
     if !ok {
         let range = if allow_one { "[-1, 1]" } else { "[-1, 1)" };
-        return Err(format!("{v} is outside {range} (thresholds compare with a dot product)"));
+        return Err(format!(
+            "{v} is outside {range} (thresholds compare with a dot product)"
+        ));
     }
     Ok(v)
 }
@@ -134,8 +142,12 @@ pub fn widths(s: &str) -> Result<(f32, Option<f32>), String> {
     match v.as_slice() {
         &[a] => Ok((check(a)?, None)),
         &[a, b] if b >= a => Ok((check(a)?, Some(check(b)?))),
-        &[a, b] => Err(format!("line width MAX {b} is below MIN {a}; write MIN,MAX")),
-        _ => Err(format!("`{s}` is not a width; write MIN or MIN,MAX, e.g. 1.5,4")),
+        &[a, b] => Err(format!(
+            "line width MAX {b} is below MIN {a}; write MIN,MAX"
+        )),
+        _ => Err(format!(
+            "`{s}` is not a width; write MIN or MIN,MAX, e.g. 1.5,4"
+        )),
     }
 }
 

@@ -77,7 +77,11 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     let start = Instant::now();
     let specs = expand(&cmd.models)?;
     let dir = cmd.output.clone();
-    if dir.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) && !dir.is_dir() {
+    if dir
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        && !dir.is_dir()
+    {
         bail!(
             "{} models need an output folder: write -o DIR/ (with the trailing slash)",
             specs.len()
@@ -93,7 +97,8 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     let bar = if cmd.quiet {
         ProgressBar::hidden()
     } else {
-        let b = ProgressBar::with_draw_target(Some(specs.len() as u64), ProgressDrawTarget::stderr());
+        let b =
+            ProgressBar::with_draw_target(Some(specs.len() as u64), ProgressDrawTarget::stderr());
         b.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} models  {msg}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -109,13 +114,16 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     std::thread::scope(|s| {
         let specs_ref = &specs;
         s.spawn(move || {
-            specs_ref.par_iter().enumerate().for_each_with(tx, |tx, (i, spec)| {
-                let model = load_model(spec, &PrepareOptions::default()).and_then(|mut m| {
-                    apply_texture(&mut m, texture.as_deref())?;
-                    Ok(m)
+            specs_ref
+                .par_iter()
+                .enumerate()
+                .for_each_with(tx, |tx, (i, spec)| {
+                    let model = load_model(spec, &PrepareOptions::default()).and_then(|mut m| {
+                        apply_texture(&mut m, texture.as_deref())?;
+                        Ok(m)
+                    });
+                    let _ = tx.send((i, model));
                 });
-                let _ = tx.send((i, model));
-            });
         });
         rayon::in_place_scope(|pool| {
             for (i, model) in rx.iter() {
@@ -156,7 +164,10 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         .map(|(_, p)| p)
         .collect();
     for p in &missing {
-        failures.push((p.display().to_string(), "the image could not be written".into()));
+        failures.push((
+            p.display().to_string(),
+            "the image could not be written".into(),
+        ));
     }
     let ok = written - missing.len().min(written);
     if !cmd.quiet {

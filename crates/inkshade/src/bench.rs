@@ -208,7 +208,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     row.tessellate_ms
                 );
             }
-            println!("  whole process   {:8.1} ms (sum of stages, incl. gpu init)", row.process_ms);
+            println!(
+                "  whole process   {:8.1} ms (sum of stages, incl. gpu init)",
+                row.process_ms
+            );
         }
         rows.push(row);
     }

@@ -110,7 +110,10 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"))
     {
-        bail!("{}: compare writes PNG; name the output FIG.png", args.output.display());
+        bail!(
+            "{}: compare writes PNG; name the output FIG.png",
+            args.output.display()
+        );
     }
     let base = args.render.style()?;
     let view = args.render.view()?;

@@ -82,7 +82,11 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         objects: mesh.objects.len(),
         object_names: mesh.objects.clone(),
         materials: mesh.materials.len(),
-        textured_materials: mesh.materials.iter().filter(|m| m.texture.is_some()).count(),
+        textured_materials: mesh
+            .materials
+            .iter()
+            .filter(|m| m.texture.is_some())
+            .count(),
         has_normals: mesh.normals.is_some() && !r.normals_generated,
         has_uvs: mesh.uvs.is_some(),
         has_colors: mesh.colors.is_some(),
@@ -143,7 +147,10 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     }
     println!("flipped faces:      {}", info.flipped_faces);
     if info.non_orientable_components > 0 {
-        println!("non-orientable:     {} components", info.non_orientable_components);
+        println!(
+            "non-orientable:     {} components",
+            info.non_orientable_components
+        );
     }
     if info.unreferenced_vertices > 0 {
         println!("unreferenced verts: {}", info.unreferenced_vertices);

@@ -1,18 +1,18 @@
 //! `inkshade`: a cartoon renderer. Toon shading and stylized ink lines for 3D models.
 
 mod args;
+mod batch;
+mod bench;
+mod caption;
+mod compare;
 mod info;
 mod model;
 mod output;
 mod render;
 mod render_args;
+mod scene;
 mod styles;
 mod svg_out;
-mod batch;
-mod bench;
-mod caption;
-mod compare;
-mod scene;
 mod turntable;
 mod view;
 

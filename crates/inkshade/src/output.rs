@@ -36,8 +36,12 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()
             .into_inner()
             .map_err(|e| anyhow::anyhow!("{}: {}", tmp.display(), e.error()))?;
         file.sync_all().ok();
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("{}: cannot move the finished file into place", path.display()))
+        std::fs::rename(&tmp, path).with_context(|| {
+            format!(
+                "{}: cannot move the finished file into place",
+                path.display()
+            )
+        })
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);

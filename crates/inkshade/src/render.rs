@@ -26,7 +26,12 @@ pub struct RenderCmd {
     pub models: Vec<String>,
     /// Output image; the format follows the extension (.png). For a batch, a folder (ending
     /// in `/`) that receives one `NAME.png` per model.
-    #[arg(short, long, value_name = "OUT.png|DIR/", default_value = "inkshade.png")]
+    #[arg(
+        short,
+        long,
+        value_name = "OUT.png|DIR/",
+        default_value = "inkshade.png"
+    )]
     pub output: PathBuf,
     /// Print per-stage timings.
     #[arg(long)]
@@ -92,11 +97,15 @@ pub fn apply_texture(model: &mut Model, texture: Option<&Path>) -> Result<()> {
 /// Runs `inkshade render`: one model, or a batch.
 pub fn run(cmd: &RenderCmd) -> Result<()> {
     let out = cmd.output.to_string_lossy();
-    let is_dir = out.ends_with('/') || out.ends_with(std::path::MAIN_SEPARATOR) || cmd.output.is_dir();
+    let is_dir =
+        out.ends_with('/') || out.ends_with(std::path::MAIN_SEPARATOR) || cmd.output.is_dir();
     if cmd.models.len() > 1 || is_dir || cmd.models.iter().any(|m| is_glob(m)) {
         return crate::batch::run(cmd);
     }
-    run_one(cmd, cmd.models.first().map_or(DEFAULT_MODEL, String::as_str))
+    run_one(
+        cmd,
+        cmd.models.first().map_or(DEFAULT_MODEL, String::as_str),
+    )
 }
 
 /// Whether a MODEL argument is a glob pattern rather than a path.
@@ -125,7 +134,14 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     if is_svg {
         let t = Instant::now();
-        let r = crate::svg_out::write(&cmd.output, &mut scene, &mut renderer, &style, &view, &cmd.svg)?;
+        let r = crate::svg_out::write(
+            &cmd.output,
+            &mut scene,
+            &mut renderer,
+            &style,
+            &view,
+            &cmd.svg,
+        )?;
         if !cmd.quiet {
             eprintln!(
                 "wrote {} ({}x{}, {} visible pieces, {} hidden, {} band rings) in {:.0} ms \

@@ -106,10 +106,22 @@ pub struct RenderArgs {
     #[arg(long, help_heading = "Camera")]
     pub ortho: bool,
     /// Orbit angle about the world Y axis, in degrees.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true, help_heading = "Camera")]
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        help_heading = "Camera"
+    )]
     pub yaw: f32,
     /// Orbit elevation, in degrees (clamped short of ±90).
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true, help_heading = "Camera")]
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        help_heading = "Camera"
+    )]
     pub pitch: f32,
     /// Camera distance from the model's centre, in model units (default: auto-framed).
     #[arg(long, value_name = "UNITS", help_heading = "Camera")]
@@ -151,7 +163,12 @@ pub struct RenderArgs {
     pub aa: Option<AaArg>,
     /// An N-tone ramp instead of two tones: increasing L·n thresholds, e.g. -0.2,0.3,0.8; the
     /// tones brighten evenly from shadow to fully lit.
-    #[arg(long, value_name = "T1,T2,...", allow_hyphen_values = true, help_heading = "Shading")]
+    #[arg(
+        long,
+        value_name = "T1,T2,...",
+        allow_hyphen_values = true,
+        help_heading = "Shading"
+    )]
     pub bands: Option<String>,
     /// Add a rim light where 1 - n·v >= THRESHOLD (default 0.6).
     #[arg(long, value_name = "THRESHOLD", num_args = 0..=1, default_missing_value = "0.6", help_heading = "Shading")]

@@ -35,7 +35,10 @@ pub fn run(args: &StylesArgs) -> Result<()> {
         }
         Some(StylesAction::Show { name }) => match preset(name) {
             Some(text) => print!("{text}"),
-            None => anyhow::bail!("unknown preset `{name}`; the presets are {}", preset_names()),
+            None => anyhow::bail!(
+                "unknown preset `{name}`; the presets are {}",
+                preset_names()
+            ),
         },
     }
     Ok(())

@@ -92,7 +92,9 @@ pub fn write(
         .collect();
     let bands = sh.effective_bands();
     let thresholds: Vec<f32> = bands.iter().map(|b| b.threshold).collect();
-    let highlight = sh.specular_enabled.then_some((spec.as_slice(), sh.specular_threshold));
+    let highlight = sh
+        .specular_enabled
+        .then_some((spec.as_slice(), sh.specular_threshold));
     let band_count = thresholds.len() + 1 + usize::from(highlight.is_some());
     let mut colors = Vec::with_capacity(mesh.materials.len() * band_count);
     for m in &mesh.materials {

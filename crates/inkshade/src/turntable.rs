@@ -48,9 +48,8 @@ pub struct TurntableArgs {
 
 /// The frames to render: `(first, end, total)`.
 pub fn parse_frames(spec: &str, total: Option<u32>) -> Result<(u32, u32, u32)> {
-    let bad = || {
-        anyhow::anyhow!("--frames `{spec}`: write a frame count N or a slice A..B (e.g. 0..36)")
-    };
+    let bad =
+        || anyhow::anyhow!("--frames `{spec}`: write a frame count N or a slice A..B (e.g. 0..36)");
     let (a, b) = match spec.split_once("..") {
         Some((a, b)) => (
             a.trim().parse::<u32>().map_err(|_| bad())?,
@@ -106,7 +105,10 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     let sink = sink_for(&args.output)?;
     let style = args.render.style()?;
     let view = args.render.view()?;
-    let spec = args.model.as_deref().unwrap_or(crate::render::DEFAULT_MODEL);
+    let spec = args
+        .model
+        .as_deref()
+        .unwrap_or(crate::render::DEFAULT_MODEL);
     let mut model = load_model(spec, &PrepareOptions::default())?;
     apply_texture(&mut model, args.render.texture.as_deref())?;
     let mut renderer = Renderer::new(&gpu_options(args.render.backend))?;
@@ -156,8 +158,8 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
                 bail!("GIF frames are at most 65535 pixels on a side");
             }
             output::write_atomic(&args.output, |out| {
-                let mut enc = gif::Encoder::new(out, w as u16, h as u16, &[])
-                    .context("GIF header")?;
+                let mut enc =
+                    gif::Encoder::new(out, w as u16, h as u16, &[]).context("GIF header")?;
                 enc.set_repeat(gif::Repeat::Infinite).context("GIF loop")?;
                 for k in first..end {
                     let mut rgba = render_frame(k)?;
@@ -176,7 +178,8 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
                 enc.set_depth(png::BitDepth::Eight);
                 enc.set_compression(png::Compression::Fast);
                 enc.set_animated(count as u32, 0).context("APNG header")?;
-                enc.set_frame_delay(1, args.fps as u16).context("APNG timing")?;
+                enc.set_frame_delay(1, args.fps as u16)
+                    .context("APNG timing")?;
                 let mut wr = enc.write_header().context("PNG header")?;
                 for k in first..end {
                     let rgba = render_frame(k)?;

@@ -51,7 +51,15 @@ fn stderr(o: &Output) -> String {
 /// Whether a wgpu adapter works here; GPU-dependent tests skip visibly when not.
 fn gpu_available() -> bool {
     let out = tmp("probe.png");
-    let o = run(&["render", "cube", "--size", "8x8", "-q", "-o", out.to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        "cube",
+        "--size",
+        "8x8",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     if !o.status.success() {
         eprintln!("SKIP: no wgpu adapter: {}", stderr(&o));
     }
@@ -64,7 +72,14 @@ fn readme_first_command_renders_a_builtin() {
         return;
     }
     let out = tmp("knot.png");
-    let o = run(&["render", "--lines", "--size", "160x120", "-o", out.to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        "--lines",
+        "--size",
+        "160x120",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (w, h, px) = read_png(&out);
     assert_eq!((w, h), (160, 120));
@@ -145,14 +160,28 @@ fn compare_panel_b_equals_a_toon_render() {
         return;
     }
     let fig = tmp("fig.png");
-    let o = run(&["compare", "--size", "96x80", "-q", "-o", fig.to_str().unwrap()]);
+    let o = run(&[
+        "compare",
+        "--size",
+        "96x80",
+        "-q",
+        "-o",
+        fig.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (w, h, px) = read_png(&fig);
     assert_eq!(w, 3 * 96);
     assert!(h > 80, "captions below the panels");
     let toon = tmp("toon.png");
     let o = run(&[
-        "render", "sphere", "--shading", "toon", "--size", "96x80", "-q", "-o",
+        "render",
+        "sphere",
+        "--shading",
+        "toon",
+        "--size",
+        "96x80",
+        "-q",
+        "-o",
         toon.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -173,7 +202,14 @@ fn turntable_gif_has_n_frames_and_frame_k_is_render_at_yaw() {
     }
     let gif_path = tmp("spin.gif");
     let o = run(&[
-        "turntable", "cube", "--frames", "6", "--size", "48x48", "-q", "-o",
+        "turntable",
+        "cube",
+        "--frames",
+        "6",
+        "--size",
+        "48x48",
+        "-q",
+        "-o",
         gif_path.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -191,19 +227,38 @@ fn turntable_gif_has_n_frames_and_frame_k_is_render_at_yaw() {
     // Frames in a folder are lossless: frame 2 of 6 equals a render at yaw 120.
     let dir = tmp("frames/");
     let o = run(&[
-        "turntable", "cube", "--frames", "2..3", "--total", "6", "--size", "48x48", "-q", "-o",
+        "turntable",
+        "cube",
+        "--frames",
+        "2..3",
+        "--total",
+        "6",
+        "--size",
+        "48x48",
+        "-q",
+        "-o",
         &format!("{}/", dir.display()),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let frame = dir.join("frame_0002.png");
     let single = tmp("yaw120.png");
     let o = run(&[
-        "render", "cube", "--yaw", "120", "--size", "48x48", "-q", "-o",
+        "render",
+        "cube",
+        "--yaw",
+        "120",
+        "--size",
+        "48x48",
+        "-q",
+        "-o",
         single.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(read_png(&frame), read_png(&single));
-    assert!(!dir.join("frame_0001.png").exists(), "only the slice is rendered");
+    assert!(
+        !dir.join("frame_0001.png").exists(),
+        "only the slice is rendered"
+    );
 }
 
 #[test]
@@ -212,9 +267,17 @@ fn batch_reports_the_broken_file_and_renders_the_rest() {
         return;
     }
     let good = tmp("good.obj");
-    std::fs::write(&good, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n").unwrap();
+    std::fs::write(
+        &good,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
     let broken = tmp("broken.stl");
-    std::fs::write(&broken, b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nope\n").unwrap();
+    std::fs::write(
+        &broken,
+        b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nope\n",
+    )
+    .unwrap();
     let out = tmp("batch/");
     let o = run(&[
         "render",
@@ -255,8 +318,15 @@ fn every_preset_parses_and_renders() {
         if gpu {
             let out = tmp(&format!("{name}.png"));
             let o = run(&[
-                "render", "knot", "--style", file.to_str().unwrap(), "--size", "48x48", "-q",
-                "-o", out.to_str().unwrap(),
+                "render",
+                "knot",
+                "--style",
+                file.to_str().unwrap(),
+                "--size",
+                "48x48",
+                "-q",
+                "-o",
+                out.to_str().unwrap(),
             ]);
             assert!(o.status.success(), "{name}: {}", stderr(&o));
             assert!(out.exists());
@@ -269,9 +339,21 @@ fn svg_output_is_well_formed() {
     if !gpu_available() {
         return;
     }
-    for extra in [&[][..], &["--svg-fill", "bands"][..], &["--svg-plotter"][..]] {
+    for extra in [
+        &[][..],
+        &["--svg-fill", "bands"][..],
+        &["--svg-plotter"][..],
+    ] {
         let out = tmp("sphere.svg");
-        let mut args = vec!["render", "torus", "--size", "200x150", "-q", "-o", out.to_str().unwrap()];
+        let mut args = vec![
+            "render",
+            "torus",
+            "--size",
+            "200x150",
+            "-q",
+            "-o",
+            out.to_str().unwrap(),
+        ];
         args.extend_from_slice(extra);
         let o = run(&args);
         assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
