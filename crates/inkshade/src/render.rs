@@ -24,8 +24,9 @@ pub struct RenderCmd {
     /// Default: knot. Several models render in a batch into the folder given by `-o DIR/`.
     #[arg(value_name = "MODEL")]
     pub models: Vec<String>,
-    /// Output image; the format follows the extension (.png). For a batch, a folder (ending
-    /// in `/`) that receives one `NAME.png` per model.
+    /// Output image; the format follows the extension: .png (raster) or .svg (vector, with
+    /// exact hidden-line removal). For a batch, a folder (ending in `/`) that receives one
+    /// `NAME.png` per model.
     #[arg(
         short,
         long,
