@@ -50,7 +50,13 @@ struct StrokeUniform {
 /// The stroke shader for a depth buffer with `samples` samples per pixel.
 pub(crate) fn stroke_shader_source(samples: u32) -> String {
     if samples > 1 {
-        STROKE_WGSL.replace("texture_depth_2d", "texture_depth_multisampled_2d")
+        let single = STROKE_WGSL
+            .lines()
+            .find(|l| l.contains("// SINGLE-SAMPLE READ"))
+            .unwrap_or_default();
+        STROKE_WGSL
+            .replace(single, "    return textureLoad(scene_depth, p, 0);")
+            .replace("texture_depth_2d", "texture_depth_multisampled_2d")
     } else {
         STROKE_WGSL.to_owned()
     }
@@ -67,6 +73,8 @@ pub(crate) struct StrokeLayer {
     composite_layout: wgpu::BindGroupLayout,
     composite: wgpu::RenderPipeline,
     uniform: wgpu::Buffer,
+    /// Nearest, non-filtering: the stroke shader reads exact depth texels through it.
+    depth_sampler: wgpu::Sampler,
     vertices: Option<(wgpu::Buffer, u64)>,
     indices: Option<(wgpu::Buffer, u64)>,
     layer: Option<(u32, u32, wgpu::TextureView)>,
@@ -144,6 +152,10 @@ impl StrokeLayer {
             composite_layout,
             composite,
             uniform,
+            depth_sampler: device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("inkshade stroke depth sampler"),
+                ..Default::default()
+            }),
             vertices: None,
             indices: None,
             layer: None,
@@ -173,6 +185,12 @@ impl StrokeLayer {
                             view_dimension: wgpu::TextureViewDimension::D2,
                             multisampled: samples > 1,
                         },
+                        count: None,
+                    },
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 2,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
                         count: None,
                     },
                 ],
@@ -349,6 +367,10 @@ impl StrokeLayer {
                     binding: 1,
                     resource: wgpu::BindingResource::TextureView(scene_depth),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.depth_sampler),
+                },
             ],
         });
         let pipeline = sp.pipeline.clone();
@@ -407,5 +429,30 @@ impl StrokeLayer {
         pass.set_pipeline(&self.composite);
         pass.set_bind_group(0, &composite_bg, &[]);
         pass.draw(0..3, 0..1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn both_stroke_shader_variants_validate() {
+        for samples in [1, 4] {
+            let src = super::stroke_shader_source(samples);
+            let module = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{samples}x: {}", e.emit_to_string(&src)));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::all(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{samples}x: {e:?}"));
+            // The single-sample variant samples; the MSAA one loads sample 0.
+            assert_eq!(
+                src.contains("textureSampleLevel"),
+                samples == 1,
+                "{samples}x"
+            );
+            assert_eq!(src.contains("multisampled"), samples > 1, "{samples}x");
+        }
     }
 }

@@ -39,8 +39,8 @@ fn floats(s: &str, what: &str) -> Result<Vec<f32>, String> {
 
 /// Parses `X,Y,Z` into a finite vector.
 pub fn vec3(s: &str) -> Result<Vec3, String> {
-    match floats(s, "vector")?.as_slice() {
-        &[x, y, z] => Ok(Vec3::new(x, y, z)),
+    match *floats(s, "vector")?.as_slice() {
+        [x, y, z] => Ok(Vec3::new(x, y, z)),
         _ => Err(format!("`{s}` is not a vector; write X,Y,Z, e.g. 1,1,2")),
     }
 }
@@ -88,9 +88,9 @@ pub fn color(s: &str) -> Result<Vec4, String> {
         ));
     }
     let v = floats(s, "colour")?;
-    let c = match v.as_slice() {
-        &[r, g, b] => Vec4::new(r, g, b, 1.0),
-        &[r, g, b, a] => Vec4::new(r, g, b, a),
+    let c = match *v.as_slice() {
+        [r, g, b] => Vec4::new(r, g, b, 1.0),
+        [r, g, b, a] => Vec4::new(r, g, b, a),
         _ => {
             return Err(format!(
                 "`{s}` is not a colour; write R,G,B or R,G,B,A (linear, 0 to 1) or #RRGGBB"
@@ -139,10 +139,10 @@ pub fn widths(s: &str) -> Result<(f32, Option<f32>), String> {
             Err(format!("line width {w} must be in (0, 256] pixels"))
         }
     };
-    match v.as_slice() {
-        &[a] => Ok((check(a)?, None)),
-        &[a, b] if b >= a => Ok((check(a)?, Some(check(b)?))),
-        &[a, b] => Err(format!(
+    match *v.as_slice() {
+        [a] => Ok((check(a)?, None)),
+        [a, b] if b >= a => Ok((check(a)?, Some(check(b)?))),
+        [a, b] => Err(format!(
             "line width MAX {b} is below MIN {a}; write MIN,MAX"
         )),
         _ => Err(format!(
