@@ -50,13 +50,7 @@ struct StrokeUniform {
 /// The stroke shader for a depth buffer with `samples` samples per pixel.
 pub(crate) fn stroke_shader_source(samples: u32) -> String {
     if samples > 1 {
-        let single = STROKE_WGSL
-            .lines()
-            .find(|l| l.contains("// SINGLE-SAMPLE READ"))
-            .unwrap_or_default();
-        STROKE_WGSL
-            .replace(single, "    return textureLoad(scene_depth, p, 0);")
-            .replace("texture_depth_2d", "texture_depth_multisampled_2d")
+        STROKE_WGSL.replace("texture_2d<f32>", "texture_multisampled_2d<f32>")
     } else {
         STROKE_WGSL.to_owned()
     }
@@ -73,8 +67,6 @@ pub(crate) struct StrokeLayer {
     composite_layout: wgpu::BindGroupLayout,
     composite: wgpu::RenderPipeline,
     uniform: wgpu::Buffer,
-    /// Nearest, non-filtering: the stroke shader reads exact depth texels through it.
-    depth_sampler: wgpu::Sampler,
     vertices: Option<(wgpu::Buffer, u64)>,
     indices: Option<(wgpu::Buffer, u64)>,
     layer: Option<(u32, u32, wgpu::TextureView)>,
@@ -152,10 +144,6 @@ impl StrokeLayer {
             composite_layout,
             composite,
             uniform,
-            depth_sampler: device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some("inkshade stroke depth sampler"),
-                ..Default::default()
-            }),
             vertices: None,
             indices: None,
             layer: None,
@@ -180,17 +168,12 @@ impl StrokeLayer {
                     wgpu::BindGroupLayoutEntry {
                         binding: 1,
                         visibility: wgpu::ShaderStages::FRAGMENT,
+                        // Depth read as unfilterable float: see stroke.wgsl.
                         ty: wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Depth,
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
                             view_dimension: wgpu::TextureViewDimension::D2,
                             multisampled: samples > 1,
                         },
-                        count: None,
-                    },
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 2,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
                         count: None,
                     },
                 ],
@@ -367,10 +350,6 @@ impl StrokeLayer {
                     binding: 1,
                     resource: wgpu::BindingResource::TextureView(scene_depth),
                 },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&self.depth_sampler),
-                },
             ],
         });
         let pipeline = sp.pipeline.clone();
@@ -446,13 +425,11 @@ mod tests {
             )
             .validate(&module)
             .unwrap_or_else(|e| panic!("{samples}x: {e:?}"));
-            // The single-sample variant samples; the MSAA one loads sample 0.
             assert_eq!(
-                src.contains("textureSampleLevel"),
-                samples == 1,
+                src.contains("var scene_depth: texture_multisampled_2d<f32>"),
+                samples > 1,
                 "{samples}x"
             );
-            assert_eq!(src.contains("multisampled"), samples > 1, "{samples}x");
         }
     }
 }

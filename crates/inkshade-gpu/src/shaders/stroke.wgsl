@@ -8,11 +8,11 @@
 // neighbourhood of the centre point, so a line exactly on an outline (where the depth jumps
 // within a pixel) is not lost.
 //
-// Single-sampled depth is read with textureSampleLevel and a non-filtering sampler, which every
-// backend translates (GLSL has no texelFetch of a depth texture in naga's GL output). For MSAA
-// frames the renderer swaps `texture_depth_2d` for `texture_depth_multisampled_2d` and the
-// marked line of `scene_depth_at` for a textureLoad of sample 0 (Vulkan and the other native
-// backends; on GL the renderer draws stroked frames single-sampled).
+// The depth buffer is bound as an unfilterable float texture (which WebGPU allows for depth32float)
+// rather than as a depth texture: naga turns depth textures into GLSL shadow samplers, which
+// cannot be read texel by texel, so this keeps the stroke pass working on the GL backend too.
+// For MSAA frames the renderer swaps `texture_2d<f32>` for `texture_multisampled_2d<f32>`;
+// textureLoad's third argument is then the sample index (0) instead of the mip level (0).
 
 struct StrokeFrame {
     // Viewport size in pixels.
@@ -24,12 +24,7 @@ struct StrokeFrame {
 };
 
 @group(0) @binding(0) var<uniform> frame: StrokeFrame;
-@group(0) @binding(1) var scene_depth: texture_depth_2d;
-@group(0) @binding(2) var depth_sampler: sampler;
-
-fn scene_depth_at(p: vec2<i32>, size: vec2<i32>) -> f32 {
-    return textureSampleLevel(scene_depth, depth_sampler, (vec2<f32>(p) + 0.5) / vec2<f32>(size), 0); // SINGLE-SAMPLE READ
-}
+@group(0) @binding(1) var scene_depth: texture_2d<f32>;
 
 struct VertexIn {
     @location(0) pos: vec2<f32>,
@@ -72,7 +67,7 @@ fn centre_visible(center: vec2<f32>, depth: f32) -> bool {
     for (var dy = -1; dy <= 1; dy++) {
         for (var dx = -1; dx <= 1; dx++) {
             let p = clamp(c + vec2<i32>(dx, dy), vec2<i32>(0), size - vec2<i32>(1));
-            farthest = max(farthest, scene_depth_at(p, size));
+            farthest = max(farthest, textureLoad(scene_depth, p, 0).r);
         }
     }
     return depth <= farthest + frame.depth_eps;
