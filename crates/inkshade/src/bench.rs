@@ -36,6 +36,9 @@ pub struct BenchArgs {
     /// Which wgpu backend to use.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
+    /// Style (preset name or TOML file) to time; default: the default style.
+    #[arg(long, value_name = "PRESET|FILE.toml")]
+    pub style: Option<String>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -112,7 +115,11 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         println!("gpu init (instance + adapter + device): {:.1} ms", ms(init));
         println!("size: {width}x{height}, {} steady frames", args.frames);
     }
-    let shading = ShadingParams::default();
+    let base = match &args.style {
+        Some(s) => Style::load(s)?,
+        None => Style::default(),
+    };
+    let shading: ShadingParams = base.shading.clone();
     let mut rows = Vec::new();
     for spec in &models {
         let model = load_model(spec, &PrepareOptions::default())?;
@@ -136,7 +143,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             shading: shading.clone(),
             lines: LineStyle {
                 enabled: args.lines,
-                ..LineStyle::default()
+                ..base.lines.clone()
             },
         };
         let frame = |renderer: &mut Renderer, scene: &mut Scene| -> Result<_> {

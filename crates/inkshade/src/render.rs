@@ -124,25 +124,21 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
     for w in &model.warnings {
         eprintln!("warning: {spec}: {w}");
     }
-    let t_gpu = Instant::now();
-    let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
-    let init = t_gpu.elapsed();
-    let (load_time, topology_time) = (model.load_time, model.topology_time);
-    let mut scene = Scene::new(model, &mut renderer)?;
     let is_svg = cmd
         .output
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     if is_svg {
         let t = Instant::now();
-        let r = crate::svg_out::write(
-            &cmd.output,
-            &mut scene,
-            &mut renderer,
-            &style,
-            &view,
-            &cmd.svg,
-        )?;
+        // Only the raster fill needs a GPU: plain vector output runs on the CPU alone.
+        let (model, raster) = if crate::svg_out::needs_gpu(&cmd.svg) {
+            let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
+            let (m, png) = crate::svg_out::raster_fill(model, &mut renderer, &style, &view)?;
+            (m, Some(png))
+        } else {
+            (model, None)
+        };
+        let r = crate::svg_out::write(&cmd.output, &model, raster, &style, &view, &cmd.svg)?;
         if !cmd.quiet {
             eprintln!(
                 "wrote {} ({}x{}, {} visible pieces, {} hidden, {} band rings) in {:.0} ms \
@@ -165,6 +161,11 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
         }
         return Ok(());
     }
+    let t_gpu = Instant::now();
+    let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
+    let init = t_gpu.elapsed();
+    let (load_time, topology_time) = (model.load_time, model.topology_time);
+    let mut scene = Scene::new(model, &mut renderer)?;
     let image = scene.frame(&mut renderer, &style, &view)?;
     let t_png = Instant::now();
     output::write_png(&cmd.output, image.width, image.height, &image.rgba8)?;

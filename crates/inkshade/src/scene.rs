@@ -24,6 +24,12 @@ pub struct View {
     pub surface: bool,
 }
 
+/// The camera for `view` around a model's bounding sphere (what every command uses, so stills,
+/// turntable frames and SVGs line up).
+pub fn camera_for(sphere: (glam::Vec3, f32), view: &View) -> Camera {
+    Camera::frame_sphere(sphere.0, sphere.1, &view.camera, view.size.0, view.size.1)
+}
+
 /// A model uploaded to a renderer, with its reusable line pipeline.
 pub struct Scene {
     /// The prepared model.
@@ -52,8 +58,7 @@ impl Scene {
 
     /// The camera for `view`.
     pub fn camera(&self, view: &View) -> Camera {
-        let (center, radius) = self.sphere;
-        Camera::frame_sphere(center, radius, &view.camera, view.size.0, view.size.1)
+        camera_for(self.sphere, view)
     }
 
     /// Time the mesh upload took.
@@ -64,22 +69,6 @@ impl Scene {
     /// The last frame's line statistics.
     pub fn line_stats(&self) -> LineStats {
         self.linework.stats()
-    }
-
-    /// The line pipeline (its last strokes feed the SVG writer).
-    pub fn linework(&self) -> &Linework {
-        &self.linework
-    }
-
-    /// Computes the lines (strokes, widths, geometry) for `camera` without rendering, e.g. for
-    /// SVG output; read them from [`Scene::linework`].
-    pub fn frame_lines(&mut self, camera: &Camera, style: &Style) -> Result<()> {
-        let mesh = &self.model.prepared.mesh;
-        let topo = &self.model.prepared.topology;
-        self.linework
-            .frame(mesh, topo, camera, &style.shading, &style.lines)
-            .with_context(|| format!("{}: line extraction", self.model.spec))?;
-        Ok(())
     }
 
     /// Renders one frame: lines are recomputed for this camera (Eq. 6 every frame).

@@ -6,13 +6,14 @@ use clap::{Args, ValueEnum};
 use glam::{Vec3, Vec4};
 use inkshade_core::bands::{BandOptions, BandSpec};
 use inkshade_core::illum::specular_dot;
-use inkshade_core::linework::{stroke_style, viewpoint};
+use inkshade_core::linework::{Linework, stroke_style, viewpoint};
 use inkshade_core::style::Style;
 use inkshade_core::svg::{BandLayer, HiddenLines, LineMode, SvgOptions, SvgRender, render_svg};
 use inkshade_gpu::Renderer;
 
+use crate::model::Model;
 use crate::output;
-use crate::scene::{Scene, View};
+use crate::scene::{Scene, View, camera_for};
 
 /// `--svg-fill`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -49,32 +50,50 @@ pub struct SvgArgs {
     pub hidden_lines: HiddenArg,
 }
 
-/// Renders `scene` as SVG into `path`. Lines are always drawn (an SVG is a line drawing).
+/// Whether this SVG needs the GPU (only the raster fill does).
+pub fn needs_gpu(args: &SvgArgs) -> bool {
+    args.svg_fill == SvgFill::Raster
+}
+
+/// The toon image without lines, as PNG bytes, for `--svg-fill raster` (the vector lines go
+/// over it).
+pub fn raster_fill(
+    model: Model,
+    renderer: &mut Renderer,
+    style: &Style,
+    view: &View,
+) -> Result<(Model, Vec<u8>)> {
+    let mut plain = style.clone();
+    plain.lines.enabled = false;
+    let mut scene = Scene::new(model, renderer)?;
+    let image = scene.frame(renderer, &plain, view)?;
+    let mut png = Vec::new();
+    output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
+    Ok((scene.model, png))
+}
+
+/// Renders `model` as SVG into `path`, on the CPU (exact visibility by ray casts). Lines are
+/// always drawn: an SVG is a line drawing.
 pub fn write(
     path: &std::path::Path,
-    scene: &mut Scene,
-    renderer: &mut Renderer,
+    model: &Model,
+    raster_png: Option<Vec<u8>>,
     style: &Style,
     view: &View,
     args: &SvgArgs,
 ) -> Result<SvgRender> {
     let mut style = style.clone();
     style.lines.enabled = true;
-    let camera = scene.camera(view);
-    // The raster fill is the toon image without lines: the vector lines go over it.
-    let raster_png = if args.svg_fill == SvgFill::Raster {
-        let mut plain = style.clone();
-        plain.lines.enabled = false;
-        let image = scene.frame(renderer, &plain, view)?;
-        let mut png = Vec::new();
-        output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
-        Some(png)
-    } else {
-        None
-    };
-    scene.frame_lines(&camera, &style)?;
-    let mesh = &scene.model.prepared.mesh;
-    let topo = &scene.model.prepared.topology;
+    let mesh = &model.prepared.mesh;
+    let topo = &model.prepared.topology;
+    let sphere = mesh
+        .bounding_sphere()
+        .with_context(|| format!("{}: the model has no triangles", model.spec))?;
+    let camera = camera_for(sphere, view);
+    let mut linework = Linework::new();
+    linework
+        .frame(mesh, topo, &camera, &style.shading, &style.lines)
+        .with_context(|| format!("{}: line extraction", model.spec))?;
     let sh = &style.shading;
 
     // Band scalars per mesh vertex, from the same light and normals as the shading.
@@ -117,7 +136,7 @@ pub fn write(
 
     let (width, height) = view.size;
     let bg = view.background;
-    let title = format!("inkshade: {}", scene.model.spec);
+    let title = format!("inkshade: {}", model.spec);
     let opts = SvgOptions {
         width,
         height,
@@ -145,7 +164,6 @@ pub fn write(
         title: Some(&title),
         ..SvgOptions::default()
     };
-    let linework = scene.linework();
     let result = render_svg(
         mesh,
         topo,
@@ -158,7 +176,7 @@ pub fn write(
         &opts,
         linework.widths(),
     )
-    .with_context(|| format!("{}: SVG output", scene.model.spec))?;
+    .with_context(|| format!("{}: SVG output", model.spec))?;
     output::write_atomic(path, |out| {
         out.write_all(result.svg.as_bytes())?;
         Ok(())

@@ -134,8 +134,16 @@ fn raster_and_vector_lines_agree() {
         let (w, h, raster) = mask_png(&png);
         let vector = mask_svg(&svg, w, h);
         let score = iou(&raster, &vector, w, h);
-        let both = raster.iter().zip(&vector).filter(|(a, b)| **a && **b).count();
-        let either = raster.iter().zip(&vector).filter(|(a, b)| **a || **b).count();
+        let both = raster
+            .iter()
+            .zip(&vector)
+            .filter(|(a, b)| **a && **b)
+            .count();
+        let either = raster
+            .iter()
+            .zip(&vector)
+            .filter(|(a, b)| **a || **b)
+            .count();
         let strict = both as f64 / either.max(1) as f64;
         eprintln!(
             "{file}: line-pixel agreement within 1 px {score:.3}, strict IoU {strict:.3} \
