@@ -106,8 +106,10 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         b
     };
     // Loading and topology run on every core; the one GPU device renders as models arrive, and
-    // PNG encoding goes back to the pool.
-    let (tx, rx) = std::sync::mpsc::sync_channel(2);
+    // PNG encoding goes back to the pool. The channel is unbounded on purpose: a loader blocked
+    // on a full channel would hold a rayon worker, and the rendering thread's own parallel work
+    // (upload, lines) waits for those workers, which would deadlock.
+    let (tx, rx) = std::sync::mpsc::channel();
     let texture = cmd.render.texture.clone();
     let mut failures: Vec<(String, String)> = Vec::new();
     let mut written = 0usize;

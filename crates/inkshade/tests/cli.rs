@@ -376,3 +376,34 @@ fn svg_output_is_well_formed() {
         assert!(paths > 0, "{extra:?}: no paths");
     }
 }
+
+#[test]
+fn a_large_batch_finishes() {
+    // Many models with lines: loaders fill the rayon pool while the renderer's own parallel work
+    // needs it. This once deadlocked; a regression fails here after a minute instead of hanging.
+    if !gpu_available() {
+        return;
+    }
+    let out = tmp("big-batch/");
+    let specs: Vec<String> = (0..12).map(|i| format!("sphere:{}", 8 + i)).collect();
+    let mut child = bin()
+        .arg("render")
+        .args(&specs)
+        .args(["--lines", "--size", "24x24", "-q", "-o"])
+        .arg(format!("{}/", out.display()))
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("the batch did not finish within a minute (deadlock?)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert!(status.success());
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 12);
+}
