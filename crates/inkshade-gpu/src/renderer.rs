@@ -308,16 +308,18 @@ pub struct Renderer {
     last_timings: FrameTimings,
 }
 
-fn backends_for(options: &GpuOptions) -> wgpu::Backends {
-    match options.backend.unwrap_or_default() {
+/// The wgpu backends a [`BackendChoice`] allows (`Auto`: `WGPU_BACKEND` if set, else all).
+pub fn backends(choice: BackendChoice) -> wgpu::Backends {
+    match choice {
         BackendChoice::Vulkan => wgpu::Backends::VULKAN,
         BackendChoice::Gl => wgpu::Backends::GL,
         BackendChoice::Auto => wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all()),
     }
 }
 
-/// Preference order: real GPUs first, then software; Vulkan before GL within a kind.
-fn adapter_rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
+/// Sort key of an adapter, lower first: real GPUs first, then software; Vulkan before GL within
+/// a kind. The renderer and the viewer's window pick adapters in this order.
+pub fn adapter_rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
     let kind = match info.device_type {
         wgpu::DeviceType::DiscreteGpu => 0,
         wgpu::DeviceType::IntegratedGpu => 1,
@@ -368,7 +370,7 @@ impl Renderer {
     /// which packages to install.
     pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
         let start = Instant::now();
-        let backends = backends_for(options);
+        let backends = backends(options.backend.unwrap_or_default());
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         desc.backends = backends;
         let instance = wgpu::Instance::new(desc);

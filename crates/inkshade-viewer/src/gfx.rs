@@ -39,36 +39,6 @@ pub(crate) struct Gfx {
     pub adapter: String,
 }
 
-fn backends(choice: BackendChoice) -> wgpu::Backends {
-    match choice {
-        BackendChoice::Vulkan => wgpu::Backends::VULKAN,
-        BackendChoice::Gl => wgpu::Backends::GL,
-        BackendChoice::Auto => wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all()),
-    }
-}
-
-/// Real GPUs first, then software; Vulkan before GL (the renderer's order).
-fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
-    let kind = match info.device_type {
-        wgpu::DeviceType::DiscreteGpu => 0,
-        wgpu::DeviceType::IntegratedGpu => 1,
-        wgpu::DeviceType::VirtualGpu => 2,
-        wgpu::DeviceType::Cpu => 3,
-        wgpu::DeviceType::Other => 4,
-    };
-    let kind = if info.name.to_lowercase().contains("llvmpipe") {
-        kind.max(3)
-    } else {
-        kind
-    };
-    let backend = match info.backend {
-        wgpu::Backend::Vulkan => 0,
-        wgpu::Backend::Gl => 2,
-        _ => 1,
-    };
-    (kind, backend)
-}
-
 impl Gfx {
     /// Creates the surface for `window` and a device that can present to it.
     ///
@@ -84,14 +54,15 @@ impl Gfx {
         let mut desc = wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(
             event_loop.owned_display_handle(),
         ));
-        desc.backends = backends(backend);
+        desc.backends = inkshade_gpu::backends(backend);
         let instance = wgpu::Instance::new(desc);
         let surface = instance
             .create_surface(window.clone())
             .map_err(|e| surface_err(e.to_string()))?;
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(backends(backend)));
+        let mut adapters =
+            pollster::block_on(instance.enumerate_adapters(inkshade_gpu::backends(backend)));
         adapters.retain(|a| a.is_surface_supported(&surface));
-        adapters.sort_by_key(|a| rank(&a.get_info()));
+        adapters.sort_by_key(|a| inkshade_gpu::adapter_rank(&a.get_info()));
         let mut tried = Vec::new();
         for adapter in adapters {
             let info = adapter.get_info();

@@ -3,33 +3,10 @@
 //! The SVG (exact ray-cast visibility) is rasterized with resvg and compared with the wgpu
 //! render of the same lines (depth-buffer visibility), as masks of line pixels.
 
+mod common;
+
+use common::{bin, models, tmp};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_inkshade"));
-    let xdg = std::env::temp_dir().join("inkshade-test-xdg");
-    let _ = std::fs::create_dir_all(&xdg);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700));
-    }
-    c.env("XDG_RUNTIME_DIR", xdg);
-    c
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("inkshade-svgr-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn models() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models"))
-}
 
 /// Line pixels (darker than mid grey) of an RGBA8 image over white.
 fn mask_png(path: &Path) -> (u32, u32, Vec<bool>) {
