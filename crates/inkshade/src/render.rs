@@ -119,15 +119,22 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
     check_output(&cmd.output)?;
     let style = cmd.render.style()?;
     let view = cmd.render.view()?;
-    let mut model = load_model(spec, &PrepareOptions::default())?;
-    apply_texture(&mut model, cmd.render.texture.as_deref())?;
-    for w in &model.warnings {
-        eprintln!("warning: {spec}: {w}");
-    }
     let is_svg = cmd
         .output
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    // Only shading uses the mesh's vertex normals (stroke widths sample welded normals the
+    // line stage makes itself), so plain vector output skips generating them.
+    let shades = !is_svg || cmd.svg.svg_fill != crate::svg_out::SvgFill::None;
+    let prepare = PrepareOptions {
+        generate_normals: shades,
+        ..PrepareOptions::default()
+    };
+    let mut model = load_model(spec, &prepare)?;
+    apply_texture(&mut model, cmd.render.texture.as_deref())?;
+    for w in &model.warnings {
+        eprintln!("warning: {spec}: {w}");
+    }
     if is_svg {
         let t = Instant::now();
         // Only the raster fill needs a GPU: plain vector output runs on the CPU alone.
