@@ -132,6 +132,18 @@ impl Topology {
         let adj = adjacency::build(&wf, welded_positions.len());
         let orientation = orient::orient(&wf, &adj, &welded_positions, false);
         let face_normals = normals::face_normals(&mesh.positions, &mesh.indices);
+        Topology::from_parts(weld, welded_positions, adj, face_normals, orientation)
+    }
+
+    /// Assembles a topology from the stages' outputs (shared by [`Topology::build`] and
+    /// [`prepare`]).
+    pub(crate) fn from_parts(
+        weld: Vec<u32>,
+        welded_positions: Vec<Vec3>,
+        adj: adjacency::Adjacency,
+        face_normals: Vec<Vec3>,
+        orientation: orient::Orientation,
+    ) -> Topology {
         Topology {
             weld,
             welded_positions,

@@ -534,17 +534,7 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
         report.normals_generated = true;
     }
 
-    let topology = Topology {
-        weld,
-        welded_positions,
-        edges: adj.edges,
-        edge_face_start: adj.edge_face_start,
-        edge_faces: adj.edge_faces,
-        face_edges: adj.face_edges,
-        face_normals,
-        face_component: orientation.face_component,
-        component_count: orientation.component_count,
-    };
+    let topology = Topology::from_parts(weld, welded_positions, adj, face_normals, orientation);
     report.edges = topology.edges.len();
     report.boundary_edges = topology.boundary_edge_count();
     report.non_manifold_edges = topology.non_manifold_edge_count();
