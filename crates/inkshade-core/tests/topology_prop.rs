@@ -134,3 +134,42 @@ proptest! {
         }
     }
 }
+
+/// `PrepareReport::is_closed` holds for watertight built-ins (also when their faces arrive
+/// unwelded), and not for an open mesh, a non-manifold one, or without the orientation pass.
+#[test]
+fn closed_meshes_are_reported_closed() {
+    use inkshade_core::procedural;
+    let opts = PrepareOptions::default();
+    for mesh in [
+        procedural::uv_sphere(8, 16),
+        procedural::torus(1.0, 0.3, 12, 8),
+        procedural::cube_unwelded(),
+        procedural::torus_knot(2, 3, 48, 6),
+    ] {
+        let p = prepare(mesh, &opts).expect("prepare");
+        assert!(p.report.is_closed(), "{}", p.report);
+    }
+    // A cube with one face removed is open.
+    let mut open = procedural::cube();
+    open.indices.truncate(open.indices.len() - 2);
+    open.material_ids.truncate(open.indices.len());
+    let p = prepare(open, &opts).expect("prepare");
+    assert!(p.report.boundary_edges > 0 && !p.report.is_closed());
+    // Without the orientation pass, nothing says the faces point outward.
+    let unoriented = PrepareOptions {
+        fix_orientation: false,
+        ..PrepareOptions::default()
+    };
+    let p = prepare(procedural::uv_sphere(8, 16), &unoriented).expect("prepare");
+    assert!(!p.report.is_closed());
+    // A fin: a third triangle on one edge of a closed cube makes it non-manifold.
+    let mut fin = procedural::cube();
+    let [a, b, _] = fin.indices[0];
+    let tip = fin.positions.len() as u32;
+    fin.positions.push(Vec3::new(3.0, 3.0, 3.0));
+    fin.indices.push([a, b, tip]);
+    fin.material_ids.push(0);
+    let p = prepare(fin, &opts).expect("prepare");
+    assert!(p.report.non_manifold_edges > 0 && !p.report.is_closed());
+}

@@ -37,6 +37,8 @@ struct MaterialUniform {
 pub(crate) struct Draw {
     pub indices: Range<u32>,
     pub bind_group: wgpu::BindGroup,
+    /// The material has a texture (its pipeline samples it; others skip the sample).
+    pub textured: bool,
 }
 
 /// A mesh on the GPU, made by [`crate::Renderer::upload`]. Only use it with the renderer that
@@ -50,10 +52,29 @@ pub struct GpuMesh {
     triangles: usize,
     vertex_count: usize,
     flat_normals: bool,
+    closed: bool,
     upload_time: Duration,
 }
 
 impl GpuMesh {
+    /// Declares whether the mesh is closed and consistently oriented with its faces turned
+    /// outward: every edge has exactly two triangles, wound oppositely, and each component's
+    /// signed volume is positive (what [`inkshade_core::topology::prepare`] makes of a
+    /// watertight mesh; see [`inkshade_core::topology::PrepareReport::is_closed`]).
+    ///
+    /// The renderer then culls back faces whenever the whole mesh lies beyond the near plane:
+    /// from outside, the first surface a ray meets on a closed outward shell always faces it,
+    /// so culling changes no pixel and saves the rasterization of about half the triangles.
+    /// Declaring an open or inward mesh closed makes holes appear. Default: not closed.
+    pub fn set_closed(&mut self, closed: bool) {
+        self.closed = closed;
+    }
+
+    /// Whether the mesh was declared closed ([`GpuMesh::set_closed`]).
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+
     /// The bounding box of the mesh's triangles (`None` for a mesh without triangles).
     pub fn bounds(&self) -> Option<Aabb> {
         self.bounds
@@ -338,6 +359,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         draws.push(Draw {
             indices: range,
             bind_group,
+            textured: texture_view.is_some(),
         });
     }
     Ok(GpuMesh {
@@ -348,6 +370,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         triangles: mesh.triangle_count(),
         vertex_count: vertices.len(),
         flat_normals,
+        closed: false,
         upload_time: start.elapsed(),
     })
 }

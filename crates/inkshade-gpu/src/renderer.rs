@@ -273,6 +273,50 @@ struct Targets {
     padded_row: u32,
 }
 
+/// The override constants of mesh.wgsl: the switches of the illumination model that select
+/// code paths. Each combination is its own pipeline, so the shader carries no unused path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct ShaderSpec {
+    toon: bool,
+    /// 0 off, 1 paper L.v, 2 Phong R.v, 3 Blinn n.H.
+    specular: u32,
+    analytic_aa: bool,
+    bands: u32,
+    /// 0 off, 1 everywhere, 2 lit side only.
+    rim: u32,
+    ortho: bool,
+    textured: bool,
+}
+
+impl ShaderSpec {
+    /// The switches of a frame's uniform (`mode`, `mode2`) for a draw with or without texture.
+    fn new(uniform: &FrameUniform, textured: bool) -> Self {
+        ShaderSpec {
+            toon: uniform.mode[0] == 1,
+            specular: uniform.mode[1],
+            analytic_aa: uniform.mode[2] == 1,
+            bands: uniform.mode[3],
+            rim: uniform.mode2[1],
+            ortho: uniform.mode2[0] == 1,
+            textured,
+        }
+    }
+
+    /// The values of mesh.wgsl's override constants.
+    fn constants(&self) -> [(&'static str, f64); 7] {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        [
+            ("TOON", flag(self.toon)),
+            ("SPECULAR_MODE", f64::from(self.specular)),
+            ("ANALYTIC_AA", flag(self.analytic_aa)),
+            ("BAND_COUNT", f64::from(self.bands)),
+            ("RIM_MODE", f64::from(self.rim)),
+            ("ORTHO", flag(self.ortho)),
+            ("TEXTURED", flag(self.textured)),
+        ]
+    }
+}
+
 /// Cache key of a render pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
@@ -280,6 +324,10 @@ struct PipelineKey {
     evaluate: Evaluate,
     /// Colour writes on (false: depth only).
     surface: bool,
+    /// Back faces culled (a closed mesh wholly beyond the near plane, see
+    /// [`GpuMesh::set_closed`]).
+    cull: bool,
+    spec: ShaderSpec,
 }
 
 /// The offscreen renderer: one wgpu device, its pipelines, and reusable targets.
@@ -620,13 +668,18 @@ impl Renderer {
                 Evaluate::Pixel => ("vs_pixel", "fs_pixel"),
                 Evaluate::Vertex => ("vs_vertex", "fs_vertex"),
             };
+            let constants = key.spec.constants();
+            let compilation_options = wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                ..Default::default()
+            };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("inkshade mesh pipeline"),
                 layout: Some(pipeline_layout),
                 vertex: wgpu::VertexState {
                     module: shader,
                     entry_point: Some(vs),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation_options.clone(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<Vertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
@@ -637,7 +690,7 @@ impl Renderer {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
                     // Open meshes show their back; the fragment shader flips the normal there.
-                    cull_mode: None,
+                    cull_mode: key.cull.then_some(wgpu::Face::Back),
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -654,7 +707,7 @@ impl Renderer {
                 fragment: Some(wgpu::FragmentState {
                     module: shader,
                     entry_point: Some(fs),
-                    compilation_options: Default::default(),
+                    compilation_options,
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOR_FORMAT,
                         blend: None,
@@ -890,24 +943,25 @@ impl Renderer {
         let uniform = FrameUniform::new(camera, params);
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
-        let key = PipelineKey {
+        let key = |textured| PipelineKey {
             samples,
             evaluate: params.evaluate,
             surface: opts.surface,
+            cull: mesh.is_closed() && wholly_beyond_near(mesh, camera),
+            spec: ShaderSpec::new(&uniform, textured),
         };
-        self.pipeline(key);
+        for textured in [false, true] {
+            if mesh.draws.iter().any(|d| d.textured == textured) {
+                self.pipeline(key(textured));
+            }
+        }
         let Some(targets) = self.targets.as_ref() else {
             return Err(GpuError::Device {
                 stage: "render target allocation",
                 message: "no render target".to_owned(),
             });
         };
-        let Some(pipeline) = self.pipelines.get(&key) else {
-            return Err(GpuError::Device {
-                stage: "pipeline creation",
-                message: "no pipeline".to_owned(),
-            });
-        };
+        let pipelines = [false, true].map(|t| self.pipelines.get(&key(t)));
         let upload = t0.elapsed();
 
         // The mesh pass, then the overlay's passes (strokes), in one encoder.
@@ -952,11 +1006,18 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            let mut bound = None;
             for draw in &mesh.draws {
+                let Some(pipeline) = pipelines[usize::from(draw.textured)] else {
+                    continue;
+                };
+                if bound != Some(draw.textured) {
+                    pass.set_pipeline(pipeline);
+                    bound = Some(draw.textured);
+                }
                 pass.set_bind_group(1, &draw.bind_group, &[]);
                 pass.draw_indexed(draw.indices.clone(), 0, 0..1);
             }
@@ -1071,6 +1132,19 @@ impl Renderer {
 }
 
 /// Bytes per row of the readback buffer: `width * 4` rounded up to wgpu's copy alignment.
+/// Whether all of `mesh` lies beyond `camera`'s near plane (and so in front of the eye), tested
+/// with the sphere around its bounding box: then back-face culling of a closed mesh is exact.
+fn wholly_beyond_near(mesh: &GpuMesh, camera: &Camera) -> bool {
+    let Some(b) = mesh.bounds() else {
+        return false;
+    };
+    let center = camera.view.transform_point3(b.center());
+    let radius = 0.5 * b.diagonal();
+    // View space looks down -Z: the depth of the sphere's nearest point.
+    let nearest = -center.z - radius;
+    nearest.is_finite() && nearest > camera.near
+}
+
 fn padded_row(width: u32) -> u32 {
     let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     (width * 4).div_ceil(align) * align

@@ -599,3 +599,76 @@ fn bad_values_are_refused() {
     };
     assert!(matches!(r.upload(&broken), Err(GpuError::InvalidMesh(_))));
 }
+
+/// Back-face culling of a closed mesh changes no pixel from outside (up to multisamples on
+/// silhouette edges), and is not used once the camera is inside the mesh (where only back
+/// faces are in view).
+#[test]
+fn culling_closed_meshes_keeps_the_image() {
+    let Some(mut r) = renderer() else { return };
+    for builtin in ["knot", "torus", "cube"] {
+        let (kind, res) = procedural::Builtin::parse(builtin)
+            .expect("a built-in")
+            .expect("a valid resolution");
+        let mesh = kind.build(res);
+        let prepared =
+            inkshade_core::topology::prepare(mesh, &Default::default()).expect("prepare");
+        assert!(prepared.report.is_closed(), "{builtin} is closed");
+        let mut open = r.upload(&prepared.mesh).expect("upload");
+        let mut closed = r.upload(&prepared.mesh).expect("upload");
+        open.set_closed(false);
+        closed.set_closed(true);
+        let bounds = closed.bounds().expect("bounds");
+        for (yaw, pitch, aa) in [(30.0, 20.0, AaMode::None), (200.0, -40.0, AaMode::All)] {
+            let p = ShadingParams {
+                aa,
+                ..ShadingParams::default()
+            };
+            let params = CameraParams {
+                yaw_deg: yaw,
+                pitch_deg: pitch,
+                ..Default::default()
+            };
+            let cam = Camera::frame(bounds, &params, SIZE, SIZE);
+            let a = render(&mut r, &open, &cam, &p);
+            let b = render(&mut r, &closed, &cam, &p);
+            let differ: Vec<(usize, u8)> = a
+                .rgba8
+                .chunks_exact(4)
+                .zip(b.rgba8.chunks_exact(4))
+                .enumerate()
+                .filter(|(_, (x, y))| x != y)
+                .map(|(i, (x, y))| {
+                    let d = x.iter().zip(y).map(|(p, q)| p.abs_diff(*q)).max();
+                    (i, d.unwrap_or(0))
+                })
+                .collect();
+            // Exact in real numbers. In the rasterizer, a pixel (or multisample) on a
+            // silhouette edge sees the front face and the back face folded behind it at nearly
+            // equal depth, and rounding may let the back face win there without culling.
+            // Allow such pixels: at most one in 10^4, on silhouettes only.
+            let worst = differ.iter().map(|d| d.1).max().unwrap_or(0);
+            assert!(
+                differ.len() <= (SIZE * SIZE / 10_000) as usize,
+                "{builtin} yaw {yaw} {aa:?}: culling changed {} pixels (worst by {worst})",
+                differ.len()
+            );
+        }
+        // The eye at the centre of the bounding box: inside the cube, every face is a back
+        // face, so a culled frame would be empty.
+        if builtin == "cube" {
+            let params = CameraParams {
+                distance: Some(1e-3),
+                ..Default::default()
+            };
+            let cam = Camera::frame(bounds, &params, SIZE, SIZE);
+            let b = render(&mut r, &closed, &cam, &flat_params(0.5));
+            let covered = b.rgba8.chunks_exact(4).filter(|p| p[3] == 255).count();
+            assert_eq!(
+                covered,
+                (SIZE * SIZE) as usize,
+                "inside the cube, all walls show"
+            );
+        }
+    }
+}

@@ -326,7 +326,8 @@ fn render_thread(
             Stage::Model(prepared, mut info) => {
                 let t0 = Instant::now();
                 match renderer.upload(&prepared.mesh) {
-                    Ok(m) => {
+                    Ok(mut m) => {
+                        m.set_closed(prepared.report.is_closed());
                         mesh = Some(m);
                         info.load_time += t0.elapsed();
                         Event::ModelLoaded(info)

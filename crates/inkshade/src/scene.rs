@@ -47,7 +47,8 @@ impl Scene {
             .mesh
             .bounding_sphere()
             .with_context(|| format!("{}: the model has no triangles", model.spec))?;
-        let gpu_mesh = renderer.upload(&model.prepared.mesh)?;
+        let mut gpu_mesh = renderer.upload(&model.prepared.mesh)?;
+        gpu_mesh.set_closed(model.prepared.report.is_closed());
         Ok(Self {
             model,
             gpu_mesh,

@@ -88,6 +88,23 @@ pub struct PrepareReport {
     pub split_vertices: usize,
     /// File normals that were not finite or had zero length, replaced by a face normal.
     pub repaired_normals: usize,
+    /// Whether the orientation stage turned each closed component outward
+    /// ([`PrepareOptions::fix_orientation`]).
+    pub outward: bool,
+}
+
+impl PrepareReport {
+    /// Whether the prepared mesh is a closed, consistently oriented, outward-facing surface:
+    /// it has triangles, no boundary or non-manifold edge, no non-orientable component, and
+    /// its components were turned outward. Back faces of such a mesh are never visible from
+    /// outside it, so a renderer may cull them.
+    pub fn is_closed(&self) -> bool {
+        self.outward
+            && self.input_triangles > self.dropped_invalid + self.dropped_degenerate
+            && self.boundary_edges == 0
+            && self.non_manifold_edges == 0
+            && self.non_orientable_components == 0
+    }
 }
 
 impl fmt::Display for PrepareReport {
@@ -519,6 +536,7 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
     let face_normals = normals::face_normals(&mesh.positions, &mesh.indices);
     report.flipped_faces = orientation.flipped;
     report.non_orientable_components = orientation.non_orientable;
+    report.outward = opts.fix_orientation;
 
     if mesh.normals.is_some() {
         report.repaired_normals = normals::repair(&mut mesh, &face_normals);

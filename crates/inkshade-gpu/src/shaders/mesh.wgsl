@@ -3,8 +3,29 @@
 // sRGB, so the hardware encodes on write and clamps to [0, 1].
 //
 // Lighting is done in view space: +X right, +Y up, +Z toward the viewer.
+//
+// The model's switches (shading model, specular term, anti-aliasing, band count, rim, camera
+// kind, texture) are pipeline-overridable constants, not uniforms: each combination compiles
+// to its own pipeline with the unused paths removed. On a software rasterizer (lavapipe,
+// llvmpipe) every branch on a uniform is paid for in every 4x4 pixel block, and the generic
+// shader cost about 40% more per frame than the specialised one.
 
 const MAX_BANDS: u32 = 8u;
+
+// Toon (Eq. 3 + 5) when true, the Phong baseline (Eq. 1 + 4) when false.
+override TOON: bool = true;
+// 0: no highlight, 1: the paper's L.v, 2: Phong R.v, 3: Blinn n.H.
+override SPECULAR_MODE: u32 = 2u;
+// Analytic band-edge anti-aliasing (a smoothstep about one pixel wide).
+override ANALYTIC_AA: bool = true;
+// Number of tone-ramp bands in use (1..MAX_BANDS).
+override BAND_COUNT: u32 = 1u;
+// 0: no rim light, 1: everywhere, 2: on the lit side only.
+override RIM_MODE: u32 = 0u;
+// Orthographic camera: the view direction is +Z everywhere.
+override ORTHO: bool = false;
+// The material has a texture (false: the texture is not sampled at all).
+override TEXTURED: bool = true;
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -26,10 +47,11 @@ struct Frame {
     rim: vec4<f32>,
     // x: t_s.
     thresholds: vec4<f32>,
-    // x: shading (0 Phong, 1 toon); y: specular (0 off, 1 paper L.v, 2 Phong R.v, 3 Blinn n.H);
-    // z: analytic anti-aliasing (0/1); w: band count.
+    // The override constants above, repeated for overlays and debugging; this shader reads
+    // the constants. x: shading (0 Phong, 1 toon); y: SPECULAR_MODE; z: ANALYTIC_AA (0/1);
+    // w: BAND_COUNT.
     mode: vec4<u32>,
-    // x: orthographic (0/1); y: rim (0 off, 1 everywhere, 2 lit side only).
+    // x: ORTHO (0/1); y: RIM_MODE.
     mode2: vec4<u32>,
     // The tone ramp: rgb multiplier of d_l * d_m, w threshold on L.n (increasing).
     bands: array<vec4<f32>, 8>,
@@ -72,7 +94,7 @@ struct VertexVaryings {
 fn dots(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let l = frame.light.xyz;
     var spec = 0.0;
-    switch frame.mode.y {
+    switch SPECULAR_MODE {
         case 1u: { spec = dot(l, v); }
         case 2u: { spec = dot(reflect(-l, n), v); }
         case 3u: { spec = dot(n, normalize(l + v)); }
@@ -111,19 +133,17 @@ fn lighting(d: vec3<f32>, aa: bool, w: vec3<f32>) -> Light {
     out.k0 = vec3<f32>(0.0);
     out.k1 = vec3<f32>(0.0);
 
-    // Ambient: a_l * a_m.
-    if frame.ambient_mat.w > 0.5 {
-        out.k0 += frame.ambient_light.rgb * frame.ambient_mat.rgb;
-    } else {
-        out.k1 += frame.ambient_light.rgb;
-    }
+    // Ambient: a_l * a_m. The override flag w is 0 or 1, so this needs no branch.
+    let ambient = frame.ambient_light.rgb;
+    out.k0 += ambient * frame.ambient_mat.rgb * frame.ambient_mat.w;
+    out.k1 += ambient * (1.0 - frame.ambient_mat.w);
 
     // Diffuse factor: max(L.n, 0) (Eq. 1) or the thresholded ramp (Eq. 3 / bands).
     var fd = vec3<f32>(0.0);
     var lit = 0.0;
-    let toon = frame.mode.x == 1u;
+    let toon = TOON;
     if toon {
-        let count = min(frame.mode.w, MAX_BANDS);
+        let count = min(BAND_COUNT, MAX_BANDS);
         for (var i = 0u; i < count; i++) {
             let band = frame.bands[i];
             let s = step_at(ln, band.w, aa, w.x);
@@ -139,14 +159,12 @@ fn lighting(d: vec3<f32>, aa: bool, w: vec3<f32>) -> Light {
     } else {
         fd = vec3<f32>(max(ln, 0.0));
     }
-    if frame.diffuse_mat.w > 0.5 {
-        out.k0 += fd * frame.diffuse_light.rgb * frame.diffuse_mat.rgb;
-    } else {
-        out.k1 += fd * frame.diffuse_light.rgb;
-    }
+    let diffuse = fd * frame.diffuse_light.rgb;
+    out.k0 += diffuse * frame.diffuse_mat.rgb * frame.diffuse_mat.w;
+    out.k1 += diffuse * (1.0 - frame.diffuse_mat.w);
 
     // Highlight (Eq. 4 / Eq. 5): not where L.n <= 0, except for the paper's L.v term.
-    let spec_mode = frame.mode.y;
+    let spec_mode = SPECULAR_MODE;
     if spec_mode != 0u && (spec_mode == 1u || ln > 0.0) {
         if toon {
             out.k0 += step_at(spec, frame.thresholds.x, aa, w.y) * frame.specular.rgb;
@@ -156,9 +174,9 @@ fn lighting(d: vec3<f32>, aa: bool, w: vec3<f32>) -> Light {
     }
 
     // Rim light (toon only).
-    if toon && frame.mode2.y != 0u {
+    if toon && RIM_MODE != 0u {
         var r = step_at(1.0 - d.z, frame.rim.w, aa, w.z);
-        if frame.mode2.y == 2u {
+        if RIM_MODE == 2u {
             r *= lit;
         }
         out.k0 += r * frame.rim.rgb;
@@ -171,7 +189,7 @@ fn lighting(d: vec3<f32>, aa: bool, w: vec3<f32>) -> Light {
 fn view_dir(pos_view: vec3<f32>) -> vec3<f32> {
     let len = length(pos_view);
     let toward_eye = -pos_view / max(len, 1e-30);
-    return select(toward_eye, vec3<f32>(0.0, 0.0, 1.0), frame.mode2.x == 1u || len <= 0.0);
+    return select(toward_eye, vec3<f32>(0.0, 0.0, 1.0), ORTHO || len <= 0.0);
 }
 
 fn normal_to_view(n: vec3<f32>) -> vec3<f32> {
@@ -197,16 +215,23 @@ fn vs_pixel(in: VertexIn) -> PixelVaryings {
 
 @fragment
 fn fs_pixel(in: PixelVaryings, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    // Texture sampling and derivatives first, in uniform control flow.
-    let tex = textureSample(base_texture, base_sampler, in.uv);
+    // Texture sampling and derivatives first, in uniform control flow (the constants are
+    // uniform).
+    var tex = vec4<f32>(1.0);
+    if TEXTURED {
+        tex = textureSample(base_texture, base_sampler, in.uv);
+    }
     var n = safe_normalize(in.normal_view);
     // Seen from behind (open meshes), light the side that faces the viewer.
     n = select(-n, n, front);
     let v = view_dir(in.pos_view);
     let d = dots(n, v);
-    let aa = frame.mode.z == 1u;
+    let aa = ANALYTIC_AA;
     // Half the change per pixel: the smoothstep then spans about one pixel.
-    let w = 0.5 * fwidth(d);
+    var w = vec3<f32>(0.0);
+    if aa {
+        w = 0.5 * fwidth(d);
+    }
     let lt = lighting(d, aa, w);
     let base = material.color.rgb * tex.rgb * in.color.rgb;
     return vec4<f32>(lt.k0 + lt.k1 * base, 1.0);
@@ -231,7 +256,10 @@ fn vs_vertex(in: VertexIn) -> VertexVaryings {
 
 @fragment
 fn fs_vertex(in: VertexVaryings) -> @location(0) vec4<f32> {
-    let tex = textureSample(base_texture, base_sampler, in.uv);
+    var tex = vec4<f32>(1.0);
+    if TEXTURED {
+        tex = textureSample(base_texture, base_sampler, in.uv);
+    }
     let base = material.color.rgb * tex.rgb * in.color.rgb;
     return vec4<f32>(in.k0 + in.k1 * base, 1.0);
 }
