@@ -29,7 +29,7 @@ pub use error::GpuError;
 pub use gpu_mesh::GpuMesh;
 pub use renderer::{
     BackendChoice, COLOR_FORMAT, DEPTH_FORMAT, FrameOptions, FrameTimings, GpuOptions, Image,
-    Overlay, OverlayContext, Renderer, adapter_rank, backends,
+    Overlay, OverlayContext, Renderer, WarmUp, adapter_rank, backends,
 };
 pub use srgb::{linear_to_srgb, srgb_to_linear};
 pub use strokes::StrokeDepth;

@@ -317,6 +317,33 @@ impl ShaderSpec {
     }
 }
 
+/// What kind of frame [`Renderer::warm_up`] prepares for, besides the shading parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WarmUp {
+    /// Orthographic camera. Default: false.
+    pub ortho: bool,
+    /// The mesh's material has a texture. Default: false.
+    pub textured: bool,
+    /// The mesh is declared closed ([`GpuMesh::set_closed`]). Default: false.
+    pub closed: bool,
+    /// Strokes are drawn over the surface. Default: false.
+    pub strokes: bool,
+    /// The surface is shaded ([`FrameOptions::surface`]). Default: true.
+    pub surface: bool,
+}
+
+impl Default for WarmUp {
+    fn default() -> Self {
+        WarmUp {
+            ortho: false,
+            textured: false,
+            closed: false,
+            strokes: false,
+            surface: true,
+        }
+    }
+}
+
 /// Cache key of a render pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
@@ -920,6 +947,81 @@ impl Renderer {
         let result = self.render_with(mesh, camera, params, opts, Some(&mut overlay));
         self.stroke_layer = Some(overlay.layer);
         result
+    }
+
+    /// Compiles what a frame with `params` and `kind` needs, ahead of the first real frame, by
+    /// rendering a one-triangle stand-in (see [`WarmUp`]) at 16x16.
+    ///
+    /// Software drivers compile shaders to machine code at the first draw with a pipeline,
+    /// which on lavapipe costs tens of milliseconds per pipeline; a caller that starts the
+    /// renderer on a thread while it loads a model can pay that cost in parallel. A later
+    /// frame with the same settings, at any size, then finds its pipelines ready.
+    ///
+    /// # Errors
+    /// As [`Renderer::render_with`].
+    pub fn warm_up(&mut self, params: &ShadingParams, kind: &WarmUp) -> Result<(), GpuError> {
+        use glam::Vec3;
+        use inkshade_core::camera::CameraParams;
+        use inkshade_core::mesh::{Material, Texture};
+        use inkshade_core::stroke::StrokeVertex;
+
+        let mut material = Material::default();
+        if kind.textured {
+            material.texture = Some(Texture {
+                width: 1,
+                height: 1,
+                rgba8: vec![255; 4],
+                source: "warm-up".to_owned(),
+            });
+        }
+        let stand_in = Mesh {
+            positions: vec![Vec3::new(-1.0, -1.0, 0.0), Vec3::X, Vec3::Y],
+            normals: Some(vec![Vec3::Z; 3]),
+            uvs: kind.textured.then(|| vec![glam::Vec2::ZERO; 3]),
+            indices: vec![[0, 1, 2]],
+            material_ids: vec![0],
+            materials: vec![material],
+            ..Mesh::default()
+        };
+        let mut mesh = self.upload(&stand_in)?;
+        mesh.set_closed(kind.closed);
+        let Some(bounds) = mesh.bounds() else {
+            return Ok(());
+        };
+        const SIDE: u32 = 16;
+        let camera_params = CameraParams {
+            ortho: kind.ortho,
+            ..CameraParams::default()
+        };
+        let camera = Camera::frame(bounds, &camera_params, SIDE, SIDE);
+        let opts = FrameOptions {
+            width: SIDE,
+            height: SIDE,
+            surface: kind.surface,
+            ..FrameOptions::default()
+        };
+        let stroke_mesh = kind.strokes.then(|| {
+            let corner = |x: f32, y: f32| StrokeVertex {
+                pos: glam::Vec2::new(x, y),
+                half_width: 1.0,
+                color: [0.0, 0.0, 0.0, 1.0],
+                center: glam::Vec2::new(x, y),
+                ..StrokeVertex::zeroed()
+            };
+            StrokeMesh {
+                vertices: vec![corner(2.0, 2.0), corner(12.0, 2.0), corner(2.0, 12.0)],
+                indices: vec![0, 1, 2],
+            }
+        });
+        self.render_lines(
+            &mesh,
+            &camera,
+            params,
+            &opts,
+            stroke_mesh.as_ref(),
+            StrokeDepth::default(),
+        )?;
+        Ok(())
     }
 
     fn frame(

@@ -672,3 +672,36 @@ fn culling_closed_meshes_keeps_the_image() {
         }
     }
 }
+
+/// Warming up (any combination of settings) leaves no trace: the next frame equals the same
+/// frame on a fresh renderer.
+#[test]
+fn warm_up_changes_nothing_visible() {
+    let Some(mut fresh) = renderer() else { return };
+    let Some(mut warmed) = renderer() else { return };
+    let p = ShadingParams::default();
+    for ortho in [false, true] {
+        for textured in [false, true] {
+            for strokes in [false, true] {
+                let kind = inkshade_gpu::WarmUp {
+                    ortho,
+                    textured,
+                    closed: ortho,
+                    strokes,
+                    surface: !strokes || ortho,
+                };
+                warmed.warm_up(&p, &kind).expect("warm up");
+            }
+        }
+    }
+    let a = sphere(&mut fresh);
+    let b = sphere(&mut warmed);
+    let cam = ortho_camera(20.0);
+    let fa = render(&mut fresh, &a, &cam, &p);
+    let fb = render(&mut warmed, &b, &cam, &p);
+    assert_eq!((fa.width, fa.height), (SIZE, SIZE));
+    assert!(
+        fa.rgba8 == fb.rgba8,
+        "a warmed-up renderer draws the same frame"
+    );
+}

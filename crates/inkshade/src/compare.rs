@@ -8,10 +8,9 @@ use clap::Args;
 use inkshade_core::illum::ShadingModel;
 use inkshade_core::style::Style;
 use inkshade_core::topology::PrepareOptions;
-use inkshade_gpu::Renderer;
 
 use crate::model::load_model;
-use crate::render::{apply_texture, gpu_options};
+use crate::render::{GpuStart, apply_texture};
 use crate::render_args::RenderArgs;
 use crate::scene::Scene;
 use crate::{caption, output};
@@ -126,9 +125,10 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     }
     let (fig_w, fig_h) = (fig_w as u32, fig_h as u32);
     let spec = args.model.as_deref().unwrap_or("sphere");
+    let gpu = GpuStart::spawn(args.render.backend, &base, &view);
     let mut model = load_model(spec, &PrepareOptions::default())?;
     apply_texture(&mut model, args.render.texture.as_deref())?;
-    let mut renderer = Renderer::new(&gpu_options(args.render.backend))?;
+    let (mut renderer, _) = gpu.join()?;
     let mut scene = Scene::new(model, &mut renderer)?;
 
     let bg = view.background;

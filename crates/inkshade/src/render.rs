@@ -5,13 +5,14 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use clap::Args;
+use inkshade_core::style::Style;
 use inkshade_core::topology::PrepareOptions;
-use inkshade_gpu::{BackendChoice, GpuOptions, Renderer};
+use inkshade_gpu::{BackendChoice, GpuOptions, Renderer, WarmUp};
 
 use crate::model::{Model, load_model};
 use crate::output;
 use crate::render_args::{BackendArg, RenderArgs};
-use crate::scene::Scene;
+use crate::scene::{Scene, View};
 
 /// The model `render` uses when none is given.
 pub const DEFAULT_MODEL: &str = "knot";
@@ -109,6 +110,49 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     )
 }
 
+/// A renderer being started on its own thread, so that adapter and device creation and the
+/// shader compilation of the first frame overlap with loading the model.
+pub struct GpuStart {
+    handle: std::thread::JoinHandle<Result<(Renderer, std::time::Duration)>>,
+}
+
+impl GpuStart {
+    /// Starts the renderer for `backend` and warms it up for frames of `style` and `view` (an
+    /// untextured mesh that is not declared closed: the commonest case; other meshes compile
+    /// their pipeline at the first frame as before).
+    pub fn spawn(backend: BackendArg, style: &Style, view: &View) -> Self {
+        let params = style.shading.clone();
+        let kind = WarmUp {
+            ortho: view.camera.ortho,
+            strokes: style.lines.enabled,
+            surface: view.surface,
+            ..WarmUp::default()
+        };
+        let handle = std::thread::spawn(move || {
+            let t = Instant::now();
+            let mut renderer = Renderer::new(&gpu_options(backend))?;
+            let init = t.elapsed();
+            // Only a speed-up: a failure here shows again, with its context, at the real frame.
+            let _ = renderer.warm_up(&params, &kind);
+            Ok((renderer, init))
+        });
+        GpuStart { handle }
+    }
+
+    /// Waits for the renderer; also returns how long instance, adapter and device took.
+    ///
+    /// # Errors
+    /// When no adapter opens a device (the message says what to install).
+    pub fn join(self) -> Result<(Renderer, std::time::Duration)> {
+        match self.handle.join() {
+            Ok(r) => r,
+            Err(_) => {
+                bail!("the renderer thread stopped unexpectedly; run again with --backend gl")
+            }
+        }
+    }
+}
+
 /// Whether a MODEL argument is a glob pattern rather than a path.
 pub fn is_glob(s: &str) -> bool {
     s.contains(['*', '?', '[']) && !Path::new(s).exists()
@@ -130,6 +174,7 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
         generate_normals: shades,
         ..PrepareOptions::default()
     };
+    let gpu = (!is_svg).then(|| GpuStart::spawn(cmd.render.backend, &style, &view));
     let mut model = load_model(spec, &prepare)?;
     apply_texture(&mut model, cmd.render.texture.as_deref())?;
     for w in &model.warnings {
@@ -169,8 +214,14 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
         return Ok(());
     }
     let t_gpu = Instant::now();
-    let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
-    let init = t_gpu.elapsed();
+    let (mut renderer, init) = match gpu {
+        Some(g) => g.join()?,
+        None => (
+            Renderer::new(&gpu_options(cmd.render.backend))?,
+            t_gpu.elapsed(),
+        ),
+    };
+    let waited = t_gpu.elapsed();
     let (load_time, topology_time) = (model.load_time, model.topology_time);
     let mut scene = Scene::new(model, &mut renderer)?;
     let image = scene.frame(&mut renderer, &style, &view)?;
@@ -185,7 +236,12 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
         eprintln!("adapter:    {}", renderer.adapter_summary());
         eprintln!("load:       {:8.1} ms", ms(load_time));
         eprintln!("topology:   {:8.1} ms", ms(topology_time));
-        eprintln!("gpu init:   {:8.1} ms", ms(init));
+        eprintln!(
+            "gpu init:   {:8.1} ms (in parallel with loading; then waited {:.1} ms for it \
+             and the warm-up)",
+            ms(init),
+            ms(waited)
+        );
         eprintln!("upload:     {:8.1} ms", ms(scene.upload_time()));
         if style.lines.enabled {
             eprintln!(

@@ -10,11 +10,10 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use inkshade_core::topology::PrepareOptions;
-use inkshade_gpu::Renderer;
 
 use crate::model::load_model;
 use crate::output;
-use crate::render::{apply_texture, gpu_options};
+use crate::render::{GpuStart, apply_texture};
 use crate::render_args::RenderArgs;
 use crate::scene::Scene;
 
@@ -109,9 +108,10 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
         .model
         .as_deref()
         .unwrap_or(crate::render::DEFAULT_MODEL);
+    let gpu = GpuStart::spawn(args.render.backend, &style, &view);
     let mut model = load_model(spec, &PrepareOptions::default())?;
     apply_texture(&mut model, args.render.texture.as_deref())?;
-    let mut renderer = Renderer::new(&gpu_options(args.render.backend))?;
+    let (mut renderer, _) = gpu.join()?;
     let mut scene = Scene::new(model, &mut renderer)?;
 
     let stop = Arc::new(AtomicBool::new(false));
