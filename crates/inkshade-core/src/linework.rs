@@ -116,6 +116,33 @@ pub fn darkness(mode: LineDarkness, shading: &ShadingParams, l: Vec3, n: Vec3) -
     }
 }
 
+/// The length of stroke `r` on `camera`'s screen in pixels, over the segments whose both ends
+/// project (in front of the eye, between the near and far planes).
+fn screen_length(
+    vertices: &[u32],
+    r: &crate::lines::StrokeRange,
+    positions: &[Vec3],
+    camera: &Camera,
+) -> f32 {
+    let start = r.start as usize;
+    let Some(ids) = vertices.get(start..start + r.len as usize) else {
+        return 0.0;
+    };
+    let project = |v: u32| {
+        let q = camera.project(*positions.get(v as usize)?);
+        (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q.truncate())
+    };
+    let segments = ids.windows(2).map(|w| (w[0], w[1]));
+    let closing = match (r.closed, ids.first(), ids.last()) {
+        (true, Some(&a), Some(&b)) if ids.len() > 2 => Some((b, a)),
+        _ => None,
+    };
+    segments
+        .chain(closing)
+        .filter_map(|(a, b)| Some(project(a)?.distance(project(b)?)))
+        .sum()
+}
+
 impl Linework {
     /// An empty pipeline; buffers grow on first use.
     pub fn new() -> Self {
@@ -177,6 +204,13 @@ impl Linework {
         let t1 = Instant::now();
         self.chainer
             .chain(self.extractor.lines(), topo, &mut self.set)?;
+        if style.min_length_px > 0.0 {
+            let (set, positions) = (&mut self.set, &topo.welded_positions);
+            let min = style.min_length_px;
+            let vertices = &set.vertices;
+            set.strokes
+                .retain(|r| screen_length(vertices, r, positions, camera) >= min);
+        }
         self.stats.strokes = self.set.strokes.len();
         self.stats.extract = t1 - t0;
         self.stats.chain = t1.elapsed();

@@ -64,6 +64,10 @@ pub struct LineStyle {
     /// Whether width follows darkness (the paper's stylization); false draws every stroke at
     /// `width_min`. Default: true.
     pub stylized: bool,
+    /// Strokes shorter than this on screen, in pixels, are dropped (`>= 0`; 0 keeps all).
+    /// Tiny silhouette loops on near-grazing faces appear and vanish from one frame to the
+    /// next; dropping them is the simplest cure for that flicker. Default: 0.
+    pub min_length_px: f32,
 }
 
 impl Default for LineStyle {
@@ -81,6 +85,7 @@ impl Default for LineStyle {
             color: Vec4::new(0.0, 0.0, 0.0, 1.0),
             darkness: LineDarkness::Band,
             stylized: true,
+            min_length_px: 0.0,
         }
     }
 }
@@ -116,6 +121,12 @@ impl LineStyle {
             return Err(format!(
                 "taper_px is {}; it must be a length in pixels >= 0",
                 self.taper_px
+            ));
+        }
+        if !(self.min_length_px.is_finite() && self.min_length_px >= 0.0) {
+            return Err(format!(
+                "min_length_px is {}; it must be a length in pixels >= 0 (0 keeps every stroke)",
+                self.min_length_px
             ));
         }
         if !self.color.is_finite() || self.color.min_element() < 0.0 || self.color.w > 1.0 {

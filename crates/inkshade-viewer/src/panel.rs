@@ -360,6 +360,10 @@ fn lines_ui(ui: &mut egui::Ui, l: &mut LineStyle) -> bool {
             .add(egui::Slider::new(&mut l.taper_px, 0.0..=64.0).text("taper px"))
             .changed();
         ch |= ui
+            .add(egui::Slider::new(&mut l.min_length_px, 0.0..=64.0).text("min stroke length px"))
+            .on_hover_text("drop strokes shorter than this (cures flicker of tiny loops)")
+            .changed();
+        ch |= ui
             .checkbox(&mut l.stylized, "thicker toward dark (stylized)")
             .changed();
         ch |= combo(

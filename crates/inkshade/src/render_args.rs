@@ -219,6 +219,10 @@ pub struct RenderArgs {
     /// What stroke width follows.
     #[arg(long, value_enum, help_heading = "Lines")]
     pub line_darkness: Option<DarknessArg>,
+    /// Drop strokes shorter than this many pixels on screen (0 keeps all). Cures the flicker of
+    /// tiny silhouette loops in animations; see `inkshade turntable --stability`.
+    #[arg(long, value_name = "PX", help_heading = "Lines")]
+    pub min_stroke_length: Option<f32>,
 }
 
 impl RenderArgs {
@@ -351,6 +355,9 @@ impl RenderArgs {
         }
         if let Some(t) = self.taper {
             li.taper_px = t;
+        }
+        if let Some(m) = self.min_stroke_length {
+            li.min_length_px = m;
         }
         if let Some(d) = self.line_darkness {
             li.darkness = match d {

@@ -7,15 +7,20 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use inkshade_core::camera::Camera;
+use inkshade_core::stability::{self, FrameChange, LineMask, max_motion_px};
+use inkshade_core::style::Style;
 use inkshade_core::topology::PrepareOptions;
+use inkshade_gpu::Renderer;
 
 use crate::model::load_model;
 use crate::output;
 use crate::render::{GpuStart, apply_texture};
 use crate::render_args::RenderArgs;
-use crate::scene::Scene;
+use crate::scene::{Scene, View};
+use crate::svg_out::{self, SvgArgs};
 
 /// Arguments of `inkshade turntable`.
 #[derive(Args, Debug)]
@@ -24,9 +29,13 @@ pub struct TurntableArgs {
     #[arg(value_name = "MODEL")]
     pub model: Option<String>,
     /// Output: `OUT.gif`, `OUT.png` (an animated PNG), or a folder ending in `/` for numbered
-    /// PNG frames (`frame_0000.png`, ...).
+    /// frames (`frame_0000.png`, ..., or `frame_0000.svg` with `--format svg`).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
+    /// Frame files in a folder output: PNG images, or SVG line drawings with exact hidden-line
+    /// removal (the `--svg-*` and `--hidden-lines` flags apply).
+    #[arg(long, value_enum, default_value_t = FrameFormat::Png)]
+    pub format: FrameFormat,
     /// Frames in a full turn (`N`), or a slice `A..B` of the turn (frames A to B-1, for render
     /// farms; the turn has `--total` frames).
     #[arg(long, value_name = "N|A..B", default_value = "36")]
@@ -40,6 +49,18 @@ pub struct TurntableArgs {
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Measure the temporal stability of the lines: renders every frame's lines once more
+    /// (black on white, hidden lines removed) and reports the share of line pixels that
+    /// change between consecutive frames, the share the motion explains, and the rest,
+    /// flicker (see the README). Lines are measured even when the frames show none.
+    #[arg(long)]
+    pub stability: bool,
+    /// With --stability, also write one CSV row per frame pair to this file.
+    #[arg(long, value_name = "FILE.csv", requires = "stability")]
+    pub stability_csv: Option<PathBuf>,
+    /// SVG frame options (with `--format svg`).
+    #[command(flatten)]
+    pub svg: SvgArgs,
     /// Camera, shading and line flags (`--yaw` is the first frame's angle).
     #[command(flatten)]
     pub render: RenderArgs,
@@ -69,16 +90,35 @@ pub fn parse_frames(spec: &str, total: Option<u32>) -> Result<(u32, u32, u32)> {
     Ok((a, b, n))
 }
 
+/// `--format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FrameFormat {
+    /// PNG images.
+    Png,
+    /// SVG line drawings.
+    Svg,
+}
+
 enum Sink {
     Gif,
     Apng,
     Folder(PathBuf),
+    SvgFolder(PathBuf),
 }
 
-fn sink_for(path: &Path) -> Result<Sink> {
+fn sink_for(path: &Path, format: FrameFormat) -> Result<Sink> {
     let s = path.to_string_lossy();
     if s.ends_with('/') || s.ends_with(std::path::MAIN_SEPARATOR) || path.is_dir() {
-        return Ok(Sink::Folder(path.to_path_buf()));
+        return Ok(match format {
+            FrameFormat::Png => Sink::Folder(path.to_path_buf()),
+            FrameFormat::Svg => Sink::SvgFolder(path.to_path_buf()),
+        });
+    }
+    if format == FrameFormat::Svg {
+        bail!(
+            "{}: SVG frames go to a folder; end OUT with / (e.g. -o frames/ --format svg)",
+            path.display()
+        );
     }
     match path
         .extension()
@@ -101,7 +141,7 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     if args.fps == 0 || args.fps > 100 {
         bail!("--fps {} must be 1 to 100", args.fps);
     }
-    let sink = sink_for(&args.output)?;
+    let sink = sink_for(&args.output, args.format)?;
     let style = args.render.style()?;
     let view = args.render.view()?;
     let spec = args
@@ -134,13 +174,21 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     };
     let start = Instant::now();
     let (w, h) = view.size;
+    let view_at = |k: u32| {
+        let mut v = view;
+        v.camera.yaw_deg = view.camera.yaw_deg + k as f32 * 360.0 / total as f32;
+        v
+    };
+    let mut stability = args.stability.then(|| Stability::new(&style));
     let mut render_frame = |k: u32| -> Result<Vec<u8>> {
         if stop.load(Ordering::SeqCst) {
             bail!("interrupted: no output was written");
         }
-        let mut v = view;
-        v.camera.yaw_deg = view.camera.yaw_deg + k as f32 * 360.0 / total as f32;
+        let v = view_at(k);
         let image = scene.frame(&mut renderer, &style, &v)?;
+        if let Some(st) = stability.as_mut() {
+            st.add(k, &mut scene, &mut renderer, &v)?;
+        }
         bar.inc(1);
         Ok(image.rgba8)
     };
@@ -151,6 +199,34 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
             for k in first..end {
                 let rgba = render_frame(k)?;
                 output::write_png(&dir.join(format!("frame_{k:04}.png")), w, h, &rgba)?;
+            }
+        }
+        Sink::SvgFolder(dir) => {
+            drop(render_frame);
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+            let mut plain = style.clone();
+            plain.lines.enabled = false;
+            for k in first..end {
+                if stop.load(Ordering::SeqCst) {
+                    bail!("interrupted after {} frames", k - first);
+                }
+                let v = view_at(k);
+                // Only the raster fill needs the GPU; the lines are exact, on the CPU.
+                let raster = if svg_out::needs_gpu(&args.svg) {
+                    let image = scene.frame(&mut renderer, &plain, &v)?;
+                    let mut png = Vec::new();
+                    output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
+                    Some(png)
+                } else {
+                    None
+                };
+                let path = dir.join(format!("frame_{k:04}.svg"));
+                svg_out::write(&path, &scene.model, raster, &style, &v, &args.svg)?;
+                if let Some(st) = stability.as_mut() {
+                    st.add(k, &mut scene, &mut renderer, &v)?;
+                }
+                bar.inc(1);
             }
         }
         Sink::Gif => {
@@ -200,7 +276,108 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
             count as f64 / secs.max(1e-9)
         );
     }
+    if let Some(st) = &stability {
+        // The report is the point of --stability, so it is printed even with --quiet.
+        eprintln!("{}", st.summary(360.0 / total as f32));
+        if let Some(path) = &args.stability_csv {
+            output::write_atomic(path, |out| st.write_csv(out))
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+    }
     Ok(())
+}
+
+/// `--stability`: line masks of consecutive frames and how they changed.
+struct Stability {
+    /// The frame's line style, drawn black on white without the surface.
+    style: Style,
+    prev: Option<(u32, LineMask, Camera)>,
+    rows: Vec<(u32, FrameChange)>,
+}
+
+impl Stability {
+    fn new(style: &Style) -> Self {
+        let mut style = style.clone();
+        style.lines.enabled = true;
+        style.lines.color = glam::Vec4::new(0.0, 0.0, 0.0, 1.0);
+        Self {
+            style,
+            prev: None,
+            rows: Vec::new(),
+        }
+    }
+
+    /// Renders frame `k`'s lines (view `v`) and compares them with the previous frame's.
+    fn add(&mut self, k: u32, scene: &mut Scene, renderer: &mut Renderer, v: &View) -> Result<()> {
+        let mut lines_only = *v;
+        lines_only.surface = false;
+        lines_only.background = glam::Vec4::ONE;
+        let image = scene.frame(renderer, &self.style, &lines_only)?;
+        let Some(mask) = LineMask::from_dark_lines(image.width, image.height, &image.rgba8) else {
+            bail!("the line image has the wrong size");
+        };
+        let camera = scene.camera(&lines_only);
+        if let Some((pk, prev, prev_camera)) = &self.prev
+            && *pk + 1 == k
+        {
+            let positions = &scene.model.prepared.topology.welded_positions;
+            let motion = max_motion_px(positions, prev_camera, &camera);
+            if let Some(change) = stability::compare(prev, &mask, motion) {
+                self.rows.push((k, change));
+            }
+        }
+        self.prev = Some((k, mask, camera));
+        Ok(())
+    }
+
+    /// The report: mean shares over all frame pairs and the worst frame.
+    fn summary(&self, step_deg: f32) -> String {
+        let n = self.rows.len();
+        if n == 0 {
+            return "stability: needs at least 2 frames".to_owned();
+        }
+        let mean = |f: fn(&FrameChange) -> f64| {
+            100.0 * self.rows.iter().map(|(_, c)| f(c)).sum::<f64>() / n as f64
+        };
+        let worst = self
+            .rows
+            .iter()
+            .max_by(|a, b| a.1.flicker_share().total_cmp(&b.1.flicker_share()));
+        let (wk, wc) = worst.map_or((0, 0.0), |(k, c)| (*k, 100.0 * c.flicker_share()));
+        let motion = self
+            .rows
+            .iter()
+            .map(|(_, c)| c.motion_px)
+            .fold(0.0, f32::max);
+        format!(
+            "stability over {n} frame pairs ({step_deg:.2} deg per frame, motion up to \
+             {motion:.1} px): line pixels changed {:.2}% per frame, {:.2}% explained by \
+             motion, flicker {:.3}% (worst {wc:.3}% at frame {wk})",
+            mean(FrameChange::changed_share),
+            mean(FrameChange::motion_share),
+            mean(FrameChange::flicker_share),
+        )
+    }
+
+    fn write_csv(&self, out: &mut dyn std::io::Write) -> Result<()> {
+        writeln!(
+            out,
+            "frame,line_pixels,changed,flicker,motion_px,changed_share,flicker_share"
+        )?;
+        for (k, c) in &self.rows {
+            writeln!(
+                out,
+                "{k},{},{},{},{:.3},{:.6},{:.6}",
+                c.union,
+                c.changed,
+                c.flicker,
+                c.motion_px,
+                c.changed_share(),
+                c.flicker_share()
+            )?;
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

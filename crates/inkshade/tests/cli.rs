@@ -385,3 +385,94 @@ fn a_large_batch_finishes() {
     assert!(status.success());
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 12);
 }
+
+/// SVG frames in a folder: one well-formed SVG per frame of the slice, equal to `render
+/// --yaw` of the same angle as SVG.
+#[test]
+fn turntable_writes_svg_frames() {
+    let dir = tmp("svgframes/");
+    let o = run(&[
+        "turntable",
+        "torus",
+        "--frames",
+        "1..3",
+        "--total",
+        "8",
+        "--format",
+        "svg",
+        "--size",
+        "64x64",
+        "-q",
+        "-o",
+        &format!("{}/", dir.display()),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for k in 1..3 {
+        let text = std::fs::read_to_string(dir.join(format!("frame_{k:04}.svg"))).unwrap();
+        let tree = resvg::usvg::Tree::from_str(&text, &resvg::usvg::Options::default());
+        assert!(tree.is_ok(), "frame {k} is valid SVG");
+        assert!(text.contains("<path"), "frame {k} has lines");
+    }
+    assert!(!dir.join("frame_0000.svg").exists());
+    let single = tmp("torus45.svg");
+    let o = run(&[
+        "render",
+        "torus",
+        "--yaw",
+        "45",
+        "--size",
+        "64x64",
+        "-q",
+        "-o",
+        single.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(single).unwrap(),
+        std::fs::read_to_string(dir.join("frame_0001.svg")).unwrap()
+    );
+    // SVG frames need a folder.
+    let o = run(&["turntable", "torus", "--format", "svg", "-o", "x.gif"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("folder"), "{}", stderr(&o));
+}
+
+/// `--stability` on a turning sphere: its outline hardly changes and nothing flickers; the
+/// CSV has one row per frame pair.
+#[test]
+fn turntable_stability_of_a_sphere() {
+    if !gpu_available() {
+        return;
+    }
+    let csv = tmp("stability.csv");
+    let o = run(&[
+        "turntable",
+        "sphere",
+        "--frames",
+        "12",
+        "--size",
+        "128x128",
+        "--stability",
+        "--stability-csv",
+        csv.to_str().unwrap(),
+        "-q",
+        "-o",
+        tmp("sphere.gif").to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("stability over 11 frame pairs"), "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), 11);
+    for row in rows {
+        let f: Vec<f64> = row.split(',').map(|x| x.parse().unwrap()).collect();
+        let (pixels, changed_share, flicker) = (f[1], f[5], f[3]);
+        assert!(pixels > 300.0, "the outline is measured: {row}");
+        assert!(
+            changed_share < 0.2,
+            "a sphere's outline barely changes: {row}"
+        );
+        assert_eq!(flicker, 0.0, "{row}");
+    }
+}
