@@ -202,7 +202,6 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
             }
         }
         Sink::SvgFolder(dir) => {
-            drop(render_frame);
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
             let mut plain = style.clone();
