@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use inkshade_core::camera::CameraParams;
 use inkshade_core::illum::ShadingParams;
@@ -42,6 +42,10 @@ pub struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Runs of `inkshade render MODEL -o FILE.png` timed end to end per model, as a separate
+    /// process, as a user would run it (the median is reported; 0 skips them).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub process_runs: usize,
 }
 
 #[derive(Serialize, Default)]
@@ -63,6 +67,38 @@ struct Row {
     tessellate_ms: f64,
     edges_per_s: f64,
     process_ms: f64,
+    process_measured_ms: Option<f64>,
+}
+
+/// The wall-clock time of `inkshade render spec -o TMP.png` in a child process (this very
+/// binary), with the style and lines flags of the bench: the whole process as a user sees it,
+/// start-up, the renderer's thread overlapping the load, and the atomic PNG write included.
+fn measure_process(args: &BenchArgs, spec: &str) -> Result<f64> {
+    let exe = std::env::current_exe().context("cannot find the inkshade binary")?;
+    let out = std::env::temp_dir().join(format!("inkshade-bench-{}.png", std::process::id()));
+    let mut cmd = std::process::Command::new(exe);
+    cmd.args(["render", spec, "-q", "-o"]).arg(&out);
+    cmd.arg("--size")
+        .arg(format!("{}x{}", args.size.0, args.size.1));
+    if args.lines {
+        cmd.arg("--lines");
+    }
+    if let Some(style) = &args.style {
+        cmd.args(["--style", style]);
+    }
+    cmd.arg("--backend").arg(match args.backend {
+        BackendArg::Auto => "auto",
+        BackendArg::Vulkan => "vulkan",
+        BackendArg::Gl => "gl",
+    });
+    let t = Instant::now();
+    let status = cmd.status().context("cannot start inkshade render")?;
+    let elapsed = t.elapsed();
+    let _ = std::fs::remove_file(&out);
+    if !status.success() {
+        anyhow::bail!("`inkshade render {spec}` failed ({status})");
+    }
+    Ok(ms(elapsed))
 }
 
 fn ms(d: Duration) -> f64 {
@@ -191,6 +227,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             + row.extract_ms
             + row.chain_ms
             + row.tessellate_ms;
+        if args.process_runs > 0 {
+            let mut runs = Vec::with_capacity(args.process_runs);
+            for _ in 0..args.process_runs {
+                runs.push(measure_process(args, spec)?);
+            }
+            row.process_measured_ms = Some(median(runs));
+        }
         if !args.json {
             println!();
             println!("{} ({} triangles)", row.model, row.triangles);
@@ -219,6 +262,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 "  whole process   {:8.1} ms (sum of stages, incl. gpu init)",
                 row.process_ms
             );
+            if let Some(m) = row.process_measured_ms {
+                println!(
+                    "  `inkshade render` {:6.1} ms (a separate process, start to exit, median of \
+                     {}; the renderer starts while the model loads)",
+                    m, args.process_runs
+                );
+            }
         }
         rows.push(row);
     }
