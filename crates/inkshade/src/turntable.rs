@@ -180,91 +180,81 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
         v
     };
     let mut stability = args.stability.then(|| Stability::new(&style));
-    let mut render_frame = |k: u32| -> Result<Vec<u8>> {
-        if stop.load(Ordering::SeqCst) {
-            bail!("interrupted: no output was written");
-        }
-        let v = view_at(k);
-        let image = scene.frame(&mut renderer, &style, &v)?;
-        if let Some(st) = stability.as_mut() {
-            st.add(k, &mut scene, &mut renderer, &v)?;
-        }
-        bar.inc(1);
-        Ok(image.rgba8)
-    };
-    match &sink {
-        Sink::Folder(dir) => {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
-            for k in first..end {
-                let rgba = render_frame(k)?;
-                output::write_png(&dir.join(format!("frame_{k:04}.png")), w, h, &rgba)?;
+    if let Sink::SvgFolder(dir) = &sink {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+        let mut plain = style.clone();
+        plain.lines.enabled = false;
+        for k in first..end {
+            if stop.load(Ordering::SeqCst) {
+                bail!("interrupted after {} frames", k - first);
             }
+            let v = view_at(k);
+            // Only the raster fill needs the GPU; the lines are exact, on the CPU.
+            let raster = if svg_out::needs_gpu(&args.svg) {
+                let image = scene.frame(&mut renderer, &plain, &v)?;
+                let mut png = Vec::new();
+                output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
+                Some(png)
+            } else {
+                None
+            };
+            let path = dir.join(format!("frame_{k:04}.svg"));
+            svg_out::write(&path, &scene.model, raster, &style, &v, &args.svg)?;
+            if let Some(st) = stability.as_mut() {
+                st.add(k, &mut scene, &mut renderer, &v)?;
+            }
+            bar.inc(1);
         }
-        Sink::SvgFolder(dir) => {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
-            let mut plain = style.clone();
-            plain.lines.enabled = false;
+    } else {
+        // Frames are encoded on a second thread while the next one renders (GIF quantization
+        // and PNG compression take about as long as a small frame on a software GPU).
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(2);
+        let encoder = Encoder {
+            sink: &sink,
+            output: &args.output,
+            size: (w, h),
+            first,
+            count: count as u32,
+            fps: args.fps,
+        };
+        std::thread::scope(|sc| -> Result<()> {
+            let enc = sc.spawn(move || encoder.run(rx));
+            let mut rendered = Ok(());
             for k in first..end {
                 if stop.load(Ordering::SeqCst) {
-                    bail!("interrupted after {} frames", k - first);
+                    rendered = Err(anyhow::anyhow!("interrupted: no output was written"));
+                    break;
                 }
                 let v = view_at(k);
-                // Only the raster fill needs the GPU; the lines are exact, on the CPU.
-                let raster = if svg_out::needs_gpu(&args.svg) {
-                    let image = scene.frame(&mut renderer, &plain, &v)?;
-                    let mut png = Vec::new();
-                    output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
-                    Some(png)
-                } else {
-                    None
+                let frame = scene.frame(&mut renderer, &style, &v).map(|i| i.rgba8);
+                let frame = match frame {
+                    Ok(f) => f,
+                    Err(e) => {
+                        rendered = Err(e);
+                        break;
+                    }
                 };
-                let path = dir.join(format!("frame_{k:04}.svg"));
-                svg_out::write(&path, &scene.model, raster, &style, &v, &args.svg)?;
-                if let Some(st) = stability.as_mut() {
-                    st.add(k, &mut scene, &mut renderer, &v)?;
+                if let Some(st) = stability.as_mut()
+                    && let Err(e) = st.add(k, &mut scene, &mut renderer, &v)
+                {
+                    rendered = Err(e);
+                    break;
+                }
+                // A closed channel means the encoder failed; its error is reported below.
+                if tx.send(frame).is_err() {
+                    break;
                 }
                 bar.inc(1);
             }
-        }
-        Sink::Gif => {
-            if w > u16::MAX as u32 || h > u16::MAX as u32 {
-                bail!("GIF frames are at most 65535 pixels on a side");
-            }
-            output::write_atomic(&args.output, |out| {
-                let mut enc =
-                    gif::Encoder::new(out, w as u16, h as u16, &[]).context("GIF header")?;
-                enc.set_repeat(gif::Repeat::Infinite).context("GIF loop")?;
-                for k in first..end {
-                    let mut rgba = render_frame(k)?;
-                    let mut frame = gif::Frame::from_rgba_speed(w as u16, h as u16, &mut rgba, 10);
-                    frame.delay = (100 / args.fps).max(1) as u16;
-                    enc.write_frame(&frame).context("GIF frame")?;
-                }
-                Ok(())
-            })
-            .with_context(|| format!("cannot write {}", args.output.display()))?;
-        }
-        Sink::Apng => {
-            output::write_atomic(&args.output, |out| {
-                let mut enc = png::Encoder::new(out, w, h);
-                enc.set_color(png::ColorType::Rgba);
-                enc.set_depth(png::BitDepth::Eight);
-                enc.set_compression(png::Compression::Fast);
-                enc.set_animated(count as u32, 0).context("APNG header")?;
-                enc.set_frame_delay(1, args.fps as u16)
-                    .context("APNG timing")?;
-                let mut wr = enc.write_header().context("PNG header")?;
-                for k in first..end {
-                    let rgba = render_frame(k)?;
-                    wr.write_image_data(&rgba).context("APNG frame")?;
-                }
-                wr.finish().context("PNG end")?;
-                Ok(())
-            })
-            .with_context(|| format!("cannot write {}", args.output.display()))?;
-        }
+            drop(tx);
+            let encoded = match enc.join() {
+                Ok(r) => r,
+                Err(_) => Err(anyhow::anyhow!("the frame encoder stopped unexpectedly")),
+            };
+            // A render error explains an encoder that got too few frames, so it comes first.
+            rendered.and(encoded)
+        })?;
     }
     bar.finish_and_clear();
     if !args.quiet {
@@ -284,6 +274,87 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Writes the raster frames of a turntable as they arrive, in order.
+struct Encoder<'a> {
+    sink: &'a Sink,
+    output: &'a Path,
+    size: (u32, u32),
+    first: u32,
+    count: u32,
+    fps: u32,
+}
+
+impl Encoder<'_> {
+    /// Consumes `count` frames from `rx`. GIF and APNG go to one file written atomically: when
+    /// fewer frames arrive (an error or Ctrl-C upstream), nothing is written. Folder frames
+    /// are each written atomically as they come.
+    fn run(self, rx: std::sync::mpsc::Receiver<Vec<u8>>) -> Result<()> {
+        let (w, h) = self.size;
+        let short = |got: u32| {
+            anyhow::anyhow!(
+                "stopped after {got} of {} frames: no output was written",
+                self.count
+            )
+        };
+        match self.sink {
+            Sink::Folder(dir) => {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+                for (i, rgba) in rx.iter().enumerate() {
+                    let k = self.first + i as u32;
+                    output::write_png(&dir.join(format!("frame_{k:04}.png")), w, h, &rgba)?;
+                }
+                Ok(())
+            }
+            Sink::Gif => {
+                if w > u16::MAX as u32 || h > u16::MAX as u32 {
+                    bail!("GIF frames are at most 65535 pixels on a side");
+                }
+                output::write_atomic(self.output, |out| {
+                    let mut enc =
+                        gif::Encoder::new(out, w as u16, h as u16, &[]).context("GIF header")?;
+                    enc.set_repeat(gif::Repeat::Infinite).context("GIF loop")?;
+                    let mut got = 0;
+                    for mut rgba in rx.iter() {
+                        let mut frame =
+                            gif::Frame::from_rgba_speed(w as u16, h as u16, &mut rgba, 10);
+                        frame.delay = (100 / self.fps).max(1) as u16;
+                        enc.write_frame(&frame).context("GIF frame")?;
+                        got += 1;
+                    }
+                    if got < self.count {
+                        return Err(short(got));
+                    }
+                    Ok(())
+                })
+                .with_context(|| format!("cannot write {}", self.output.display()))
+            }
+            Sink::Apng => output::write_atomic(self.output, |out| {
+                let mut enc = png::Encoder::new(out, w, h);
+                enc.set_color(png::ColorType::Rgba);
+                enc.set_depth(png::BitDepth::Eight);
+                enc.set_compression(png::Compression::Fast);
+                enc.set_animated(self.count, 0).context("APNG header")?;
+                enc.set_frame_delay(1, self.fps as u16)
+                    .context("APNG timing")?;
+                let mut wr = enc.write_header().context("PNG header")?;
+                let mut got = 0;
+                for rgba in rx.iter() {
+                    wr.write_image_data(&rgba).context("APNG frame")?;
+                    got += 1;
+                }
+                if got < self.count {
+                    return Err(short(got));
+                }
+                wr.finish().context("PNG end")?;
+                Ok(())
+            })
+            .with_context(|| format!("cannot write {}", self.output.display())),
+            Sink::SvgFolder(_) => Ok(()),
+        }
+    }
 }
 
 /// `--stability`: line masks of consecutive frames and how they changed.
