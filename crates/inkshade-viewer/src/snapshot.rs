@@ -1,36 +1,18 @@
 //! Atomic PNG and text output: write a temporary file beside the target, then rename it, so a
 //! reader never sees half a file and a failed write leaves any old file intact.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use inkshade_core::io::output;
 
 use crate::error::ViewerError;
-
-/// The temporary sibling of `path` used while writing it.
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "inkshade".to_owned());
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
-}
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 ///
 /// # Errors
 /// A message naming the file and the I/O error.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let tmp = temp_path(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("{}: {e}", path.display())
-    })
+    output::write_atomic(path, |out| Ok(out.write_all(bytes)?)).map_err(|e| e.to_string())
 }
 
 /// Encodes a `width` × `height` sRGB RGBA8 image (rows from the top, straight alpha) as PNG and
@@ -44,35 +26,16 @@ pub fn write_png_atomic(
     height: u32,
     rgba8: &[u8],
 ) -> Result<(), ViewerError> {
-    let err = |message: String| ViewerError::Png {
+    output::write_png(path, width, height, rgba8).map_err(|e| ViewerError::Png {
         path: path.to_path_buf(),
-        message,
-    };
-    let want = width as usize * height as usize * 4;
-    if width == 0 || height == 0 || rgba8.len() != want {
-        return Err(err(format!(
-            "{width}x{height} needs {want} bytes of RGBA, got {}",
-            rgba8.len()
-        )));
-    }
-    let mut encoded = Vec::with_capacity(want / 4 + 1024);
-    {
-        let mut enc = png::Encoder::new(&mut encoded, width, height);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        // Fast compression: a screenshot should not stall the viewer.
-        enc.set_compression(png::Compression::Fast);
-        let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
-        w.write_image_data(rgba8).map_err(|e| err(e.to_string()))?;
-        w.finish().map_err(|e| err(e.to_string()))?;
-    }
-    write_atomic(path, &encoded).map_err(err)
+        message: e.message,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("inkshade-viewer-{}", std::process::id()));
@@ -92,7 +55,11 @@ mod tests {
         let info = reader.next_frame(&mut buf).unwrap();
         assert_eq!((info.width, info.height), (w, h));
         assert_eq!(&buf[..info.buffer_size()], &px[..]);
-        assert!(!temp_path(&path).exists());
+        let tmp = std::fs::read_dir(path.parent().unwrap())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().starts_with(".rt.png."));
+        assert!(!tmp, "no temporary file is left");
     }
 
     #[test]

@@ -13,6 +13,7 @@ use crate::mesh::{Material, Mesh};
 mod gltf;
 pub mod image;
 mod obj;
+pub mod output;
 mod ply;
 mod stl;
 
