@@ -705,3 +705,42 @@ fn warm_up_changes_nothing_visible() {
         "a warmed-up renderer draws the same frame"
     );
 }
+
+/// An open mesh seen from behind is lit on the side that faces the viewer, in per-vertex
+/// evaluation as in per-pixel: both flip the normal of back faces.
+#[test]
+fn vertex_evaluation_lights_back_faces_like_pixel_evaluation() {
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.upload(&two_quads()).expect("upload");
+    let bounds = mesh.bounds().expect("bounds");
+    for yaw in [0.0, 180.0] {
+        let cam = Camera::frame(
+            bounds,
+            &CameraParams {
+                ortho: true,
+                yaw_deg: yaw,
+                ..Default::default()
+            },
+            SIZE,
+            SIZE,
+        );
+        let mut p = flat_params(0.5);
+        let pixel = render(&mut r, &mesh, &cam, &p);
+        p.evaluate = Evaluate::Vertex;
+        let vertex = render(&mut r, &mesh, &cam, &p);
+        // Head-on light from the viewer: the visible side is lit in both modes.
+        for (x, y) in [(SIZE / 4, SIZE / 2), (3 * SIZE / 4, SIZE / 2)] {
+            let (a, b) = (pixel.pixel(x, y).unwrap(), vertex.pixel(x, y).unwrap());
+            let diff = a
+                .iter()
+                .zip(&b)
+                .map(|(p, q)| p.abs_diff(*q))
+                .max()
+                .unwrap_or(0);
+            assert!(
+                diff <= 2,
+                "yaw {yaw} at ({x}, {y}): pixel {a:?}, vertex {b:?}"
+            );
+        }
+    }
+}

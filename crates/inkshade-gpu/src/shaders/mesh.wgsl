@@ -88,6 +88,9 @@ struct VertexVaryings {
     @location(1) k1: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) color: vec4<f32>,
+    // The same colour terms for the flipped normal, for back faces (open meshes).
+    @location(4) k0_back: vec3<f32>,
+    @location(5) k1_back: vec3<f32>,
 };
 
 // The three dot products the model needs: x = L.n, y = the specular dot, z = n.v.
@@ -245,21 +248,27 @@ fn vs_vertex(in: VertexIn) -> VertexVaryings {
     let pos_view = (frame.view * vec4<f32>(in.position, 1.0)).xyz;
     let v = view_dir(pos_view);
     // The paper's per-vertex colour C_i with hard thresholds, interpolated by the rasterizer.
-    // Facing is unknown per vertex, so back faces of open meshes are not flipped here.
+    // A vertex does not know which way its triangle faces, so it also lights the flipped
+    // normal, and the fragment shader picks by facing (as fs_pixel flips the normal).
     let lt = lighting(dots(n, v), false, vec3<f32>(0.0));
     out.k0 = lt.k0;
     out.k1 = lt.k1;
+    let back = lighting(dots(-n, v), false, vec3<f32>(0.0));
+    out.k0_back = back.k0;
+    out.k1_back = back.k1;
     out.uv = in.uv;
     out.color = in.color;
     return out;
 }
 
 @fragment
-fn fs_vertex(in: VertexVaryings) -> @location(0) vec4<f32> {
+fn fs_vertex(in: VertexVaryings, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     var tex = vec4<f32>(1.0);
     if TEXTURED {
         tex = textureSample(base_texture, base_sampler, in.uv);
     }
     let base = material.color.rgb * tex.rgb * in.color.rgb;
-    return vec4<f32>(in.k0 + in.k1 * base, 1.0);
+    let k0 = select(in.k0_back, in.k0, front);
+    let k1 = select(in.k1_back, in.k1, front);
+    return vec4<f32>(k0 + k1 * base, 1.0);
 }
