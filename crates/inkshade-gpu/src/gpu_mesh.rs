@@ -236,6 +236,7 @@ fn upload_texture(
             tex.height
         )));
     }
+    let (levels, data) = mip_chain(tex.width, tex.height, &tex.rgba8);
     Ok(device.create_texture_with_data(
         queue,
         &wgpu::TextureDescriptor {
@@ -245,7 +246,7 @@ fn upload_texture(
                 height: tex.height,
                 depth_or_array_layers: 1,
             },
-            mip_level_count: 1,
+            mip_level_count: levels,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             // The files store sRGB; sampling decodes to linear for the shader's maths.
@@ -254,8 +255,57 @@ fn upload_texture(
             view_formats: &[],
         },
         wgpu::util::TextureDataOrder::LayerMajor,
-        &tex.rgba8,
+        &data,
     ))
+}
+
+/// The full mip chain of an sRGB RGBA8 image, level after level down to 1x1, each level a 2x2
+/// box filter of the one above (clamped at odd edges), averaged in linear light so that
+/// minified textures keep their brightness. Alpha is averaged as is. Returns the level count
+/// and the concatenated pixels.
+pub(crate) fn mip_chain(width: u32, height: u32, rgba8: &[u8]) -> (u32, Vec<u8>) {
+    let levels = 32 - width.max(height).max(1).leading_zeros();
+    let decode: Vec<f32> = (0..=255u8)
+        .map(|v| crate::srgb::srgb_to_linear(f32::from(v) / 255.0))
+        .collect();
+    let encode = |x: f32| (crate::srgb::linear_to_srgb(x) * 255.0).round() as u8;
+    let mut out = Vec::with_capacity(rgba8.len() * 4 / 3 + 16);
+    out.extend_from_slice(rgba8);
+    let (mut w, mut h) = (width as usize, height as usize);
+    let mut start = 0usize;
+    for _ in 1..levels {
+        let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+        let mut level = Vec::with_capacity(nw * nh * 4);
+        for y in 0..nh {
+            for x in 0..nw {
+                let (x0, y0) = ((2 * x).min(w - 1), (2 * y).min(h - 1));
+                let (x1, y1) = ((2 * x + 1).min(w - 1), (2 * y + 1).min(h - 1));
+                let texel = |tx: usize, ty: usize, c: usize| {
+                    out.get(start + (ty * w + tx) * 4 + c).copied().unwrap_or(0)
+                };
+                for c in 0..4 {
+                    let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+                    if c == 3 {
+                        let sum: u32 = corners
+                            .iter()
+                            .map(|&(a, b)| u32::from(texel(a, b, c)))
+                            .sum();
+                        level.push(((sum + 2) / 4) as u8);
+                    } else {
+                        let sum: f32 = corners
+                            .iter()
+                            .map(|&(a, b)| decode[usize::from(texel(a, b, c))])
+                            .sum();
+                        level.push(encode(0.25 * sum));
+                    }
+                }
+            }
+        }
+        start = out.len();
+        out.extend_from_slice(&level);
+        (w, h) = (nw, nh);
+    }
+    (levels, out)
 }
 
 /// Everything the upload needs from the renderer.
@@ -378,6 +428,29 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mip_chain_sizes_and_linear_light_average() {
+        // 5x3: levels 5x3, 2x1, 1x1.
+        let base: Vec<u8> = (0..5 * 3).flat_map(|_| [255, 0, 128, 255]).collect();
+        let (levels, data) = mip_chain(5, 3, &base);
+        assert_eq!(levels, 3);
+        assert_eq!(data.len(), (15 + 2 + 1) * 4);
+        // A uniform image stays uniform at every level.
+        assert!(data.chunks_exact(4).all(|p| p == [255, 0, 128, 255]));
+        // Black and white texels average to linear 0.5 (sRGB 188), not sRGB 128.
+        let checker = [
+            0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 255,
+        ];
+        let (levels, data) = mip_chain(2, 2, &checker);
+        assert_eq!(levels, 2);
+        assert_eq!(&data[16..20], &[188, 188, 188, 255]);
+        // A single texel has one level.
+        assert_eq!(mip_chain(1, 1, &[1, 2, 3, 4]), (1, vec![1, 2, 3, 4]));
+        // 1 x 8: 4 levels, the short side stays 1.
+        let (levels, data) = mip_chain(1, 8, &[7; 32]);
+        assert_eq!((levels, data.len()), (4, (8 + 4 + 2 + 1) * 4));
+    }
     use inkshade_core::mesh::Material;
 
     fn two_material_quad(normals: bool) -> Mesh {

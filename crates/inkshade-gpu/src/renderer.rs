@@ -559,6 +559,9 @@ impl Renderer {
             address_mode_v: wgpu::AddressMode::Repeat,
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
+            // Textures carry a full mip chain (gpu_mesh::mip_chain): trilinear minification,
+            // so a texture seen small does not sparkle.
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
         let white = wgpu::util::DeviceExt::create_texture_with_data(
