@@ -268,7 +268,16 @@ pub(crate) fn mip_chain(width: u32, height: u32, rgba8: &[u8]) -> (u32, Vec<u8>)
     let decode: Vec<f32> = (0..=255u8)
         .map(|v| crate::srgb::srgb_to_linear(f32::from(v) / 255.0))
         .collect();
-    let encode = |x: f32| (crate::srgb::linear_to_srgb(x) * 255.0).round() as u8;
+    // Encoding through a table: a powf per channel and texel would dominate the upload of a
+    // 2048^2 texture. 4096 steps of linear light are finer than one sRGB step everywhere.
+    const STEPS: usize = 4096;
+    let table: Vec<u8> = (0..=STEPS)
+        .map(|i| (crate::srgb::linear_to_srgb(i as f32 / STEPS as f32) * 255.0).round() as u8)
+        .collect();
+    let encode = |x: f32| {
+        let i = (x.clamp(0.0, 1.0) * STEPS as f32).round() as usize;
+        table.get(i).copied().unwrap_or(255)
+    };
     let mut out = Vec::with_capacity(rgba8.len() * 4 / 3 + 16);
     out.extend_from_slice(rgba8);
     let (mut w, mut h) = (width as usize, height as usize);
