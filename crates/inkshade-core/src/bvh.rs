@@ -3,16 +3,35 @@
 //!
 //! # Build
 //!
-//! Binned surface-area-heuristic (SAH) splits along the longest axis of the centroid bounds
-//! ([`BINS`] bins); a node becomes a leaf when it has at most 2 triangles, or at most
-//! [`MAX_LEAF`] and the SAH finds no cheaper split. Subtrees above [`PAR_MIN`]
-//! triangles are built in parallel with `rayon::join` into their own node vectors and then
-//! concatenated: child links are stored *relative* to the parent's index, so concatenation needs
-//! no fix-up. The result is a flat node array (32-byte nodes, depth-first order: the left child
-//! directly follows its parent).
+//! 1. **Curve order.** The triangles are sorted along a Morton (Z-order) curve by the cell of
+//!    their first corner on a cubic grid over the vertex bounds (about 12 bits more than the
+//!    triangle count needs, at most 21 per axis), with a parallel 11-bit LSD radix sort that
+//!    carries the vertex indices along, so the triangles are then read in curve order with
+//!    good locality. They are stored in that order and never move again.
+//! 2. **Chunks.** The sorted list is cut into chunks of about `CHUNK` (8), at most 16,
+//!    consecutive triangles that never straddle a grid cell of the level where cells hold
+//!    about 8 triangles (the curve jumps between cells).
+//! 3. **Levels above the chunks.** Top-down SAH (surface-area heuristic) over the chunks: [`BINS`]
+//!    bins on the longest axis of the chunk centroids' bounds, an in-place partition of the
+//!    32-byte chunk records, child bounds from the bins; at most 16 chunks are sorted along the
+//!    axis and swept exactly. Below depth `MAX_DEPTH - 32` splits are medians by count, so no
+//!    input makes the tree deeper than `MAX_DEPTH` (80).
+//! 4. **Inside a chunk.** The exact SAH sweep over every split position of its (at most 16)
+//!    triangles in curve order; a node becomes a leaf when it has at most 2 triangles, or at
+//!    most [`MAX_LEAF`] and the SAH finds no cheaper split. A leaf never spans two chunks, so
+//!    its triangles are contiguous.
+//!
+//! The levels with at least [`PAR_MIN`] triangles are split in parallel (`rayon::join`, with
+//! parallel binning of big nodes); the subtrees below are independent tasks, each building
+//! straight into its own room of the final node array (room for the largest subtree it could
+//! make, `2 m - 1` nodes for `m` triangles, in one zeroed allocation whose unused slack is
+//! never touched or reached). The result is a flat array of 32-byte nodes in depth-first
+//! order: the left child directly follows its parent, the right child's offset is stored
+//! relative to the parent.
 //!
 //! Degenerate triangles (zero area), triangles with a non-finite corner and triangles whose
-//! indices are out of range are left out: they cannot hide anything.
+//! indices are out of range cannot hide anything: they are left out, or kept as placeholders
+//! that nothing hits, with empty bounds (not counted in [`Bvh::triangle_count`]).
 //!
 //! # Ray test
 //!
@@ -28,23 +47,30 @@ use rayon::prelude::*;
 
 use crate::mesh::Mesh;
 
-/// Number of SAH bins per split.
+/// Number of SAH bins of a split between chunks (along the longest axis of the centroids).
 pub const BINS: usize = 16;
 /// A node with at most this many triangles becomes a leaf when splitting does not pay (SAH).
 pub const MAX_LEAF: usize = 4;
-/// Subtrees with at least this many triangles are built in parallel.
+/// Subtrees with fewer triangles than this are built sequentially, each as one parallel task;
+/// the levels above are planned in parallel (`rayon::join`).
 pub const PAR_MIN: usize = 16 * 1024;
+/// Most triangles of a chunk; a chunk is split by an exact SAH sweep over its positions.
+const SWEEP_MAX: usize = 2 * CHUNK;
+/// Triangles per chunk, about (at most twice): the levels above the chunks partition an
+/// eighth of the items.
+const CHUNK: usize = 8;
 /// Barycentric tolerance of the triangle test (relative: barycentrics are scale-free).
 const BARY_EPS: f32 = 1e-5;
 /// A ray whose direction is closer to the triangle's plane than this (sine of the angle) misses.
 const PARALLEL_EPS: f32 = 1e-7;
 /// Traversal stack depth; the build never exceeds it (depth is capped at `MAX_DEPTH`).
 const STACK: usize = 96;
-/// Deepest node level the build creates (a subtree this deep becomes a leaf).
+/// Deepest node level the build creates (see `BALANCE_DEPTH`).
 const MAX_DEPTH: u32 = 80;
 
 /// One node of the flat hierarchy (32 bytes).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 struct Node {
     min: Vec3,
     /// Leaf: first triangle in [`Bvh::tris`]; inner: offset of the right child from this node.
@@ -64,6 +90,17 @@ struct Tri {
     par_eps: f32,
     /// Original triangle id in the mesh.
     id: u32,
+}
+
+impl Tri {
+    /// A triangle nothing hits (zero edges fail the parallel test).
+    const NONE: Tri = Tri {
+        v0: Vec3::ZERO,
+        e1: Vec3::ZERO,
+        e2: Vec3::ZERO,
+        par_eps: f32::INFINITY,
+        id: u32::MAX,
+    };
 }
 
 /// A ray hit: distance along the ray and facing.
@@ -100,7 +137,14 @@ impl Layers {
 /// A bounding-volume hierarchy over the triangles of one mesh (see the module docs).
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    nodes: Vec<Node>,
+    /// The nodes' storage as words (see [`Bvh::nodes`]): allocated zeroed, so the slack the
+    /// parallel build leaves between subtrees costs address space, not memory.
+    store: Vec<u32>,
+    /// Nodes the tree uses (the slack is not counted).
+    used: usize,
+    /// Usable triangles ([`Tri::NONE`] placeholders in `tris` are not counted).
+    usable: usize,
+    /// The triangles in Morton order; unusable ones are [`Tri::NONE`], which nothing hits.
     tris: Vec<Tri>,
 }
 
@@ -130,26 +174,82 @@ impl Bounds {
     }
 }
 
-/// A triangle's bounds during the build; the build partitions these in place, so every level
-/// reads contiguous memory.
+/// A chunk during the build: a run of consecutive triangles of the Morton-sorted list (within
+/// one grid cell, at most `2 * CHUNK`), with its bounds. The levels above the chunks partition
+/// these (32 bytes each) instead of the triangles.
 #[derive(Clone, Copy, Debug)]
-struct Prim {
+struct Chunk {
     min: Vec3,
+    /// First triangle in [`Bvh::tris`].
+    start: u32,
     max: Vec3,
-    /// Index into the unordered triangle list.
-    idx: u32,
+    /// Triangles in it (at least 1).
+    count: u32,
 }
 
-impl Prim {
-    /// Twice the bounds' centre along `axis` (the factor 2 cancels in binning).
+impl Chunk {
+    /// Twice the centre of the bounds.
     #[inline]
-    fn c2(&self, axis: usize) -> f32 {
-        self.min[axis] + self.max[axis]
+    fn c2(&self) -> Vec3 {
+        self.min + self.max
     }
 }
 
-/// Above this many triangles, a node's bounds and bins are computed in parallel.
-const PAR_SCAN: usize = 1 << 17;
+/// Bounds, doubled-centroid bounds and triangle count of a set of chunks.
+#[derive(Clone, Copy, Debug)]
+struct Extent {
+    b: Bounds,
+    c: Bounds,
+    n: usize,
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent {
+        b: Bounds::EMPTY,
+        c: Bounds::EMPTY,
+        n: 0,
+    };
+
+    #[inline]
+    fn add(&mut self, ch: &Chunk) {
+        self.b.min = self.b.min.min(ch.min);
+        self.b.max = self.b.max.max(ch.max);
+        // A chunk of unusable triangles has empty (infinite) bounds and a NaN centre, which
+        // `min`/`max` ignore.
+        self.c.grow_point(ch.c2());
+        self.n += ch.count as usize;
+    }
+
+    fn merge(&mut self, o: &Extent) {
+        self.b.grow(&o.b);
+        self.c.grow(&o.c);
+        self.n += o.n;
+    }
+
+    /// The extent of `chunks` (in parallel when there are many).
+    fn of(chunks: &[Chunk]) -> Extent {
+        let scan = |cs: &[Chunk]| {
+            let mut e = Extent::EMPTY;
+            for ch in cs {
+                e.add(ch);
+            }
+            e
+        };
+        if chunks.len() < PAR_SCAN {
+            return scan(chunks);
+        }
+        chunks.par_chunks(PAR_SCAN / 4).map(scan).reduce(
+            || Extent::EMPTY,
+            |mut a, b| {
+                a.merge(&b);
+                a
+            },
+        )
+    }
+}
+
+/// Above this many chunks, a node's bins and bounds are computed in parallel.
+const PAR_SCAN: usize = 1 << 15;
 
 impl Bvh {
     /// Builds the hierarchy over `mesh`'s triangles (in parallel; see the module docs).
@@ -157,65 +257,180 @@ impl Bvh {
     /// Never panics: triangles that cannot occlude (degenerate, non-finite, out-of-range
     /// indices) are skipped, and an empty mesh gives an empty hierarchy that nothing hits.
     pub fn build(mesh: &Mesh) -> Bvh {
-        let tris: Vec<Tri> = mesh
+        // Triangle ids are `u32`: a mesh cannot hold more (4G triangles are 48 GB of indices).
+        let indices = mesh
             .indices
+            .get(..u32::MAX as usize)
+            .unwrap_or(&mesh.indices);
+        let n = indices.len();
+        if n == 0 {
+            return Bvh::default();
+        }
+        // Morton keys: the code of the triangle's first corner on a cubic grid over the
+        // bounds of the finite vertices, above the triangle's index (`u64::MAX`: unusable).
+        let vb = mesh
+            .positions
             .par_iter()
-            .enumerate()
-            .filter_map(|(t, tri)| {
-                let p = tri.map(|i| mesh.positions.get(i as usize).copied());
-                let (Some(a), Some(b), Some(c)) = (p[0], p[1], p[2]) else {
-                    return None;
-                };
-                if !(a.is_finite() && b.is_finite() && c.is_finite()) {
-                    return None;
+            .with_min_len(1 << 14)
+            .fold(
+                || Bounds::EMPTY,
+                |mut b, &p| {
+                    if p.is_finite() {
+                        b.grow_point(p);
+                    }
+                    b
+                },
+            )
+            .reduce(
+                || Bounds::EMPTY,
+                |mut a, b| {
+                    a.grow(&b);
+                    a
+                },
+            );
+        let idx_bits = u64::BITS - ((n - 1) as u64).leading_zeros();
+        // At most 63 bits in all, so no key of a usable triangle is `u64::MAX`; about 12 bits
+        // more than the index needs (a few triangles per cell at most), for fewer sort passes.
+        let axis_bits = ((u64::BITS - 1 - idx_bits) / 3)
+            .min(21)
+            .min(idx_bits / 3 + 4)
+            .max(2);
+        // The last cell per axis is left out, so no code has every bit set either (a key that
+        // ties with `u64::MAX` in the sorted bits could sort among the unusable ones).
+        let top = ((1u64 << axis_bits) - 2) as f32;
+        let ext = (vb.max - vb.min).max_element();
+        // One scale for all axes: cubic cells, so a flat model spends no bits on its thin axis.
+        let scale = if ext.is_finite() && ext > 0.0 {
+            top / ext
+        } else {
+            0.0
+        };
+        // A triangle is placed on the curve by its first corner: one random read per
+        // triangle (of an 8-byte code per vertex) instead of three positions. Non-finite
+        // vertices get `u64::MAX`, which marks their triangles unusable.
+        let vcode: Vec<u64> = mesh
+            .positions
+            .par_iter()
+            .with_min_len(1 << 12)
+            .map(|&p| {
+                if !p.is_finite() {
+                    return u64::MAX;
                 }
-                let (e1, e2) = (b - a, c - a);
-                let n = e1.cross(e2);
-                (n.length_squared() > 0.0 && n.is_finite()).then_some(Tri {
-                    v0: a,
-                    e1,
-                    e2,
-                    par_eps: PARALLEL_EPS * n.length(),
-                    id: t as u32,
-                })
+                let q = ((p - vb.min) * scale).clamp(Vec3::ZERO, Vec3::splat(top));
+                // `as` saturates and maps NaN to 0: no input can push a cell off the grid.
+                morton(q.x as u32, q.y as u32, q.z as u32)
             })
             .collect();
-        Self::from_tris(tris)
-    }
-
-    fn from_tris(tris: Vec<Tri>) -> Bvh {
+        let mut keys: Vec<Keyed> = indices
+            .par_iter()
+            .enumerate()
+            .with_min_len(1 << 12)
+            .map(|(t, &tri)| Keyed {
+                key: match vcode.get(tri[0] as usize) {
+                    Some(&c) if c != u64::MAX => (c << idx_bits) | t as u64,
+                    _ => u64::MAX,
+                },
+                tri,
+            })
+            .collect();
+        drop(vcode);
+        radix_sort(&mut keys, |k| k.key, idx_bits, idx_bits + 3 * axis_bits);
+        // Unusable triangles sort last (their key has every bit set).
+        let valid = keys.partition_point(|k| k.key != u64::MAX);
+        keys.truncate(valid);
+        let mask = (1u64 << idx_bits) - 1;
+        let tris: Vec<Tri> = keys
+            .par_iter()
+            .with_min_len(1 << 12)
+            .map(|k| triangle(mesh, &k.tri, (k.key & mask) as usize).unwrap_or(Tri::NONE))
+            .collect();
         if tris.is_empty() {
             return Bvh::default();
         }
-        let mut prims: Vec<Prim> = tris
-            .par_iter()
-            .enumerate()
-            .map(|(i, t)| {
-                let mut b = Bounds::EMPTY;
-                b.grow_point(t.v0);
-                b.grow_point(t.v0 + t.e1);
-                b.grow_point(t.v0 + t.e2);
-                Prim {
-                    min: b.min,
-                    max: b.max,
-                    idx: i as u32,
-                }
+        let (mut chunks, usable) = make_chunks(&tris, &keys, idx_bits);
+        drop(keys);
+        let root = Extent::of(&chunks);
+        // The top levels are planned in parallel; the subtrees below `PAR_MIN` are built as
+        // independent tasks.
+        let plan = plan(&mut chunks, root, 0);
+        // Each job gets room for its largest possible subtree (2 m - 1 nodes for m triangles)
+        // in one zeroed allocation, laid out depth first with the plan's nodes; what a job
+        // leaves unused is never touched (the pages stay unmapped) nor reached.
+        let room = plan.room();
+        let mut store = vec![0u32; room * NODE_WORDS];
+        let nodes: &mut [Node] = bytemuck::try_cast_slice_mut(&mut store).unwrap_or_default();
+        let mut tasks = Vec::new();
+        plan.place(nodes, &mut chunks, &mut tasks);
+        let used: usize = tasks
+            .into_par_iter()
+            .map(|(job, slots, items)| {
+                let mut out = Out {
+                    nodes: slots,
+                    len: 0,
+                };
+                build_chunks(&tris, items, job.extent, job.depth, &mut out);
+                out.len
             })
-            .collect();
-        let mut nodes = Vec::with_capacity(tris.len() / 2 + 1);
-        build_node(&mut prims, 0, 0, &mut nodes);
-        let tris = prims.par_iter().map(|p| tris[p.idx as usize]).collect();
-        Bvh { nodes, tris }
+            .sum::<usize>()
+            + plan.inner_count();
+        Bvh {
+            store,
+            used,
+            usable,
+            tris,
+        }
+    }
+
+    /// The nodes (with the build's slack, which no link reaches).
+    fn nodes(&self) -> &[Node] {
+        bytemuck::try_cast_slice(&self.store).unwrap_or_default()
+    }
+
+    /// Surface-area-heuristic cost of the tree (a quality measure of the build, lower is
+    /// better): the expected number of node visits plus triangle tests of a random ray that
+    /// hits the root box, `sum(area(inner)) + sum(area(leaf) * count)`, over the root's area.
+    /// 0 for an empty hierarchy.
+    pub fn sah_cost(&self) -> f64 {
+        let nodes = self.nodes();
+        let Some(root) = nodes.first() else {
+            return 0.0;
+        };
+        let area = |n: &Node| {
+            let b = Bounds {
+                min: n.min,
+                max: n.max,
+            };
+            f64::from(b.half_area())
+        };
+        let ra = area(root);
+        if !(ra > 0.0 && ra.is_finite()) {
+            return 0.0;
+        }
+        let mut sum = 0.0;
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            let Some(n) = nodes.get(i) else {
+                continue;
+            };
+            if n.b > 0 {
+                sum += area(n) * f64::from(n.b);
+            } else {
+                sum += area(n);
+                stack.push(i + 1);
+                stack.push(i + n.a as usize);
+            }
+        }
+        sum / ra
     }
 
     /// Number of triangles in the hierarchy (degenerate ones are not).
     pub fn triangle_count(&self) -> usize {
-        self.tris.len()
+        self.usable
     }
 
     /// Number of nodes.
     pub fn node_count(&self) -> usize {
-        self.nodes.len()
+        self.used
     }
 
     /// Calls `f` for every hit of the ray `origin + t * dir` with `t_min < t < t_max`, skipping
@@ -233,7 +448,8 @@ impl Bvh {
         skip: &[u32],
         mut f: impl FnMut(Hit) -> bool,
     ) -> bool {
-        if self.nodes.is_empty()
+        let nodes = self.nodes();
+        if nodes.is_empty()
             || !origin.is_finite()
             || !dir.is_finite()
             || dir == Vec3::ZERO
@@ -249,7 +465,7 @@ impl Bvh {
         while sp > 0 {
             sp -= 1;
             let i = stack[sp] as usize;
-            let Some(node) = self.nodes.get(i) else {
+            let Some(node) = nodes.get(i) else {
                 continue;
             };
             if !slab(node.min, node.max, origin, inv, t_min, t_max) {
@@ -299,25 +515,29 @@ impl Bvh {
         skip: &[u32],
         merge_t: f32,
     ) -> Layers {
-        // Hits go to a small fixed buffer for merging; beyond it they are counted unmerged.
-        const CAP: usize = 48;
+        // Hits go to a fixed buffer; a ray through a vertex of very high valence (or many
+        // layers) spills into a vector, so the count stays exact.
+        const CAP: usize = 64;
         let mut buf = [(0.0f32, false); CAP];
         let mut n = 0usize;
-        let mut extra = Layers::default();
+        let mut spill: Vec<(f32, bool)> = Vec::new();
         self.for_each_hit(origin, dir, t_min, t_max, skip, |h| {
-            if n < CAP {
-                buf[n] = (h.t, h.against);
+            if let Some(slot) = buf.get_mut(n) {
+                *slot = (h.t, h.against);
                 n += 1;
-            } else if h.against {
-                extra.back += 1;
             } else {
-                extra.front += 1;
+                spill.push((h.t, h.against));
             }
             true
         });
-        let hits = &mut buf[..n];
+        let hits: &mut [(f32, bool)] = if spill.is_empty() {
+            &mut buf[..n]
+        } else {
+            spill.extend_from_slice(&buf[..n]);
+            &mut spill
+        };
         hits.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let mut layers = extra;
+        let mut layers = Layers::default();
         let mut last = [f32::NEG_INFINITY; 2];
         for &(t, against) in hits.iter() {
             let k = usize::from(against);
@@ -375,81 +595,151 @@ fn intersect(tri: &Tri, o: Vec3, d: Vec3, d_len: f32) -> Option<Hit> {
     })
 }
 
-/// Node bounds and centroid bounds (doubled centroids) of `prims`.
-fn prim_bounds(prims: &[Prim]) -> (Bounds, Bounds) {
-    let scan = |ps: &[Prim]| {
-        let (mut nb, mut cb) = (Bounds::EMPTY, Bounds::EMPTY);
-        for p in ps {
-            nb.min = nb.min.min(p.min);
-            nb.max = nb.max.max(p.max);
-            cb.grow_point(p.min + p.max);
+/// A triangle's bounds (empty for [`Tri::NONE`]), padded so that they hold every hit the ray
+/// test accepts: by the barycentric tolerance (`BARY_EPS` of an edge, twice over) and a few
+/// float steps of the coordinates, so traversal finds exactly the hits a test of every
+/// triangle finds.
+#[inline]
+fn tri_bounds(t: &Tri) -> Bounds {
+    if t.id == Tri::NONE.id {
+        return Bounds::EMPTY;
+    }
+    let (b, c) = (t.v0 + t.e1, t.v0 + t.e2);
+    let (min, max) = (t.v0.min(b).min(c), t.v0.max(b).max(c));
+    let pad = 4.0 * BARY_EPS * (max - min).max_element()
+        + 4.0 * f32::EPSILON * min.abs().max(max.abs()).max_element();
+    Bounds {
+        min: min - Vec3::splat(pad),
+        max: max + Vec3::splat(pad),
+    }
+}
+
+/// Spreads the low 21 bits of `v` to every third bit.
+#[inline]
+fn spread(v: u32) -> u64 {
+    let mut x = u64::from(v) & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Morton code of a grid cell (x in the highest bit of each triple).
+#[inline]
+fn morton(x: u32, y: u32, z: u32) -> u64 {
+    spread(x) << 2 | spread(y) << 1 | spread(z)
+}
+
+/// Triangle `t` of `mesh` prepared for the ray test, or `None` when it cannot occlude
+/// (an index out of range, a non-finite corner, zero or non-finite area).
+#[inline]
+fn triangle(mesh: &Mesh, tri: &[u32; 3], t: usize) -> Option<Tri> {
+    let a = *mesh.positions.get(tri[0] as usize)?;
+    let b = *mesh.positions.get(tri[1] as usize)?;
+    let c = *mesh.positions.get(tri[2] as usize)?;
+    if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+        return None;
+    }
+    let (e1, e2) = (b - a, c - a);
+    let n = e1.cross(e2);
+    (n.length_squared() > 0.0 && n.is_finite()).then_some(Tri {
+        v0: a,
+        e1,
+        e2,
+        par_eps: PARALLEL_EPS * n.length(),
+        id: t as u32,
+    })
+}
+
+/// Sorts `keys` by their bits `lo..hi` (least-significant-digit radix sort with 11-bit digits;
+/// stable, so keys equal in those bits keep their order). Each pass counts digits per chunk in
+/// parallel, then scatters each chunk into its own disjoint runs of the output in parallel.
+/// Digits all keys share are skipped.
+fn radix_sort<T: Copy + Default + Send + Sync>(
+    items: &mut Vec<T>,
+    key: impl Fn(&T) -> u64 + Sync,
+    lo: u32,
+    hi: u32,
+) {
+    const DIGIT: u32 = 11;
+    const RADIX: usize = 1 << DIGIT;
+    let n = items.len();
+    let chunk = n
+        .div_ceil(4 * rayon::current_num_threads().max(1))
+        .max(1 << 14);
+    let mut tmp = vec![T::default(); n];
+    let mut shift = lo;
+    while shift < hi && shift < u64::BITS {
+        let s = shift;
+        shift += DIGIT;
+        let digit = |k: &T| ((key(k) >> s) as usize) & (RADIX - 1);
+        let counts: Vec<Vec<usize>> = items
+            .par_chunks(chunk)
+            .map(|c| {
+                let mut h = vec![0usize; RADIX];
+                for k in c {
+                    h[digit(k)] += 1;
+                }
+                h
+            })
+            .collect();
+        let all_one = (0..RADIX).any(|d| counts.iter().map(|h| h[d]).sum::<usize>() == n);
+        if all_one {
+            continue;
         }
-        (nb, cb)
-    };
-    if prims.len() < PAR_SCAN {
-        return scan(prims);
-    }
-    prims.par_chunks(PAR_SCAN / 4).map(scan).reduce(
-        || (Bounds::EMPTY, Bounds::EMPTY),
-        |(mut a, mut b), (c, d)| {
-            a.grow(&c);
-            b.grow(&d);
-            (a, b)
-        },
-    )
-}
-
-/// Builds the subtree over `prims` (global offset `offset`) and appends it to `out` in
-/// depth-first order.
-fn build_node(prims: &mut [Prim], offset: usize, depth: u32, out: &mut Vec<Node>) {
-    let (nb, cb) = prim_bounds(prims);
-    let me = out.len();
-    out.push(Node {
-        min: nb.min,
-        a: offset as u32,
-        max: nb.max,
-        b: prims.len() as u32,
-    });
-    let n = prims.len();
-    if n <= 2 || depth >= MAX_DEPTH {
-        return;
-    }
-    let Some(mid) = split(prims, &nb, &cb) else {
-        return;
-    };
-    let (left, right) = prims.split_at_mut(mid);
-    out[me].b = 0;
-    if n >= PAR_MIN {
-        let (l, r) = rayon::join(
-            || {
-                let mut v = Vec::with_capacity(left.len());
-                build_node(left, offset, depth + 1, &mut v);
-                v
-            },
-            || {
-                let mut v = Vec::with_capacity(right.len());
-                build_node(right, offset + mid, depth + 1, &mut v);
-                v
-            },
-        );
-        out[me].a = (1 + l.len()) as u32;
-        out.extend_from_slice(&l);
-        out.extend_from_slice(&r);
-    } else {
-        build_node(left, offset, depth + 1, out);
-        out[me].a = (out.len() - me) as u32;
-        build_node(right, offset + mid, depth + 1, out);
+        // Output runs, digit-major then chunk: run (d, c) receives chunk c's items of digit d.
+        let mut runs: Vec<Vec<std::slice::IterMut<'_, T>>> = (0..counts.len())
+            .map(|_| Vec::with_capacity(RADIX))
+            .collect();
+        let mut rest: &mut [T] = &mut tmp;
+        for d in 0..RADIX {
+            for (c, h) in counts.iter().enumerate() {
+                let (run, tail) = std::mem::take(&mut rest).split_at_mut(h[d]);
+                runs[c].push(run.iter_mut());
+                rest = tail;
+            }
+        }
+        items
+            .par_chunks(chunk)
+            .zip(runs.par_iter_mut())
+            .for_each(|(c, runs)| {
+                for k in c {
+                    if let Some(slot) = runs.get_mut(digit(k)).and_then(Iterator::next) {
+                        *slot = *k;
+                    }
+                }
+            });
+        std::mem::swap(items, &mut tmp);
     }
 }
 
-/// Per-bin triangle counts and bounds.
-type Bins = ([u32; BINS], [Bounds; BINS]);
+/// A sort key with its triangle's vertex indices, which travel with it so that the triangles
+/// can be read in curve order without a random read of the index buffer.
+#[derive(Clone, Copy, Debug, Default)]
+struct Keyed {
+    /// Morton code above the triangle index; `u64::MAX` for an unusable triangle.
+    key: u64,
+    tri: [u32; 3],
+}
 
-/// Chooses a split and partitions `prims`; returns the size of the left part, or `None` to make
-/// a leaf. `cb` bounds the doubled centroids.
-fn split(prims: &mut [Prim], nb: &Bounds, cb: &Bounds) -> Option<usize> {
-    let n = prims.len();
-    let ext = cb.max - cb.min;
+/// Nodes of at most this many chunks are split by sorting them along the axis and sweeping.
+const SORT_MAX: usize = 16;
+/// Below this depth, chunk-level splits are medians by count, so the depth stays bounded
+/// (`BALANCE_DEPTH + 32` levels reach single chunks even for 4G chunks) whatever the input.
+const BALANCE_DEPTH: u32 = MAX_DEPTH - 32;
+
+/// Splits `items` (at least 2 chunks with extent `e`) by the SAH on the longest axis of the
+/// centroid bounds, reordering them in place; returns the size of the left part and both
+/// children's extents. Never leaves a side empty.
+fn split_chunks(items: &mut [Chunk], e: &Extent, depth: u32) -> (usize, Extent, Extent) {
+    let n = items.len();
+    let median = |items: &mut [Chunk]| {
+        let mid = n / 2;
+        (mid, Extent::of(&items[..mid]), Extent::of(&items[mid..]))
+    };
+    let ext = e.c.max - e.c.min;
     let axis = if ext.x >= ext.y && ext.x >= ext.z {
         0
     } else if ext.y >= ext.z {
@@ -457,87 +747,411 @@ fn split(prims: &mut [Prim], nb: &Bounds, cb: &Bounds) -> Option<usize> {
     } else {
         2
     };
-    let (lo, e) = (cb.min[axis], ext[axis]);
-    if !e.is_finite() || e <= 0.0 {
-        // All centroids coincide: no plane separates them; split by count if too many.
-        return (n > MAX_LEAF).then_some(n / 2);
+    let (lo, w) = (e.c.min[axis], ext[axis]);
+    if depth >= BALANCE_DEPTH || !(w > 0.0 && w.is_finite()) {
+        // Too deep, or every centroid in one plane across this axis (then in one point): no
+        // plane separates them; split by count.
+        return median(items);
     }
-    let scale = BINS as f32 / e;
-    let bin_of = |p: &Prim| (((p.c2(axis) - lo) * scale) as usize).min(BINS - 1);
-    let bin = |ps: &[Prim]| -> Bins {
-        let mut counts = [0u32; BINS];
-        let mut bins = [Bounds::EMPTY; BINS];
-        for p in ps {
-            let b = bin_of(p);
-            counts[b] += 1;
-            bins[b].min = bins[b].min.min(p.min);
-            bins[b].max = bins[b].max.max(p.max);
+    if n <= SORT_MAX {
+        items.sort_unstable_by(|a, b| a.c2()[axis].total_cmp(&b.c2()[axis]));
+        let mut right = [(0.0f32, 0usize); SORT_MAX];
+        let mut acc = Extent::EMPTY;
+        for i in (1..n).rev() {
+            acc.add(&items[i]);
+            right[i] = (acc.b.half_area(), acc.n);
         }
-        (counts, bins)
+        let mut best = (f32::INFINITY, n / 2);
+        let mut acc = Extent::EMPTY;
+        for i in 1..n {
+            acc.add(&items[i - 1]);
+            let cost = acc.b.half_area() * acc.n as f32 + right[i].0 * right[i].1 as f32;
+            if cost < best.0 {
+                best = (cost, i);
+            }
+        }
+        let mid = best.1;
+        return (mid, Extent::of(&items[..mid]), Extent::of(&items[mid..]));
+    }
+    let scale = BINS as f32 / w;
+    let bin_of = |c: &Chunk| (((c.c2()[axis] - lo) * scale) as usize).min(BINS - 1);
+    let bin = |cs: &[Chunk]| {
+        let mut bins = [Extent::EMPTY; BINS];
+        for c in cs {
+            bins[bin_of(c)].add(c);
+        }
+        bins
     };
-    let (counts, bins) = if n < PAR_SCAN {
-        bin(prims)
+    let bins = if n < PAR_SCAN {
+        bin(items)
     } else {
-        prims.par_chunks(PAR_SCAN / 4).map(bin).reduce(
-            || ([0; BINS], [Bounds::EMPTY; BINS]),
-            |(mut c, mut b), (c2, b2)| {
-                for i in 0..BINS {
-                    c[i] += c2[i];
-                    b[i].grow(&b2[i]);
+        items.par_chunks(PAR_SCAN / 4).map(bin).reduce(
+            || [Extent::EMPTY; BINS],
+            |mut a, b| {
+                for (x, y) in a.iter_mut().zip(&b) {
+                    x.merge(y);
                 }
-                (c, b)
+                a
             },
         )
     };
     // Sweep from the right for suffix areas, then from the left for the cost.
-    let mut right_area = [0.0f32; BINS];
-    let mut acc = Bounds::EMPTY;
-    let mut cnt = [0u32; BINS];
-    let mut c = 0;
+    let mut right = [(0.0f32, 0usize); BINS];
+    let mut acc = Extent::EMPTY;
     for i in (1..BINS).rev() {
-        acc.grow(&bins[i]);
-        c += counts[i];
-        right_area[i] = acc.half_area();
-        cnt[i] = c;
+        acc.merge(&bins[i]);
+        right[i] = (acc.b.half_area(), acc.n);
     }
     let mut best = (f32::INFINITY, 0usize);
-    let mut acc = Bounds::EMPTY;
-    let mut lc = 0u32;
-    for i in 0..BINS - 1 {
-        acc.grow(&bins[i]);
-        lc += counts[i];
-        let rc = cnt[i + 1];
-        if lc == 0 || rc == 0 {
+    let mut acc = Extent::EMPTY;
+    for i in 1..BINS {
+        acc.merge(&bins[i - 1]);
+        if acc.n == 0 || right[i].1 == 0 {
             continue;
         }
-        let cost = acc.half_area() * lc as f32 + right_area[i + 1] * rc as f32;
+        let cost = acc.b.half_area() * acc.n as f32 + right[i].0 * right[i].1 as f32;
         if cost < best.0 {
-            best = (cost, i + 1);
+            best = (cost, i);
         }
     }
-    if best.1 == 0 {
-        // No bin boundary separates the centroids: split by count.
-        return (n > MAX_LEAF).then_some(n / 2);
+    let k = best.1;
+    if k == 0 {
+        // Every cost overflowed (huge coordinates): split by count.
+        return median(items);
     }
-    let leaf_cost = nb.half_area() * n as f32;
-    // Traversal cost of an inner node ~ one triangle test per unit area.
-    let split_cost = nb.half_area() + best.0;
-    if split_cost >= leaf_cost && n <= MAX_LEAF {
-        return None;
-    }
-    let split_bin = best.1;
-    // In-place partition: bins below `split_bin` go left.
-    let mut i = 0;
-    let mut j = n;
+    // In-place partition: bins below `k` go left.
+    let (mut i, mut j) = (0, n);
     while i < j {
-        if bin_of(&prims[i]) < split_bin {
+        if bin_of(&items[i]) < k {
             i += 1;
         } else {
             j -= 1;
-            prims.swap(i, j);
+            items.swap(i, j);
         }
     }
-    (i > 0 && i < n).then_some(i)
+    if i == 0 || i == n {
+        return median(items);
+    }
+    let (mut left, mut right) = (Extent::EMPTY, Extent::EMPTY);
+    for b in &bins[..k] {
+        left.merge(b);
+    }
+    for b in &bins[k..] {
+        right.merge(b);
+    }
+    (i, left, right)
+}
+
+/// Whether a node of `count` triangles and bounds `nb` is cheaper as a leaf than split at SAH
+/// cost `split` (traversal of an inner node ~ one triangle test per unit area).
+fn leaf_pays(nb: &Bounds, count: usize, split: f32) -> bool {
+    count <= MAX_LEAF && nb.half_area() + split >= nb.half_area() * count as f32
+}
+
+/// Chooses how to split `n` (2..=[`SWEEP_MAX`]) triangles in order, with bounds `bounds_at(i)`
+/// (union `nb`): the exact SAH over every position, or `None` for a leaf.
+fn sweep(
+    n: usize,
+    bounds_at: impl Fn(usize) -> Bounds,
+    nb: &Bounds,
+) -> Option<(usize, Bounds, Bounds)> {
+    if !(2..=SWEEP_MAX).contains(&n) {
+        return None;
+    }
+    // suffix[i]: area of the bounds of triangles i.. .
+    let mut suffix = [0.0f32; SWEEP_MAX];
+    let mut acc = Bounds::EMPTY;
+    for i in (1..n).rev() {
+        acc.grow(&bounds_at(i));
+        suffix[i] = acc.half_area();
+    }
+    let mut best = (f32::INFINITY, 0usize);
+    let mut left = Bounds::EMPTY;
+    for (i, &right) in suffix.iter().enumerate().take(n).skip(1) {
+        left.grow(&bounds_at(i - 1));
+        let cost = left.half_area() * i as f32 + right * (n - i) as f32;
+        if cost < best.0 {
+            best = (cost, i);
+        }
+    }
+    if leaf_pays(nb, n, best.0) {
+        return None;
+    }
+    // best.1 == 0: every cost overflowed (huge coordinates); split in the middle.
+    let mid = if best.1 == 0 { n / 2 } else { best.1 };
+    let (mut left, mut right) = (Bounds::EMPTY, Bounds::EMPTY);
+    for i in 0..n {
+        let b = bounds_at(i);
+        if i < mid {
+            left.grow(&b);
+        } else {
+            right.grow(&b);
+        }
+    }
+    Some((mid, left, right))
+}
+
+/// Cuts the triangles (in Morton order) into chunks that never straddle a cell of the Morton
+/// grid at the level where cells hold about [`CHUNK`] triangles (the curve jumps between
+/// cells, and a chunk across a jump would have a big, mostly empty box), nor exceed
+/// `2 * CHUNK` triangles. Returns the chunks and the number of usable triangles.
+fn make_chunks(tris: &[Tri], keys: &[Keyed], idx_bits: u32) -> (Vec<Chunk>, usize) {
+    // hist[b]: neighbours whose codes first differ at bit b; cells at level s (codes equal
+    // above bit s) number 1 + the neighbours differing at or above s.
+    let code = |k: &Keyed| k.key >> idx_bits;
+    const BLOCK: usize = 1 << 16;
+    let count = |h: &mut [usize; 65], a: &Keyed, b: &Keyed| {
+        h[(u64::BITS - (code(a) ^ code(b)).leading_zeros()) as usize] += 1;
+    };
+    let mut hist = keys
+        .par_chunks(BLOCK)
+        .map(|block| {
+            let mut h = [0usize; 65];
+            for w in block.windows(2) {
+                count(&mut h, &w[0], &w[1]);
+            }
+            h
+        })
+        .reduce(
+            || [0usize; 65],
+            |mut a, b| {
+                for (x, y) in a.iter_mut().zip(b) {
+                    *x += y;
+                }
+                a
+            },
+        );
+    // The pairs across block seams.
+    for s in (BLOCK..keys.len()).step_by(BLOCK) {
+        count(&mut hist, &keys[s - 1], &keys[s]);
+    }
+    let want = tris.len() / CHUNK;
+    // The finest level (smallest `shift`) with at most `want` cells.
+    let mut cells = 1usize;
+    let mut shift = 64u32;
+    for b in (1..=64).rev() {
+        if cells + hist[b] > want {
+            break;
+        }
+        cells += hist[b];
+        shift = (b - 1) as u32;
+    }
+    let cell = |k: &Keyed| code(k).checked_shr(shift).unwrap_or(0);
+    // Cut in parallel blocks (a block start is also a cut: one extra per 64k triangles).
+    let parts: Vec<(Vec<Chunk>, usize)> = tris
+        .par_chunks(BLOCK)
+        .zip(keys.par_chunks(BLOCK))
+        .enumerate()
+        .map(|(k, (block, keys))| {
+            let base = k * BLOCK;
+            let mut chunks = Vec::with_capacity(block.len() / CHUNK + 16);
+            let mut usable = 0;
+            let mut start = 0;
+            while let (Some(first), Some(t)) = (keys.get(start), block.get(start)) {
+                let c = cell(first);
+                let mut b = tri_bounds(t);
+                usable += usize::from(t.id != Tri::NONE.id);
+                let mut end = start + 1;
+                while end - start < 2 * CHUNK
+                    && keys.get(end).is_some_and(|k| cell(k) == c)
+                    && let Some(t) = block.get(end)
+                {
+                    b.grow(&tri_bounds(t));
+                    usable += usize::from(t.id != Tri::NONE.id);
+                    end += 1;
+                }
+                chunks.push(Chunk {
+                    min: b.min,
+                    start: (base + start) as u32,
+                    max: b.max,
+                    count: (end - start) as u32,
+                });
+                start = end;
+            }
+            (chunks, usable)
+        })
+        .collect();
+    let total = parts.iter().map(|p| p.0.len()).sum::<usize>();
+    let mut chunks = Vec::with_capacity(total);
+    let mut usable = 0;
+    for (c, u) in parts {
+        chunks.extend_from_slice(&c);
+        usable += u;
+    }
+    (chunks, usable)
+}
+
+/// Words per [`Node`].
+const NODE_WORDS: usize = std::mem::size_of::<Node>() / 4;
+
+/// Node slots a subtree is built into, depth first (child links relative to the node, so
+/// the slots can sit anywhere in the final array).
+struct Out<'a> {
+    nodes: &'a mut [Node],
+    len: usize,
+}
+
+impl Out<'_> {
+    /// Appends a node (leaf: `first` triangle and `count`) and returns its index. The slots
+    /// hold the largest possible subtree, so they never run out; if they did, the node would
+    /// be dropped, not written out of bounds.
+    fn push(&mut self, nb: &Bounds, first: usize, count: usize) -> usize {
+        if let Some(slot) = self.nodes.get_mut(self.len) {
+            *slot = Node {
+                min: nb.min,
+                a: first as u32,
+                max: nb.max,
+                b: count as u32,
+            };
+        }
+        self.len += 1;
+        self.len - 1
+    }
+
+    /// Makes node `me` an inner node (`left_done == false`, before its left subtree) or links
+    /// its right child to the next node to be pushed (`left_done == true`).
+    fn link(&mut self, me: usize, left_done: bool) {
+        let off = (self.len - me) as u32;
+        if let Some(n) = self.nodes.get_mut(me) {
+            if left_done {
+                n.a = off;
+            } else {
+                n.b = 0;
+            }
+        }
+    }
+}
+
+/// Builds the subtree over triangles `offset..offset + bounds.len()` (at most [`SWEEP_MAX`];
+/// `bounds`: theirs; `nb`: the union) into `out`, depth first, splitting by the exact SAH along
+/// the curve.
+fn build_prims(bounds: &[Bounds], offset: usize, nb: Bounds, depth: u32, out: &mut Out<'_>) {
+    let n = bounds.len();
+    let me = out.push(&nb, offset, n);
+    let split = if n <= 2 || depth >= MAX_DEPTH {
+        None
+    } else {
+        sweep(n, |i| bounds.get(i).copied().unwrap_or(Bounds::EMPTY), &nb)
+    };
+    if let Some((mid, left, right)) = split {
+        let (l, r) = bounds.split_at(mid);
+        out.link(me, false);
+        build_prims(l, offset, left, depth + 1, out);
+        out.link(me, true);
+        build_prims(r, offset + mid, right, depth + 1, out);
+    }
+}
+
+/// Builds the subtree over the chunks `items` (extent `e`) into `out`, depth first: SAH splits
+/// between chunks down to single chunks, then [`build_prims`] over each chunk's triangles
+/// (`tris`, which leaves index). A leaf never spans two chunks, so the triangles never move.
+fn build_chunks(tris: &[Tri], items: &mut [Chunk], e: Extent, depth: u32, out: &mut Out<'_>) {
+    if let [ch] = items {
+        let (s, n) = (ch.start as usize, ch.count as usize);
+        // A chunk has at most 2 * CHUNK <= SWEEP_MAX triangles.
+        let mut bounds = [Bounds::EMPTY; SWEEP_MAX];
+        let ts = tris.get(s..s + n).unwrap_or(&[]);
+        for (b, t) in bounds.iter_mut().zip(ts) {
+            *b = tri_bounds(t);
+        }
+        build_prims(&bounds[..ts.len().min(SWEEP_MAX)], s, e.b, depth, out);
+        return;
+    }
+    if items.is_empty() {
+        return;
+    }
+    let me = out.push(&e.b, 0, 0);
+    out.link(me, false);
+    let (mid, left, right) = split_chunks(items, &e, depth);
+    let (l, r) = items.split_at_mut(mid);
+    build_chunks(tris, l, left, depth + 1, out);
+    out.link(me, true);
+    build_chunks(tris, r, right, depth + 1, out);
+}
+
+/// A subtree left to [`build_chunks`]: its chunks (a range of the plan's chunk list, after the
+/// plan's partitions), extent and depth.
+#[derive(Clone, Copy, Debug)]
+struct Job {
+    chunks: usize,
+    extent: Extent,
+    depth: u32,
+}
+
+/// The top of the tree, above the sequential subtrees.
+enum Plan {
+    /// An inner node with its bounds and children.
+    Inner(Bounds, Box<Plan>, Box<Plan>),
+    /// A subtree built by one task.
+    Job(Job),
+}
+
+/// Plans the levels with at least [`PAR_MIN`] triangles over `items` (extent `e`),
+/// partitioning the chunks in place, in parallel.
+fn plan(items: &mut [Chunk], e: Extent, depth: u32) -> Plan {
+    let n = items.len();
+    if e.n < PAR_MIN || n < 2 {
+        return Plan::Job(Job {
+            chunks: n,
+            extent: e,
+            depth,
+        });
+    }
+    let (mid, left, right) = split_chunks(items, &e, depth);
+    let (l, r) = items.split_at_mut(mid);
+    let (pl, pr) = rayon::join(|| plan(l, left, depth + 1), || plan(r, right, depth + 1));
+    Plan::Inner(e.b, Box::new(pl), Box::new(pr))
+}
+
+impl Plan {
+    /// Node slots of the subtree: one per planned node, `2 m - 1` per job of `m` triangles.
+    fn room(&self) -> usize {
+        match self {
+            Plan::Inner(_, l, r) => 1 + l.room() + r.room(),
+            Plan::Job(j) => (2 * j.extent.n).max(2) - 1,
+        }
+    }
+
+    /// Planned (inner) nodes.
+    fn inner_count(&self) -> usize {
+        match self {
+            Plan::Inner(_, l, r) => 1 + l.inner_count() + r.inner_count(),
+            Plan::Job(_) => 0,
+        }
+    }
+
+    /// Writes the planned nodes into the front of `slots` (depth first, each job's room right
+    /// after its parent's left link) and hands each job its room and its chunks (the front of
+    /// `items`, in depth-first order).
+    fn place<'a, 'b>(
+        &self,
+        slots: &'a mut [Node],
+        items: &'b mut [Chunk],
+        tasks: &mut Vec<(Job, &'a mut [Node], &'b mut [Chunk])>,
+    ) -> &'b mut [Chunk] {
+        match self {
+            Plan::Inner(b, l, r) => {
+                let left_room = l.room();
+                let Some((me, rest)) = slots.split_first_mut() else {
+                    return items;
+                };
+                *me = Node {
+                    min: b.min,
+                    a: (1 + left_room) as u32,
+                    max: b.max,
+                    b: 0,
+                };
+                let (ls, rs) = rest.split_at_mut(left_room.min(rest.len()));
+                let items = l.place(ls, items, tasks);
+                r.place(rs, items, tasks)
+            }
+            Plan::Job(j) => {
+                let (mine, rest) = items.split_at_mut(j.chunks.min(items.len()));
+                tasks.push((*j, slots, mine));
+                rest
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -545,34 +1159,295 @@ mod tests {
     use super::*;
     use crate::procedural;
 
-    /// Brute-force reference for `any_hit`.
-    fn brute(bvh: &Bvh, o: Vec3, d: Vec3, tmax: f32) -> bool {
-        bvh.tris
+    /// A xorshift generator of floats in `[-1, 1)`.
+    struct Rng(u32);
+
+    impl Rng {
+        fn f(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 17;
+            self.0 ^= self.0 << 5;
+            (self.0 >> 8) as f32 / (1u32 << 23) as f32 - 1.0
+        }
+        fn v(&mut self) -> Vec3 {
+            Vec3::new(self.f(), self.f(), self.f())
+        }
+        fn below(&mut self, n: usize) -> usize {
+            ((self.f() * 0.5 + 0.5) * n as f32) as usize % n.max(1)
+        }
+    }
+
+    /// Every hit of the ray as `(triangle, t bits, against)`, sorted.
+    type HitSet = Vec<(u32, u32, bool)>;
+
+    /// The hits of a test of every triangle of `mesh` (the reference).
+    fn brute(mesh: &Mesh, o: Vec3, d: Vec3, t0: f32, t1: f32, skip: &[u32]) -> HitSet {
+        let mut out: HitSet = mesh
+            .indices
             .iter()
-            .any(|t| intersect(t, o, d, d.length()).is_some_and(|h| h.t > 1e-4 && h.t < tmax))
+            .enumerate()
+            .filter_map(|(t, tri)| triangle(mesh, tri, t))
+            .filter(|tri| !skip.contains(&tri.id))
+            .filter_map(|tri| intersect(&tri, o, d, d.length()))
+            .filter(|h| h.t > t0 && h.t < t1)
+            .map(|h| (h.triangle, h.t.to_bits(), h.against))
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    fn bvh_hits(bvh: &Bvh, o: Vec3, d: Vec3, t0: f32, t1: f32, skip: &[u32]) -> HitSet {
+        let mut out = Vec::new();
+        bvh.for_each_hit(o, d, t0, t1, skip, |h| {
+            out.push((h.triangle, h.t.to_bits(), h.against));
+            true
+        });
+        out.sort_unstable();
+        out
+    }
+
+    /// [`Bvh::count_layers`] done on a hit list.
+    fn layers_of(hits: &HitSet, merge_t: f32) -> Layers {
+        let mut hs: Vec<(f32, bool)> = hits.iter().map(|h| (f32::from_bits(h.1), h.2)).collect();
+        hs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut l = Layers::default();
+        let mut last = [f32::NEG_INFINITY; 2];
+        for (t, against) in hs {
+            let k = usize::from(against);
+            if t - last[k] > merge_t {
+                if against {
+                    l.back += 1;
+                } else {
+                    l.front += 1;
+                }
+            }
+            last[k] = t;
+        }
+        l
+    }
+
+    /// Random triangles of very different sizes and shapes, duplicates, degenerate ones and
+    /// indices out of range.
+    fn soup(n: usize, rng: &mut Rng) -> Mesh {
+        let mut m = Mesh::default();
+        for i in 0..n {
+            let c = rng.v() * 2.0;
+            let size = [0.001, 0.05, 0.3, 1.5][i % 4];
+            let base = m.positions.len() as u32;
+            m.positions.push(c + rng.v() * size);
+            m.positions.push(c + rng.v() * size);
+            m.positions.push(c + rng.v() * size);
+            m.indices.push([base, base + 1, base + 2]);
+            match i % 50 {
+                0 => m.indices.push([base, base + 1, base + 2]),
+                1 => m.indices.push([base, base, base + 1]),
+                2 => m.indices.push([base, base + 1, u32::MAX]),
+                _ => {}
+            }
+        }
+        m
+    }
+
+    /// Checks the hierarchy's structure: every node's box holds its children's boxes and its
+    /// triangles' (padded) bounds, links stay in range, the depth stays within the traversal
+    /// stack, and every usable triangle is in exactly one leaf. Returns the deepest level.
+    fn check_tree(bvh: &Bvh) -> u32 {
+        let nodes = bvh.nodes();
+        let contains = |outer: &Node, b: &Bounds| {
+            outer.min.cmple(b.min).all() && outer.max.cmpge(b.max).all() || b.min.x > b.max.x
+        };
+        let mut seen = vec![0u32; bvh.tris.len()];
+        let (mut reached, mut deepest) = (0usize, 0u32);
+        let mut stack = vec![(0usize, 0u32)];
+        while let Some((i, depth)) = stack.pop() {
+            let n = nodes[i];
+            reached += 1;
+            deepest = deepest.max(depth);
+            if n.b > 0 {
+                let range = n.a as usize..(n.a + n.b) as usize;
+                for (k, t) in range.clone().zip(&bvh.tris[range]) {
+                    seen[k] += 1;
+                    assert!(contains(&n, &tri_bounds(t)), "leaf {i} misses {k}");
+                }
+            } else {
+                for c in [i + 1, i + n.a as usize] {
+                    assert!(c > i && c < nodes.len(), "node {i} links to {c}");
+                    let b = Bounds {
+                        min: nodes[c].min,
+                        max: nodes[c].max,
+                    };
+                    assert!(contains(&n, &b), "node {i} does not hold child {c}");
+                    stack.push((c, depth + 1));
+                }
+            }
+        }
+        assert!(
+            seen.iter().all(|&k| k == 1),
+            "a triangle is in no leaf or in two"
+        );
+        assert_eq!(reached, bvh.node_count());
+        assert_eq!(
+            bvh.triangle_count(),
+            bvh.tris.iter().filter(|t| t.id != Tri::NONE.id).count()
+        );
+        assert!(deepest <= MAX_DEPTH && (deepest as usize) < STACK);
+        deepest
+    }
+
+    /// Compares every query with the brute-force reference on `rays` random rays through the
+    /// mesh's box and `rays` rays from points on its triangles (skipping them, as visibility
+    /// does); returns the number of hits seen.
+    fn compare(mesh: &Mesh, rays: usize, seed: u32) -> usize {
+        let bvh = Bvh::build(mesh);
+        check_tree(&bvh);
+        let mut rng = Rng(seed);
+        let (lo, hi) = mesh.positions.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(a, b), &p| (a.min(p), b.max(p)),
+        );
+        let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        let mut total = 0;
+        for r in 0..2 * rays {
+            let (o, d, t0, t1, skip) = if r < rays {
+                let o = centre + rng.v() * half * 1.5;
+                let (t0, t1) = match r % 3 {
+                    0 => (0.0, f32::INFINITY),
+                    1 => (1e-4, 2.0),
+                    _ => (0.3, 0.6),
+                };
+                (o, rng.v(), t0, t1, Vec::new())
+            } else {
+                let t = rng.below(mesh.indices.len());
+                let [a, b, c] = mesh.indices[t].map(|i| {
+                    mesh.positions
+                        .get(i as usize)
+                        .copied()
+                        .unwrap_or(Vec3::ZERO)
+                });
+                let (u, v) = (rng.f().abs(), rng.f().abs());
+                let (u, v) = if u + v > 1.0 {
+                    (1.0 - u, 1.0 - v)
+                } else {
+                    (u, v)
+                };
+                let o = a + (b - a) * u + (c - a) * v;
+                (o, rng.v(), 1e-5, f32::INFINITY, vec![t as u32])
+            };
+            let want = brute(mesh, o, d, t0, t1, &skip);
+            let got = bvh_hits(&bvh, o, d, t0, t1, &skip);
+            assert_eq!(got, want, "ray {r}: {o} + t {d}, t in ({t0}, {t1})");
+            let closest = |h: &HitSet| h.iter().map(|h| f32::from_bits(h.1)).reduce(f32::min);
+            assert_eq!(closest(&got), closest(&want));
+            assert_eq!(bvh.any_hit(o, d, t0, t1, &skip), !want.is_empty());
+            assert_eq!(
+                bvh.count_layers(o, d, t0, t1, &skip, 1e-4),
+                layers_of(&want, 1e-4)
+            );
+            let mut calls = 0;
+            let stopped = bvh.for_each_hit(o, d, t0, t1, &skip, |_| {
+                calls += 1;
+                false
+            });
+            assert_eq!(
+                (stopped, calls),
+                (!want.is_empty(), usize::from(!want.is_empty()))
+            );
+            total += want.len();
+        }
+        total
     }
 
     #[test]
-    fn matches_brute_force() {
-        let mesh = procedural::torus(1.0, 0.35, 40, 20);
-        let bvh = Bvh::build(&mesh);
-        assert_eq!(bvh.triangle_count(), mesh.indices.len());
-        let mut seed = 12345u32;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 17;
-            seed ^= seed << 5;
-            (seed as f32 / u32::MAX as f32) * 2.0 - 1.0
-        };
-        let mut hits = 0;
-        for _ in 0..2000 {
-            let o = Vec3::new(rnd(), rnd(), rnd()) * 2.0;
-            let d = Vec3::new(rnd(), rnd(), rnd());
-            let a = bvh.any_hit(o, d, 1e-4, 10.0, &[]);
-            assert_eq!(a, brute(&bvh, o, d, 10.0), "ray {o} {d}");
-            hits += usize::from(a);
+    fn hits_match_brute_force_on_procedural_meshes() {
+        let mut rng = Rng(0x9e37_79b9);
+        let meshes = [
+            ("torus", procedural::torus(1.0, 0.35, 40, 20)),
+            ("sphere", procedural::uv_sphere(24, 48)),
+            ("cube", procedural::cube()),
+            ("knot", procedural::torus_knot(2, 3, 128, 12)),
+            ("blob", procedural::blob(40)),
+            ("soup", soup(3000, &mut rng)),
+        ];
+        for (k, (name, mesh)) in meshes.iter().enumerate() {
+            let hits = compare(mesh, 600, 1234 + k as u32);
+            assert!(
+                hits > 300,
+                "{name}: only {hits} hits, the test is not meaningful"
+            );
         }
-        assert!(hits > 200, "too few hits to be a meaningful test: {hits}");
+    }
+
+    #[test]
+    fn hits_match_brute_force_on_a_big_mesh() {
+        // 4 * 260^2 = 270k triangles: enough chunks for the parallel binning and many
+        // planned levels and tasks.
+        let mesh = procedural::blob(260);
+        assert!(mesh.indices.len() / CHUNK > PAR_SCAN);
+        let hits = compare(&mesh, 60, 77);
+        assert!(hits > 30, "only {hits} hits");
+    }
+
+    #[test]
+    fn trees_are_well_formed() {
+        let mut rng = Rng(5);
+        for (mesh, tight) in [
+            (procedural::blob(200), true),
+            (procedural::uv_sphere(64, 128), true),
+            (soup(20_000, &mut rng), false),
+            (procedural::uv_sphere(3, 4), false),
+        ] {
+            let bvh = Bvh::build(&mesh);
+            let depth = check_tree(&bvh);
+            assert!(depth < 64, "depth {depth}");
+            // A good tree on a surface: about 40 box or triangle tests per random ray through
+            // the root box (measured 44 for the blob, 36 for the sphere; testing every
+            // triangle would cost 16k-160k). The soup of big overlapping triangles has no
+            // cheap tree.
+            assert!(!tight || bvh.sah_cost() < 90.0, "SAH {}", bvh.sah_cost());
+        }
+    }
+
+    #[test]
+    fn all_triangles_in_one_point_or_plane() {
+        // Coincident centroids: no plane separates them; the depth must stay bounded.
+        let mut m = Mesh::default();
+        for i in 0..5000 {
+            let a = i as f32 * 0.001;
+            let base = m.positions.len() as u32;
+            m.positions.extend([
+                Vec3::new(a.cos(), a.sin(), 0.0),
+                Vec3::ZERO,
+                -Vec3::new(a.cos(), a.sin(), 0.0),
+            ]);
+            m.positions.push(Vec3::Z);
+            m.indices.push([base, base + 3, base + 2]);
+        }
+        let bvh = Bvh::build(&m);
+        assert_eq!(bvh.triangle_count(), 5000);
+        check_tree(&bvh);
+        // A ray down the z axis at x = 0.001 crosses every fan blade near the centre.
+        assert_eq!(
+            bvh_hits(&bvh, Vec3::new(1e-3, 2e-3, -1.0), Vec3::Z, 0.0, 10.0, &[]),
+            brute(&m, Vec3::new(1e-3, 2e-3, -1.0), Vec3::Z, 0.0, 10.0, &[])
+        );
+    }
+
+    #[test]
+    fn radix_sort_orders_by_the_bits_and_is_stable() {
+        let mut rng = Rng(99);
+        for n in [0usize, 1, 2, 1000, 70_000] {
+            let keys: Vec<u64> = (0..n)
+                .map(|i| {
+                    let hi = (rng.below(1 << 20) as u64) << 23 | (rng.below(1 << 10) as u64) << 13;
+                    hi | i as u64
+                })
+                .collect();
+            let mut got = keys.clone();
+            radix_sort(&mut got, |&k| k, 13, 43);
+            let mut want = keys;
+            want.sort_by_key(|k| k >> 13);
+            assert_eq!(got, want, "n = {n}");
+        }
     }
 
     #[test]
@@ -593,14 +1468,48 @@ mod tests {
     }
 
     #[test]
-    fn empty_and_degenerate() {
+    fn empty_degenerate_and_non_finite() {
         let bvh = Bvh::build(&Mesh::default());
         assert!(!bvh.any_hit(Vec3::ZERO, Vec3::Z, 0.0, 1.0, &[]));
+        assert_eq!((bvh.node_count(), bvh.sah_cost()), (0, 0.0));
         let mesh = Mesh {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
-            indices: vec![[0, 1, 2], [0, 1, 7]],
+            indices: vec![[0, 1, 2], [0, 1, 7], [7, 0, 1]],
             ..Mesh::default()
         };
         assert_eq!(Bvh::build(&mesh).triangle_count(), 0);
+        // Non-finite and huge corners next to one usable triangle.
+        let mesh = Mesh {
+            positions: vec![
+                Vec3::ZERO,
+                Vec3::X,
+                Vec3::Y,
+                Vec3::NAN,
+                Vec3::INFINITY,
+                Vec3::splat(3e38),
+                Vec3::splat(-3e38),
+            ],
+            indices: vec![
+                [0, 1, 2],
+                [3, 0, 1],
+                [0, 4, 1],
+                [5, 6, 0],
+                [5, 0, 6],
+                [1, 2, 3],
+            ],
+            ..Mesh::default()
+        };
+        let bvh = Bvh::build(&mesh);
+        check_tree(&bvh);
+        let ray = (Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
+        assert_eq!(
+            bvh_hits(&bvh, ray.0, ray.1, 0.0, 5.0, &[]),
+            brute(&mesh, ray.0, ray.1, 0.0, 5.0, &[])
+        );
+        assert!(bvh.any_hit(ray.0, ray.1, 0.0, 5.0, &[]));
+        // Bad rays hit nothing.
+        assert!(!bvh.any_hit(Vec3::NAN, Vec3::Z, 0.0, 5.0, &[]));
+        assert!(!bvh.any_hit(ray.0, Vec3::ZERO, 0.0, 5.0, &[]));
+        assert!(!bvh.any_hit(ray.0, ray.1, f32::NAN, 5.0, &[]));
     }
 }
