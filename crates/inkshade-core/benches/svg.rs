@@ -1,7 +1,9 @@
 //! Full SVG with exact hidden-line removal: BVH build + visibility + outlines + writing, for
 //! generated meshes of about 70k (bunny-sized) and 1.4M triangles, and the bunny/armadillo
 //! when `INKSHADE_MODELS` has them. Lines are extracted and chained once outside the timing
-//! (that is the `lines` bench); the BVH is built inside it.
+//! (that is the `lines` bench); the BVH is built inside `full`. `bvh` times the build alone,
+//! `cast` and `cast-qi` the ray casts of hidden-line removal alone (any-hit tests, as plain SVG
+//! output makes, and exact layer counts, as `--hidden-lines dashed` makes) on a built BVH.
 //!
 //! Run: `cargo bench -p inkshade-core --bench svg`.
 
@@ -17,6 +19,7 @@ use inkshade_core::mesh::Mesh;
 use inkshade_core::procedural;
 use inkshade_core::svg::{SvgOptions, render_svg};
 use inkshade_core::topology::Topology;
+use inkshade_core::visibility::{Pieces, Visibility, VisibilityOptions};
 use inkshade_core::{PrepareOptions, prepare};
 
 struct Scene {
@@ -60,6 +63,32 @@ fn scene(name: &str, mesh: Mesh) -> Option<Scene> {
     })
 }
 
+fn cast(s: &Scene, bvh: &Bvh, exact_qi: bool) -> usize {
+    let cam = s.cam;
+    let project = move |p: Vec3| {
+        let q = cam.project(p);
+        (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q)
+    };
+    let opts = VisibilityOptions {
+        exact_qi,
+        ..VisibilityOptions::default()
+    };
+    let mut pieces = Pieces::default();
+    Visibility::new()
+        .split(
+            bvh,
+            &s.topo,
+            &s.strokes,
+            &[],
+            project,
+            &s.view,
+            &opts,
+            &mut pieces,
+        )
+        .map(|()| pieces.pieces.len())
+        .unwrap_or(0)
+}
+
 fn render(s: &Scene) -> usize {
     let cam = s.cam;
     let project = move |p: Vec3| {
@@ -92,6 +121,19 @@ fn bench(c: &mut Criterion) {
     for s in &scenes {
         g.bench_function(format!("{}/bvh", s.name), |b| {
             b.iter(|| black_box(Bvh::build(&s.mesh).node_count()))
+        });
+        let bvh = Bvh::build(&s.mesh);
+        eprintln!(
+            "{}: {} nodes, SAH cost {:.1}",
+            s.name,
+            bvh.node_count(),
+            bvh.sah_cost()
+        );
+        g.bench_function(format!("{}/cast", s.name), |b| {
+            b.iter(|| black_box(cast(s, &bvh, false)))
+        });
+        g.bench_function(format!("{}/cast-qi", s.name), |b| {
+            b.iter(|| black_box(cast(s, &bvh, true)))
         });
         g.bench_function(format!("{}/full", s.name), |b| {
             b.iter(|| black_box(render(s)))
