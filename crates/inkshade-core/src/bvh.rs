@@ -39,8 +39,10 @@
 //! `-BARY_EPS` (a scale-free relative tolerance), so a ray through a shared edge hits at least
 //! one (usually both) of the triangles and no ray leaks through a closed mesh; rays closer to
 //! parallel than `PARALLEL_EPS` (relative to the triangle's area and the direction's length)
-//! miss. [`Bvh::count_layers`] merges hits of the same facing at nearly equal distances, so a
-//! ray through an edge counts one surface, not two.
+//! miss. Every box is padded by that tolerance (and a few float steps of the coordinates), so
+//! the traversal finds exactly the hits a test of every triangle finds. [`Bvh::count_layers`]
+//! merges hits of the same facing at nearly equal distances, so a ray through an edge counts
+//! one surface, not two.
 
 use glam::Vec3;
 use rayon::prelude::*;
