@@ -39,6 +39,8 @@ use rayon::prelude::*;
 use crate::mesh::Mesh;
 use crate::topology::Topology;
 
+mod clusters;
+
 /// Where the viewer is, in the mesh's (object or world) space, independent of any camera type.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Viewpoint {
@@ -212,69 +214,115 @@ pub enum LinesError {
 const FRONT: u64 = 1;
 const BACK: u64 = 2;
 
-/// Faces per parallel task for the facing pass.
-const FACE_CHUNK: usize = 1 << 15;
-/// Edges per parallel task for the silhouette pass.
+/// Edges per parallel task when the silhouette bits are gathered in edge order (a multiple of
+/// 64: whole bit words).
 const EDGE_CHUNK: usize = 1 << 15;
 
-/// What the view-independent cache was built from; a mismatch triggers a rebuild.
+/// Identity of a buffer: its address and length.
+fn buffer_id<T>(v: &[T]) -> (usize, usize) {
+    (v.as_ptr() as usize, v.len())
+}
+
+/// What the clusters were built from; a mismatch triggers a rebuild.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct StaticKey {
+struct GeometryKey {
     positions: (usize, usize),
     indices: (usize, usize),
-    materials: (usize, usize),
     normals: (usize, usize),
     edges: (usize, usize),
+    edge_face_start: (usize, usize),
     edge_faces: (usize, usize),
+}
+
+impl GeometryKey {
+    fn new(mesh: &Mesh, topo: &Topology) -> Self {
+        Self {
+            positions: buffer_id(&mesh.positions),
+            indices: buffer_id(&mesh.indices),
+            normals: buffer_id(&topo.face_normals),
+            edges: buffer_id(&topo.edges),
+            edge_face_start: buffer_id(&topo.edge_face_start),
+            edge_faces: buffer_id(&topo.edge_faces),
+        }
+    }
+}
+
+/// What the view-independent lines were built from; a mismatch triggers a rebuild.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StaticKey {
+    geometry: GeometryKey,
+    materials: (usize, usize),
     crease_angle_bits: u32,
     mask: LineKinds,
 }
 
 impl StaticKey {
     fn new(mesh: &Mesh, topo: &Topology, opts: &LineOptions) -> Self {
-        fn id<T>(v: &[T]) -> (usize, usize) {
-            (v.as_ptr() as usize, v.len())
-        }
         Self {
-            positions: id(&mesh.positions),
-            indices: id(&mesh.indices),
-            materials: id(&mesh.material_ids),
-            normals: id(&topo.face_normals),
-            edges: id(&topo.edges),
-            edge_faces: id(&topo.edge_faces),
+            geometry: GeometryKey::new(mesh, topo),
+            materials: buffer_id(&mesh.material_ids),
             crease_angle_bits: opts.crease_angle_deg.to_bits(),
             mask: opts.types.mask(),
         }
     }
 }
 
+/// How much work the last [`LineExtractor::extract`] did: how many face clusters were proven
+/// all front or all back, and how many faces and edges still took the exact per-face test.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExtractStats {
+    /// Face clusters of the mesh (each up to 128 spatially close faces).
+    pub clusters: usize,
+    /// Clusters proven entirely front-facing (no per-face test).
+    pub front_clusters: usize,
+    /// Clusters proven entirely back-facing (no per-face test).
+    pub back_clusters: usize,
+    /// Clusters that may mix front and back faces (tested face by face).
+    pub mixed_clusters: usize,
+    /// Faces whose facing was computed one by one (the faces of the mixed clusters).
+    pub faces_tested: usize,
+    /// Of those, faces whose compact (16-bit) plane left the sign open, so that their facing
+    /// was computed from the full `f32` plane.
+    pub faces_exact: usize,
+    /// Edges whose faces' facing codes were compared.
+    pub edges_tested: usize,
+}
+
 /// Reusable per-frame silhouette extractor (and cache of the view-independent lines).
 ///
 /// After the first frame on a mesh, [`LineExtractor::extract`] allocates nothing: it keeps its
-/// facing buffer, per-task buffers and output vector.
+/// facing and bit buffers, per-task buffers and output vector.
 ///
-/// The view-independent data (face planes, per-edge face pairs, boundaries, creases, material
-/// borders) is computed by [`LineExtractor::prepare_static`], called automatically when the mesh
-/// or topology buffers (their addresses and lengths) or the options change. **Call it yourself
-/// after editing positions or topology in place** (e.g. a deforming mesh), which the automatic
-/// check cannot see.
+/// # Face clusters
+///
+/// Per mesh, the faces are grouped into spatially coherent clusters of up to 128 faces, each
+/// with conservative bounds of its face planes (a centre, a normal axis with the range of the
+/// normals along it and their spread across it, and the range of the planes' offsets from the
+/// centre). Every frame a cluster whose bounds prove — with a margin above the `f32` rounding of
+/// the per-face test — that all its faces are front (or all back) skips the per-face test;
+/// edges inside such a cluster, and edges between two such clusters of the same side, cannot be
+/// silhouettes and are skipped as well. Only "mixed" clusters and the edges that touch them are
+/// tested face by face, with exactly the per-face rule of the module docs. The result is
+/// therefore identical to testing every face and every edge ([`brute_force_silhouettes`]).
+///
+/// # Caching
+///
+/// The clusters and the view-independent data (boundaries, creases, material borders) are
+/// computed by [`LineExtractor::prepare_static`], called automatically when the mesh or
+/// topology buffers (their addresses and lengths) or the options change (a change of options
+/// alone keeps the clusters). **Call it yourself after editing positions or topology in place**
+/// (e.g. a deforming mesh), which the automatic check cannot see.
 #[derive(Debug, Default)]
 pub struct LineExtractor {
     key: Option<StaticKey>,
-    /// Per face `(N, -N·p)`; `w` is NaN for a degenerate face so its facing is "neither".
-    planes: Vec<Vec4>,
-    /// Per edge, two face ids: the faces of a manifold edge; `[f, F]` for a boundary (face `F`'s
-    /// code stays 0); `[F, F]` for a non-manifold edge or one without faces, so the hot loop
-    /// needs no branch.
-    pairs: Vec<[u32; 2]>,
-    /// Non-manifold edges (3+ faces), sorted; tested separately against all their faces.
-    nonmanifold: Vec<u32>,
+    /// What `clusters` was built from.
+    geometry: Option<GeometryKey>,
+    clusters: clusters::Clusters,
     /// View-independent lines, sorted by edge id.
     static_lines: Vec<LineEdge>,
-    /// Packed 2-bit facing codes of faces `0..=F`.
-    facing: Vec<u64>,
     chunk_out: Vec<Vec<u32>>,
     out: Vec<LineEdge>,
+    stats: ExtractStats,
 }
 
 impl LineExtractor {
@@ -283,7 +331,9 @@ impl LineExtractor {
         Self::default()
     }
 
-    /// Computes the view-independent data for `mesh`/`topo` under `opts` (see the type's docs).
+    /// Computes the face clusters and the view-independent lines for `mesh`/`topo` under
+    /// `opts` (see the type's docs). Takes about as long as a few frames of brute-force
+    /// extraction (parallel).
     ///
     /// # Errors
     /// [`LinesError::TopologyMismatch`] when `topo` was not built for `mesh` (face counts differ,
@@ -294,47 +344,38 @@ impl LineExtractor {
         topo: &Topology,
         opts: &LineOptions,
     ) -> Result<(), LinesError> {
+        self.geometry = None;
+        self.prepare_lines(mesh, topo, opts)?;
+        self.prepare_clusters(mesh, topo);
+        Ok(())
+    }
+
+    /// Rebuilds the clusters (the topology has been checked).
+    fn prepare_clusters(&mut self, mesh: &Mesh, topo: &Topology) {
+        self.clusters.build(mesh, topo);
+        let chunks = topo.edges.len().div_ceil(EDGE_CHUNK);
+        self.chunk_out.resize_with(chunks, Vec::new);
+        self.geometry = Some(GeometryKey::new(mesh, topo));
+    }
+
+    /// Checks the topology and rebuilds the view-independent lines.
+    fn prepare_lines(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        opts: &LineOptions,
+    ) -> Result<(), LinesError> {
         self.key = None;
         let nf = mesh.indices.len();
         check_topology(mesh, topo)?;
-        let faces = u32::try_from(nf)
-            .ok()
-            .filter(|&f| f < u32::MAX - 1)
-            .ok_or_else(|| LinesError::TopologyMismatch(format!("{nf} triangles is too many")))?;
-
-        // Face planes.
-        self.planes.clear();
-        self.planes.par_extend(
-            mesh.indices
-                .par_iter()
-                .zip(topo.face_normals.par_iter())
-                .map(|(tri, &n)| {
-                    let p = mesh.positions.get(tri[0] as usize).copied();
-                    match p {
-                        Some(p) if n != Vec3::ZERO && n.is_finite() && p.is_finite() => {
-                            n.extend(-n.dot(p))
-                        }
-                        _ => Vec4::new(0.0, 0.0, 0.0, f32::NAN),
-                    }
-                }),
-        );
-
-        // Per-edge face pairs and view-independent kinds.
+        if u32::try_from(nf).map_or(true, |f| f >= u32::MAX - 1) {
+            return Err(LinesError::TopologyMismatch(format!(
+                "{nf} triangles is too many"
+            )));
+        }
         let mask = opts.types.mask();
         let cos_crease = opts.crease_angle_deg.clamp(0.0, 180.0).to_radians().cos();
         let ne = topo.edges.len();
-        self.pairs.clear();
-        self.pairs.par_extend((0..ne).into_par_iter().map(|e| {
-            let f = faces_of(topo, e);
-            match f.len() {
-                2 => [f[0], f[1]],
-                1 => [f[0], faces],
-                _ => [faces, faces],
-            }
-        }));
-        self.nonmanifold.clear();
-        self.nonmanifold
-            .extend((0..ne as u32).filter(|&e| faces_of(topo, e as usize).len() > 2));
         let static_mask = LineKinds(mask.0 & !LineKinds::SILHOUETTE.0);
         self.static_lines.clear();
         if !static_mask.is_empty() {
@@ -348,9 +389,6 @@ impl LineExtractor {
                     })
                 }));
         }
-
-        self.facing.clear();
-        self.facing.resize((nf + 1).div_ceil(32), 0);
         self.key = Some(StaticKey::new(mesh, topo, opts));
         Ok(())
     }
@@ -358,8 +396,9 @@ impl LineExtractor {
     /// Extracts this frame's lines: the silhouettes for `view` (if enabled) merged with the
     /// cached view-independent lines, sorted by edge id, each edge once.
     ///
-    /// Runs in parallel (facing per face, then classification per edge in chunks whose results
-    /// are concatenated in order, so the output is deterministic).
+    /// Runs in parallel over face clusters (see the type's docs); the silhouettes are gathered
+    /// in edge order, so the output is deterministic and identical to
+    /// [`brute_force_silhouettes`] merged with the view-independent lines.
     ///
     /// # Errors
     /// [`LinesError::TopologyMismatch`] when `topo` was not built for `mesh`.
@@ -371,77 +410,29 @@ impl LineExtractor {
         opts: &LineOptions,
     ) -> Result<&[LineEdge], LinesError> {
         if self.key != Some(StaticKey::new(mesh, topo, opts)) {
-            self.prepare_static(mesh, topo, opts)?;
+            self.prepare_lines(mesh, topo, opts)?;
         }
         self.out.clear();
         if !opts.types.silhouette {
+            self.stats = ExtractStats::default();
             self.out.extend_from_slice(&self.static_lines);
             return Ok(&self.out);
         }
-
-        // Facing per face: d = N·v + w·s, with (v, s) = (eye, 1) or (dir, 0); NaN w → neither.
-        let (v, s) = match *view {
-            Viewpoint::Perspective { eye } => (eye, 1.0),
-            Viewpoint::Orthographic { dir_to_eye } => (dir_to_eye, 0.0),
-        };
-        let q = v.extend(s);
-        // Chunks of FACE_CHUNK faces pair with chunks of FACE_CHUNK / 32 words; a word past the
-        // last face (face F's, when F is a multiple of 32) is never written and stays 0.
-        self.facing
-            .par_chunks_mut(FACE_CHUNK / 32)
-            .zip(self.planes.par_chunks(FACE_CHUNK))
-            .for_each(|(words, planes)| {
-                for (w, planes) in words.iter_mut().zip(planes.chunks(32)) {
-                    let mut bits = 0u64;
-                    for (i, p) in planes.iter().enumerate() {
-                        let d = p.dot(q);
-                        let code = (u64::from(d > 0.0) * FRONT) | (u64::from(d <= 0.0) * BACK);
-                        bits |= code << (2 * i);
-                    }
-                    *w = bits;
-                }
-            });
-
-        // Silhouette edges, per chunk, in edge order.
-        let chunks = self.pairs.len().div_ceil(EDGE_CHUNK);
-        if self.chunk_out.len() != chunks {
-            self.chunk_out.resize_with(chunks, Vec::new);
+        if self.geometry != Some(GeometryKey::new(mesh, topo)) {
+            self.prepare_clusters(mesh, topo);
         }
-        let facing = &self.facing;
-        let code = |f: u32| {
-            facing
-                .get((f >> 5) as usize)
-                .map_or(0, |w| (w >> ((f & 31) * 2)) & 3)
+        self.clusters
+            .silhouettes(view, EDGE_CHUNK, &mut self.chunk_out);
+        let work = self.clusters.work();
+        self.stats = ExtractStats {
+            clusters: work.front + work.back + work.mixed,
+            front_clusters: work.front,
+            back_clusters: work.back,
+            mixed_clusters: work.mixed,
+            faces_tested: work.faces,
+            faces_exact: work.exact,
+            edges_tested: work.edges,
         };
-        let nonmanifold = &self.nonmanifold;
-        self.pairs
-            .par_chunks(EDGE_CHUNK)
-            .zip(self.chunk_out.par_iter_mut())
-            .enumerate()
-            .for_each(|(ci, (pairs, out))| {
-                out.clear();
-                let base = ci * EDGE_CHUNK;
-                for (i, &[a, b]) in pairs.iter().enumerate() {
-                    if (code(a) | code(b)) == (FRONT | BACK) {
-                        out.push((base + i) as u32);
-                    }
-                }
-                // This chunk's non-manifold edges: silhouettes when any two faces disagree.
-                let lo = nonmanifold.partition_point(|&e| (e as usize) < base);
-                let hi = nonmanifold.partition_point(|&e| (e as usize) < base + pairs.len());
-                let before = out.len();
-                for &e in &nonmanifold[lo..hi] {
-                    let m = faces_of(topo, e as usize)
-                        .iter()
-                        .fold(0, |m, &f| m | code(f));
-                    if m == FRONT | BACK {
-                        out.push(e);
-                    }
-                }
-                if out.len() > before {
-                    out.sort_unstable();
-                }
-            });
 
         // Merge the sorted silhouettes with the sorted static lines.
         let mut st = self.static_lines.iter().peekable();
@@ -463,6 +454,74 @@ impl LineExtractor {
     pub fn lines(&self) -> &[LineEdge] {
         &self.out
     }
+
+    /// The work of the last [`LineExtractor::extract`] call (all zero before the first, or
+    /// when silhouettes were disabled).
+    pub fn stats(&self) -> ExtractStats {
+        self.stats
+    }
+}
+
+/// The plane `(N, -N·p)` of face `f` (`p` its first corner), with `w` NaN for a degenerate or
+/// non-finite face so that its facing is "neither".
+fn face_plane(mesh: &Mesh, topo: &Topology, f: usize) -> Vec4 {
+    let n = topo.face_normals.get(f).copied().unwrap_or(Vec3::ZERO);
+    let p = mesh
+        .indices
+        .get(f)
+        .and_then(|tri| mesh.positions.get(tri[0] as usize))
+        .copied();
+    match p {
+        Some(p) if n != Vec3::ZERO && n.is_finite() && p.is_finite() => n.extend(-n.dot(p)),
+        _ => Vec4::new(0.0, 0.0, 0.0, f32::NAN),
+    }
+}
+
+/// The facing value `d = P · (v, s)` of face plane `P` for the view `q = (v, s)`, rounded as
+/// `(P.x v.x + P.z v.z) + (P.y v.y + P.w s)` in `f32` on every platform (the order of glam's
+/// SSE2 `Vec4::dot`, so the same as the four-faces-at-a-time test of the clusters).
+pub(crate) fn plane_distance(p: Vec4, q: Vec4) -> f32 {
+    (p.x * q.x + p.z * q.z) + (p.y * q.y + p.w * q.w)
+}
+
+/// The facing code of a face plane: [`FRONT`] when `d > 0`, [`BACK`] when `d <= 0`, 0 when `d`
+/// is NaN (see [`plane_distance`]).
+fn facing_code(plane: Vec4, q: Vec4) -> u64 {
+    let d = plane_distance(plane, q);
+    (u64::from(d > 0.0) * FRONT) | (u64::from(d <= 0.0) * BACK)
+}
+
+/// The silhouette edges for `view` (sorted edge ids), by the plain rule: the facing of every
+/// face, then every edge's faces compared (see the module docs). Sequential and allocating;
+/// [`LineExtractor::extract`] returns exactly these edges (as [`LineKinds::SILHOUETTE`]) much
+/// faster. Meant as a reference for tests and benchmarks.
+///
+/// # Errors
+/// [`LinesError::TopologyMismatch`] when `topo` was not built for `mesh`.
+pub fn brute_force_silhouettes(
+    mesh: &Mesh,
+    topo: &Topology,
+    view: &Viewpoint,
+) -> Result<Vec<u32>, LinesError> {
+    check_topology(mesh, topo)?;
+    let q = match *view {
+        Viewpoint::Perspective { eye } => eye.extend(1.0),
+        Viewpoint::Orthographic { dir_to_eye } => dir_to_eye.extend(0.0),
+    };
+    let codes: Vec<u64> = (0..mesh.indices.len())
+        .map(|f| facing_code(face_plane(mesh, topo, f), q))
+        .collect();
+    Ok((0..topo.edges.len())
+        .filter(|&e| {
+            let faces = faces_of(topo, e);
+            faces.len() >= 2
+                && faces
+                    .iter()
+                    .fold(0, |m, &f| m | codes.get(f as usize).copied().unwrap_or(0))
+                    == FRONT | BACK
+        })
+        .map(|e| e as u32)
+        .collect())
 }
 
 /// The faces of edge `e`, empty when the CSR offsets are out of range (never panics).

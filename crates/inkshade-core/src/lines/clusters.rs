@@ -1,0 +1,1172 @@
+//! Face clusters with conservative facing bounds: the per-frame silhouette pass decides whole
+//! clusters first, tests faces one by one only where a cluster may be mixed, and compares only
+//! the edges whose faces may disagree.
+//!
+//! # Layout
+//!
+//! Faces are bucketed into a coarse grid, then split recursively inside each cell (kd-style,
+//! along the widest of the centroid axes and the weighted normal axes) into clusters of at most
+//! [`CLUSTER`] faces, and each cluster likewise into four *words* of 32 faces. Cluster `c` owns
+//! the face slots `c * CLUSTER ..`; its facing codes are four `u64` words of one array (bit `j`:
+//! slot `j` of the word is front, bit `32 + j`: back), so parallel tasks never share a word.
+//!
+//! Every edge with exactly two faces is either *interior* (both faces in one cluster, grouped by
+//! the pair of words its faces are in) or *cross* (grouped by cluster pair, then in runs by word
+//! pair); both store their faces as `u8` offsets within the clusters. Edges with one face can
+//! never be silhouettes (the missing face is "neither"); non-manifold edges are kept apart.
+//!
+//! # Per frame
+//!
+//! 1. Each cluster is classified from its bounds: all front, all back, or mixed.
+//! 2. A mixed cluster's faces are tested from a 16-bit quantized copy of their planes (8 bytes
+//!    a face instead of 16, which matters since the pass is memory bound); a face whose
+//!    approximate `d` is within the quantization error bound of 0 is tested exactly from its
+//!    `f32` plane. The 2-bit *class* of each word says whether it holds a front face and whether
+//!    it holds a back face.
+//! 3. A group of edges (interior or cross) is compared face by face only when the classes of its
+//!    two words include both a front and a back face; otherwise none of its edges can be a
+//!    silhouette.
+//! 4. Silhouettes are marked in a bitmap over edge ids, which is read back in edge order.
+//!
+//! # Why the shortcuts are exact
+//!
+//! The per-face test is `d = (P.x v.x + P.z v.z) + (P.y v.y + P.w s)` in `f32`
+//! ([`super::plane_distance`]) with the stored plane `P = (N, w)` and `(v, s) = (eye, 1)` or
+//! `(dir, 0)`. It differs from the exact `d* = N·v + w s` by at most
+//! `R = γ₄ Σ|terms| ≤ 2⁻²² (|N|max |v|₁ + |w|max s)`.
+//!
+//! *Cluster test.* With a cluster centre `c` and axis `a` (unit up to `f32` rounding), exactly
+//! `d* = (N·a) t + N·u⊥ + s (N·c + w)` where `u = v - s c`, `t = a·u`, `u⊥ = u - t a`, so `d*`
+//! lies in `[min(A t) - B|u⊥|, max(A t) + B|u⊥|] + s [H0, H1]` for the stored ranges `A ∋ N·a`,
+//! `B ≥ |N - (N·a)a|`, `[H0, H1] ∋ N·c + w` (computed in f64, rounded outward). The non-unit
+//! axis adds at most `2⁻²³ |N|max |u|`. The test demands a margin of `2⁻¹⁹` times those
+//! magnitudes (over 4× `R`), so "all front" means every face's float `d > 0` and "all back"
+//! every face's `d <= 0`, exactly as the per-face test would find.
+//!
+//! *Quantized face test.* Each normal component is stored as `round(32767 N_i / |N|max)` and
+//! the height `N·c + w` as `round(32767 (h - Hmid) / Hhalf)`, so the quantized plane is within
+//! `|N|max / 65534` (per component) and `Hhalf / 65534` of the real one. The approximate `d`
+//! then differs from `d*` by at most `(|N|max |u|₁ + Hhalf s) / 65534` plus its own `f32`
+//! rounding; the test accepts its sign only beyond that bound plus `R` (with slack), and
+//! otherwise computes the exact float `d`.
+//!
+//! Clusters with a degenerate or non-finite plane, views whose terms could overflow `f32`, and
+//! NaN views are always "mixed" and tested exactly face by face.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use glam::{DVec3, Vec3, Vec4};
+use rayon::prelude::*;
+
+use super::{Viewpoint, face_plane, faces_of, facing_code};
+use crate::mesh::Mesh;
+use crate::topology::Topology;
+
+/// Faces per cluster: a multiple of 32 (whole facing words) and at most 256 (slot offsets are
+/// `u8`).
+pub(super) const CLUSTER: usize = 128;
+/// Faces per word.
+const WORD: usize = 32;
+/// Facing words per cluster.
+const WORDS: usize = CLUSTER / WORD;
+/// Word pairs `(i, j)`, `i <= j`, of a cluster: the interior edge groups.
+const PAIRS: usize = WORDS * (WORDS + 1) / 2;
+/// A facing word whose 32 slots are all front / all back.
+const ALL_FRONT: u64 = 0xffff_ffff;
+const ALL_BACK: u64 = 0xffff_ffff << 32;
+/// Facing codes and class bits of a word or cluster: holds a front face / holds a back face.
+const HAS_FRONT: u8 = 1;
+const HAS_BACK: u8 = 2;
+/// Per-cluster class byte (2 bits per word) of an all-front / all-back cluster.
+const CLASS_FRONT: u8 = 0b0101_0101;
+const CLASS_BACK: u8 = 0b1010_1010;
+/// Relative margin of the cluster test (see the module docs).
+const MARGIN: f64 = 1.0 / (1u64 << 19) as f64;
+/// Absolute margin (subnormal rounding of the `f32` products; far above it).
+const TINY: f64 = 1e-30;
+/// Above this, an `f32` term of the per-face test could overflow: no cluster is classified.
+const SCALE_LIMIT: f64 = 1e36;
+/// Quantization steps of the 16-bit planes.
+const Q: f64 = 32767.0;
+/// Below this many faces a split is done on the current thread.
+const PAR_SPLIT: usize = 1 << 13;
+/// How much a node's normal spread counts against its extent when choosing a split axis
+/// (normal components, in `[-1, 1]`, are scaled by the node's diagonal times this). Splitting
+/// by normal where they spread most narrows the clusters' normal cones, so more clusters are
+/// decided whole.
+const NORMAL_WEIGHT: f32 = 5.0;
+/// Target faces per grid cell, assuming a surface covers about `3 G²` of the `G³` cells.
+const CELL_FACES: f64 = 2000.0;
+/// At most this many grid cells per axis.
+const MAX_GRID: usize = 64;
+
+/// The 16-bit quantized planes of one word (see the module docs), by slot; padding is 0.
+#[derive(Clone, Copy, Debug, Default)]
+struct Quantized {
+    x: [i16; WORD],
+    y: [i16; WORD],
+    z: [i16; WORD],
+    h: [i16; WORD],
+}
+
+/// Conservative facing bounds of one cluster's planes (see the module docs).
+#[derive(Clone, Copy, Debug, Default)]
+struct Bounds {
+    /// Centre `c` (the height term is relative to it).
+    center: Vec3,
+    /// Axis `a` (unit up to `f32` rounding; used as stored).
+    axis: Vec3,
+    /// Range of `N·a`.
+    along: [f32; 2],
+    /// Bound on `|N - (N·a)a|`.
+    across: f32,
+    /// Range of `N·c + w`.
+    height: [f32; 2],
+    /// Largest `|N|` (also the normals' quantization scale).
+    nmax: f32,
+    /// Largest `|w|`.
+    wmax: f32,
+    /// Faces in the cluster (`1..=CLUSTER`).
+    count: u16,
+    /// Whether every plane is finite and non-degenerate (otherwise always mixed and tested
+    /// exactly).
+    usable: bool,
+    /// Whether the interior edges are grouped by word pair (always, unless a group would
+    /// exceed 255 edges, which only a malformed topology can cause; then all are tested).
+    grouped: bool,
+}
+
+/// Work done by the last frame (see [`super::ExtractStats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Work {
+    pub mixed: usize,
+    pub front: usize,
+    pub back: usize,
+    pub faces: usize,
+    pub exact: usize,
+    pub edges: usize,
+}
+
+impl std::ops::Add for Work {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self {
+            mixed: self.mixed + o.mixed,
+            front: self.front + o.front,
+            back: self.back + o.back,
+            faces: self.faces + o.faces,
+            exact: self.exact + o.exact,
+            edges: self.edges + o.edges,
+        }
+    }
+}
+
+/// The clustered silhouette data of one mesh and its per-frame buffers.
+#[derive(Debug, Default)]
+pub(super) struct Clusters {
+    bounds: Vec<Bounds>,
+    /// Bounds of each word of each cluster (`c * WORDS + i`), tested when the cluster is mixed.
+    word_bounds: Vec<Bounds>,
+    /// Quantized planes by word.
+    quantized: Vec<Quantized>,
+    /// Exact face planes by slot (padding NaN), for the faces the quantized test leaves open.
+    planes: Vec<Vec4>,
+    /// Interior edges of cluster `c` start at `int_start[c]`, in [`PAIRS`] groups of
+    /// `int_counts[c][p]` edges (word pairs `(0,0), (0,1), .., (1,1), ..`).
+    int_start: Vec<u32>,
+    int_counts: Vec<[u8; PAIRS]>,
+    /// Slot offsets (within the cluster) of an interior edge's faces.
+    int_pairs: Vec<[u8; 2]>,
+    int_edges: Vec<u32>,
+    /// Cross-edge groups of cluster `a` (the lower one): `groups[group_start[a]..]`, each the
+    /// other cluster, its first run and its first edge (the next group's end them; there is a
+    /// sentinel group at the end).
+    group_start: Vec<u32>,
+    groups: Vec<[u32; 3]>,
+    /// Runs of a group: `(word in a) << 14 | (word in b) << 12 | length`.
+    runs: Vec<u16>,
+    /// Slot offsets of a cross edge's faces (in cluster `a`, in cluster `b`).
+    cross_pairs: Vec<[u8; 2]>,
+    cross_edges: Vec<u32>,
+    /// Non-manifold edges and the slots of their faces (`nm_slots[nm_start[i]..nm_start[i+1]]`).
+    nm_edges: Vec<u32>,
+    nm_start: Vec<u32>,
+    nm_slots: Vec<u32>,
+    /// Per frame: word classes by cluster (2 bits per word), facing words by slot, silhouette
+    /// bit per edge.
+    class: Vec<u8>,
+    facing: Vec<u64>,
+    bits: Vec<AtomicU64>,
+    work: Work,
+}
+
+/// One face's sort record while clusters are built.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    centroid: Vec3,
+    normal: Vec3,
+    face: u32,
+}
+
+/// The per-frame view in f64: `(v, s)` and the 1-norm of `v`, and in f32 for the exact test.
+#[derive(Clone, Copy)]
+struct View {
+    v: DVec3,
+    s: f64,
+    v1: f64,
+    q: Vec4,
+}
+
+/// The index of word pair `(i, j)`, `i <= j < WORDS`, in the interior groups.
+const fn pair_index(i: usize, j: usize) -> usize {
+    // Pairs (0,0..3), (1,1..3), (2,2..3), (3,3).
+    i * WORDS - i * (i + 1) / 2 + j
+}
+
+/// Whether two facing lookups (a word shifted right to a slot) make a silhouette: one holds a
+/// front face (bit 0) and one a back face (bit 32).
+#[inline]
+fn differ(a: u64, b: u64) -> bool {
+    let x = a | b;
+    x & (x >> 32) & 1 != 0
+}
+
+/// The OR of a class byte's word classes.
+#[inline]
+fn class_of(c: u8) -> u8 {
+    (c | c >> 2 | c >> 4 | c >> 6) & 3
+}
+
+/// Packs bit 0 of each of the 8 bytes of `x` into the 8 low bits (byte `k` to bit `k`).
+#[inline]
+fn pack8(x: u64) -> u64 {
+    ((x & 0x0101_0101_0101_0101).wrapping_mul(0x0102_0408_1020_4080)) >> 56
+}
+
+/// The centroid of face `f` (NaN when a corner is missing).
+fn centroid(mesh: &Mesh, f: usize) -> Vec3 {
+    let p = mesh
+        .indices
+        .get(f)
+        .map(|tri| tri.map(|i| mesh.positions.get(i as usize).copied()));
+    match p {
+        Some([Some(a), Some(b), Some(c)]) => (a + b + c) / 3.0,
+        _ => Vec3::NAN,
+    }
+}
+
+impl Clusters {
+    /// Builds the clusters of `mesh` (whose topology `check_topology` accepted).
+    pub(super) fn build(&mut self, mesh: &Mesh, topo: &Topology) {
+        let nf = mesh.indices.len();
+        let t0 = std::time::Instant::now();
+        let (order, cells) = bucket(mesh);
+        let t1 = t0.elapsed();
+
+        // Split every cell into clusters, and every cluster into words.
+        let mut order = order;
+        let mut slices: Vec<&mut [u32]> = Vec::with_capacity(cells.len());
+        let mut rest: &mut [u32] = &mut order;
+        for &n in &cells {
+            let (cell, tail) = rest.split_at_mut(n.min(rest.len()));
+            slices.push(cell);
+            rest = tail;
+        }
+        slices.par_iter_mut().for_each(|cell| {
+            let mut items: Vec<Item> = cell
+                .iter()
+                .map(|&f| {
+                    let n = topo
+                        .face_normals
+                        .get(f as usize)
+                        .copied()
+                        .filter(|n| n.is_finite())
+                        .unwrap_or(Vec3::ZERO);
+                    Item {
+                        centroid: centroid(mesh, f as usize),
+                        normal: n,
+                        face: f,
+                    }
+                })
+                .collect();
+            split(&mut items, CLUSTER);
+            for cluster in items.chunks_mut(CLUSTER) {
+                split(cluster, WORD);
+            }
+            for (o, it) in cell.iter_mut().zip(&items) {
+                *o = it.face;
+            }
+        });
+        drop(slices);
+        let t2 = t0.elapsed();
+
+        // Clusters: (first index into `order`, count), cells in order.
+        let mut list: Vec<(usize, usize)> = Vec::new();
+        let mut at = 0;
+        for &n in &cells {
+            for k in (0..n).step_by(CLUSTER) {
+                list.push((at + k, CLUSTER.min(n - k)));
+            }
+            at += n;
+        }
+        let nc = list.len();
+        let faces = |&(s, n): &(usize, usize)| order.get(s..s + n).unwrap_or(&[]);
+
+        self.planes.clear();
+        self.planes
+            .resize(nc * CLUSTER, Vec4::new(0.0, 0.0, 0.0, f32::NAN));
+        self.quantized.clear();
+        self.quantized.resize(nc * WORDS, Quantized::default());
+        self.word_bounds.clear();
+        self.word_bounds.resize(nc * WORDS, Bounds::default());
+        self.planes
+            .par_chunks_mut(CLUSTER)
+            .zip(self.quantized.par_chunks_mut(WORDS))
+            .zip(self.word_bounds.par_chunks_mut(WORDS))
+            .zip(list.par_iter())
+            .map(|(((planes, quantized), word_bounds), c)| {
+                let faces = faces(c);
+                for (p, &f) in planes.iter_mut().zip(faces) {
+                    *p = face_plane(mesh, topo, f as usize);
+                }
+                let planes = planes.get(..faces.len()).unwrap_or(planes);
+                for (((wb, qz), faces), planes) in word_bounds
+                    .iter_mut()
+                    .zip(quantized)
+                    .zip(faces.chunks(WORD))
+                    .zip(planes.chunks(WORD))
+                {
+                    *wb = cluster_bounds(mesh, faces, planes);
+                    if wb.usable {
+                        quantize(wb, planes, qz);
+                    }
+                }
+                cluster_bounds(mesh, faces, planes)
+            })
+            .collect_into_vec(&mut self.bounds);
+        let mut slot_of = vec![u32::MAX; nf];
+        for (c, l) in list.iter().enumerate() {
+            for (i, &f) in faces(l).iter().enumerate() {
+                if let Some(o) = slot_of.get_mut(f as usize) {
+                    *o = (c * CLUSTER + i) as u32;
+                }
+            }
+        }
+        drop(order);
+        let t3 = t0.elapsed();
+        self.build_edges(topo, &slot_of, nc);
+        let t4 = t0.elapsed();
+        if std::env::var_os("TMP_PASS").is_some() {
+            eprintln!(
+                "TMPBUILD bucket {t1:?} split {t2:?} planes {t3:?} edges {t4:?} groups {} runs {} cross {} interior {}",
+                self.groups.len(),
+                self.runs.len(),
+                self.cross_edges.len(),
+                self.int_edges.len()
+            );
+        }
+
+        self.class.clear();
+        self.class.resize(nc, 0);
+        self.facing.clear();
+        self.facing.resize(nc * WORDS, 0);
+        self.bits.clear();
+        self.bits
+            .resize_with(topo.edges.len().div_ceil(64), || AtomicU64::new(0));
+        self.work = Work::default();
+    }
+
+    /// Sorts the edges into interior, cross and non-manifold lists.
+    fn build_edges(&mut self, topo: &Topology, slot_of: &[u32], nc: usize) {
+        let ne = topo.edges.len();
+        let slot = |f: u32| slot_of.get(f as usize).copied().unwrap_or(u32::MAX);
+        // Per edge: the two slots of a manifold edge (`u32::MAX` otherwise), the lower first.
+        let pairs: Vec<[u32; 2]> = (0..ne)
+            .into_par_iter()
+            .map(|e| match faces_of(topo, e) {
+                &[f, g] if slot(f) != u32::MAX && slot(g) != u32::MAX => {
+                    [slot(f).min(slot(g)), slot(f).max(slot(g))]
+                }
+                _ => [u32::MAX; 2],
+            })
+            .collect();
+        let word = |s: u32| (s as usize / WORD) % WORDS;
+        let local = |s: u32| (s as usize % CLUSTER) as u8;
+        let cluster = |s: u32| s as usize / CLUSTER;
+
+        // Interior edges: counting-sorted by (cluster, word pair), edge order within a group.
+        let key = |[s, t]: [u32; 2]| {
+            (s != u32::MAX && cluster(s) == cluster(t))
+                .then(|| cluster(s) * PAIRS + pair_index(word(s), word(t)))
+        };
+        let mut counts = vec![0u32; nc * PAIRS + 1];
+        let mut cross: Vec<(u64, u32)> = Vec::new();
+        for (e, &p) in pairs.iter().enumerate() {
+            if let Some(k) = key(p) {
+                if let Some(n) = counts.get_mut(k + 1) {
+                    *n += 1;
+                }
+            } else if p[0] != u32::MAX {
+                // Cross edge: key (cluster a, cluster b, word in a, word in b), a < b.
+                let [s, t] = p;
+                let (a, b) = (cluster(s) as u64, cluster(t) as u64);
+                let k = (a << 30) | (b << 4) | ((word(s) as u64) << 2) | word(t) as u64;
+                cross.push((k, e as u32));
+            }
+        }
+        self.int_counts.clear();
+        self.int_counts.resize(nc, [0; PAIRS]);
+        for (c, (g, b)) in self
+            .int_counts
+            .iter_mut()
+            .zip(&mut self.bounds)
+            .enumerate()
+        {
+            for (p, n) in g.iter_mut().enumerate() {
+                let count = counts.get(c * PAIRS + p + 1).copied().unwrap_or(0);
+                *n = u8::try_from(count).unwrap_or(u8::MAX);
+                b.grouped &= count <= u32::from(u8::MAX);
+            }
+        }
+        for k in 0..nc * PAIRS {
+            counts[k + 1] += counts[k];
+        }
+        self.int_start.clear();
+        self.int_start
+            .extend((0..=nc).map(|c| counts.get(c * PAIRS).copied().unwrap_or(0)));
+        let total = counts.last().copied().unwrap_or(0) as usize;
+        self.int_pairs.clear();
+        self.int_pairs.resize(total, [0, 0]);
+        self.int_edges.clear();
+        self.int_edges.resize(total, 0);
+        for (e, &p) in pairs.iter().enumerate() {
+            if let Some(k) = key(p)
+                && let Some(at) = counts.get_mut(k)
+            {
+                let i = *at as usize;
+                *at += 1;
+                if let (Some(pp), Some(pe)) = (self.int_pairs.get_mut(i), self.int_edges.get_mut(i))
+                {
+                    *pp = [local(p[0]), local(p[1])];
+                    *pe = e as u32;
+                }
+            }
+        }
+
+        // Cross edges: groups by cluster pair, runs by word pair.
+        cross.par_sort_unstable();
+        self.group_start.clear();
+        self.groups.clear();
+        self.runs.clear();
+        self.cross_pairs.clear();
+        self.cross_edges.clear();
+        let mut last = (u64::MAX, u64::MAX);
+        for (i, &(k, e)) in cross.iter().enumerate() {
+            let [s, t] = pairs.get(e as usize).copied().unwrap_or([0, 0]);
+            self.cross_pairs.push([local(s), local(t)]);
+            self.cross_edges.push(e);
+            let (a, b) = (k >> 30, (k >> 4) & ((1 << 26) - 1));
+            while self.group_start.len() <= a as usize {
+                self.group_start.push(self.groups.len() as u32);
+            }
+            if (a, b) != (last.0 >> 30, (last.0 >> 4) & ((1 << 26) - 1)) {
+                self.groups.push([b as u32, self.runs.len() as u32, i as u32]);
+                last.1 = u64::MAX;
+            }
+            match self.runs.last_mut() {
+                Some(r) if last.1 == k && *r & 0xfff < 0xfff => *r += 1,
+                _ => {
+                    self.runs.push((((k & 15) as u16) << 12) | 1);
+                    last.1 = k;
+                }
+            }
+            last.0 = k;
+        }
+        while self.group_start.len() <= nc {
+            self.group_start.push(self.groups.len() as u32);
+        }
+        self.groups.push([
+            0,
+            self.runs.len() as u32,
+            self.cross_edges.len() as u32,
+        ]);
+
+        // Non-manifold edges and their faces' slots.
+        self.nm_edges.clear();
+        self.nm_start.clear();
+        self.nm_slots.clear();
+        self.nm_start.push(0);
+        self.nm_edges.par_extend(
+            (0..ne as u32)
+                .into_par_iter()
+                .filter(|&e| faces_of(topo, e as usize).len() > 2),
+        );
+        for &e in &self.nm_edges {
+            self.nm_slots
+                .extend(faces_of(topo, e as usize).iter().map(|&f| slot(f)));
+            self.nm_start.push(self.nm_slots.len() as u32);
+        }
+    }
+
+    /// The last frame's work.
+    pub(super) fn work(&self) -> Work {
+        self.work
+    }
+
+    /// Finds this frame's silhouette edges: `chunk_out[i]` receives, sorted, those with ids in
+    /// `i * edge_chunk ..` (`chunk_out` has `edges.div_ceil(edge_chunk)` entries; `edge_chunk`
+    /// is a multiple of 64).
+    pub(super) fn silhouettes(
+        &mut self,
+        view: &Viewpoint,
+        edge_chunk: usize,
+        chunk_out: &mut [Vec<u32>],
+    ) {
+        let (v, s) = match *view {
+            Viewpoint::Perspective { eye } => (eye, 1.0),
+            Viewpoint::Orthographic { dir_to_eye } => (dir_to_eye, 0.0),
+        };
+        let v64 = v.as_dvec3();
+        let view = View {
+            v: v64,
+            s: f64::from(s),
+            v1: v64.abs().element_sum(),
+            q: v.extend(s),
+        };
+        let tt = std::time::Instant::now();
+        // Pass 1: classify clusters; facing words of every slot; interior edges of mixed ones.
+        let Self {
+            facing,
+            class,
+            bounds,
+            ..
+        } = self;
+        let frame = Frame {
+            quantized: &self.quantized,
+            word_bounds: &self.word_bounds,
+            planes: &self.planes,
+            int_start: &self.int_start,
+            int_counts: &self.int_counts,
+            int_pairs: &self.int_pairs,
+            int_edges: &self.int_edges,
+            bits: &self.bits,
+            view,
+        };
+        let mut work = facing
+            .par_chunks_mut(WORDS)
+            .zip(class.par_iter_mut())
+            .zip(bounds.par_iter())
+            .enumerate()
+            .with_min_len(16)
+            .map(|(c, ((words, class), b))| frame.cluster(c, b, words, class))
+            .reduce(Work::default, |a, b| a + b);
+        let p1 = tt.elapsed();
+
+        // Pass 2: cross edges between clusters, and words, that may disagree.
+        let cross = Cross {
+            class: &self.class,
+            facing: &self.facing,
+            group_start: &self.group_start,
+            groups: &self.groups,
+            runs: &self.runs,
+            cross_pairs: &self.cross_pairs,
+            cross_edges: &self.cross_edges,
+            bits: &self.bits,
+        };
+        work.edges += self
+            .class
+            .par_iter()
+            .enumerate()
+            .with_min_len(64)
+            .map(|(a, &ca)| cross.cluster(a, ca))
+            .sum::<usize>();
+        // Non-manifold edges: silhouettes when any two faces disagree.
+        for (i, &e) in self.nm_edges.iter().enumerate() {
+            let s = self.nm_start.get(i).copied().unwrap_or(0) as usize;
+            let t = self.nm_start.get(i + 1).copied().unwrap_or(0) as usize;
+            let m = self
+                .nm_slots
+                .get(s..t)
+                .unwrap_or(&[])
+                .iter()
+                .fold(0, |m, &s| m | cross.look(s as usize));
+            if differ(m, 0) {
+                set_bit(&self.bits, e);
+            }
+        }
+        work.edges += self.nm_edges.len();
+        self.work = work;
+        let p2 = tt.elapsed();
+
+        // Pass 3: the set bits, in edge order, clearing them for the next frame.
+        let words_per_chunk = edge_chunk / 64;
+        self.bits
+            .par_chunks(words_per_chunk)
+            .zip(chunk_out.par_iter_mut())
+            .enumerate()
+            .for_each(|(ci, (words, out))| {
+                out.clear();
+                let base = (ci * edge_chunk) as u32;
+                for (i, w) in words.iter().enumerate() {
+                    let mut x = w.load(Ordering::Relaxed);
+                    if x != 0 {
+                        w.store(0, Ordering::Relaxed);
+                        while x != 0 {
+                            out.push(base + i as u32 * 64 + x.trailing_zeros());
+                            x &= x - 1;
+                        }
+                    }
+                }
+            });
+        if std::env::var_os("TMP_PASS").is_some() {
+            eprintln!(
+                "TMPPASS {} {} {}",
+                p1.as_secs_f64() * 1e3,
+                (p2 - p1).as_secs_f64() * 1e3,
+                (tt.elapsed() - p2).as_secs_f64() * 1e3
+            );
+        }
+    }
+}
+
+/// Marks edge `e` as a silhouette.
+#[inline]
+fn set_bit(bits: &[AtomicU64], e: u32) {
+    if let Some(w) = bits.get((e >> 6) as usize) {
+        w.fetch_or(1 << (e & 63), Ordering::Relaxed);
+    }
+}
+
+/// What pass 1 reads.
+struct Frame<'a> {
+    quantized: &'a [Quantized],
+    word_bounds: &'a [Bounds],
+    planes: &'a [Vec4],
+    int_start: &'a [u32],
+    int_counts: &'a [[u8; PAIRS]],
+    int_pairs: &'a [[u8; 2]],
+    int_edges: &'a [u32],
+    bits: &'a [AtomicU64],
+    view: View,
+}
+
+impl Frame<'_> {
+    /// Pass 1 for cluster `c`: its class and facing words, and its interior silhouettes.
+    #[inline(never)]
+    fn cluster(&self, c: usize, b: &Bounds, words: &mut [u64], class: &mut u8) -> Work {
+        let view = &self.view;
+        match classify(b, view) {
+            HAS_FRONT => {
+                words.fill(ALL_FRONT);
+                *class = CLASS_FRONT;
+                return Work {
+                    front: 1,
+                    ..Work::default()
+                };
+            }
+            HAS_BACK => {
+                words.fill(ALL_BACK);
+                *class = CLASS_BACK;
+                return Work {
+                    back: 1,
+                    ..Work::default()
+                };
+            }
+            _ => {}
+        }
+        // Each word: decided whole by its own bounds, or face by face.
+        let n = b.count as usize;
+        let planes = self
+            .planes
+            .get(c * CLUSTER..c * CLUSTER + n)
+            .unwrap_or(&[]);
+        let mut codes = [0u8; CLUSTER];
+        let (mut faces, mut exact) = (0, 0);
+        for (i, (codes, planes)) in codes.chunks_exact_mut(WORD).zip(planes.chunks(WORD)).enumerate() {
+            let w = c * WORDS + i;
+            let wb = self.word_bounds.get(w).copied().unwrap_or_default();
+            match classify(&wb, view) {
+                HAS_FRONT => codes[..planes.len()].fill(HAS_FRONT),
+                HAS_BACK => codes[..planes.len()].fill(HAS_BACK),
+                _ => {
+                    faces += planes.len();
+                    exact += match self.quantized.get(w) {
+                        Some(qz) if wb.usable => face_codes(&wb, qz, planes, view, codes),
+                        _ => {
+                            for (code, &p) in codes.iter_mut().zip(planes) {
+                                *code = facing_code(p, view.q) as u8;
+                            }
+                            planes.len()
+                        }
+                    };
+                }
+            }
+        }
+        let cls = pack_words(&codes, words);
+        *class = cls;
+        let edges = self.interior(c, b, cls, &codes);
+        Work {
+            mixed: 1,
+            faces,
+            exact,
+            edges,
+            ..Work::default()
+        }
+    }
+
+    /// Marks the silhouettes among the interior edges of mixed cluster `c` whose word pair
+    /// may disagree; returns how many edges were compared.
+    #[inline(never)]
+    fn interior(&self, c: usize, b: &Bounds, cls: u8, codes: &[u8; CLUSTER]) -> usize {
+        let look = |s: u8| codes[s as usize % CLUSTER];
+        let test = |pairs: &[[u8; 2]], edges: &[u32]| {
+            for (i, &[a, b]) in pairs.iter().enumerate() {
+                if look(a) | look(b) == HAS_FRONT | HAS_BACK
+                    && let Some(&e) = edges.get(i)
+                {
+                    set_bit(self.bits, e);
+                }
+            }
+            pairs.len()
+        };
+        let mut at = self.int_start.get(c).copied().unwrap_or(0) as usize;
+        if !b.grouped {
+            let end = self.int_start.get(c + 1).copied().unwrap_or(0) as usize;
+            return test(
+                self.int_pairs.get(at..end).unwrap_or(&[]),
+                self.int_edges.get(at..end).unwrap_or(&[]),
+            );
+        }
+        let counts = self.int_counts.get(c).copied().unwrap_or([0; PAIRS]);
+        let mut tested = 0;
+        for i in 0..WORDS {
+            for j in i..WORDS {
+                let len = counts[pair_index(i, j)] as usize;
+                if ((cls >> (2 * i)) | (cls >> (2 * j))) & 3 == 3 {
+                    tested += test(
+                        self.int_pairs.get(at..at + len).unwrap_or(&[]),
+                        self.int_edges.get(at..at + len).unwrap_or(&[]),
+                    );
+                }
+                at += len;
+            }
+        }
+        tested
+    }
+}
+
+/// Packs a cluster's facing codes into its facing words; returns its class byte.
+#[inline(never)]
+fn pack_words(codes: &[u8; CLUSTER], words: &mut [u64]) -> u8 {
+    let mut cls = 0u8;
+    for (i, (w, codes)) in words.iter_mut().zip(codes.chunks_exact(WORD)).enumerate() {
+        let (mut front, mut back) = (0u64, 0u64);
+        for (k, eight) in codes.chunks_exact(8).enumerate() {
+            let mut bytes = [0u8; 8];
+            bytes.copy_from_slice(eight);
+            let x = u64::from_le_bytes(bytes);
+            front |= pack8(x) << (8 * k);
+            back |= pack8(x >> 1) << (8 * k);
+        }
+        *w = front | (back << 32);
+        cls |= (u8::from(front != 0) * HAS_FRONT | u8::from(back != 0) * HAS_BACK) << (2 * i);
+    }
+    cls
+}
+
+/// What pass 2 reads.
+struct Cross<'a> {
+    class: &'a [u8],
+    facing: &'a [u64],
+    group_start: &'a [u32],
+    groups: &'a [[u32; 3]],
+    runs: &'a [u16],
+    cross_pairs: &'a [[u8; 2]],
+    cross_edges: &'a [u32],
+    bits: &'a [AtomicU64],
+}
+
+impl Cross<'_> {
+    /// The facing word of slot `s`, shifted to it (bit 0: front, bit 32: back).
+    #[inline]
+    fn look(&self, s: usize) -> u64 {
+        self.facing.get(s / WORD).map_or(0, |w| w >> (s % WORD))
+    }
+
+    /// Pass 2 for the cross edges of cluster `a` (class byte `ca`) with later clusters;
+    /// returns how many edges were compared.
+    #[inline(never)]
+    fn cluster(&self, a: usize, ca: u8) -> usize {
+        let g0 = self.group_start.get(a).copied().unwrap_or(0) as usize;
+        let g1 = self.group_start.get(a + 1).copied().unwrap_or(0) as usize;
+        let mut tested = 0;
+        for g in g0..g1 {
+            let ([b, r0, e0], r1) = (
+                self.groups.get(g).copied().unwrap_or([0; 3]),
+                self.groups.get(g + 1).map_or(0, |g| g[1]),
+            );
+            let cb = self.class.get(b as usize).copied().unwrap_or(0);
+            if (class_of(ca) | class_of(cb)) != 3 {
+                continue;
+            }
+            let runs = self.runs.get(r0 as usize..r1 as usize).unwrap_or(&[]);
+            let mut at = e0 as usize;
+            let (base_a, base_b) = (a * CLUSTER, b as usize * CLUSTER);
+            for &r in runs {
+                let (wa, wb, len) = (r >> 14, (r >> 12) & 3, (r & 0xfff) as usize);
+                if ((ca >> (2 * wa)) | (cb >> (2 * wb))) & 3 == 3 {
+                    let pairs = self.cross_pairs.get(at..at + len).unwrap_or(&[]);
+                    for (i, &[s, t]) in pairs.iter().enumerate() {
+                        if differ(
+                            self.look(base_a + s as usize),
+                            self.look(base_b + t as usize),
+                        ) && let Some(&e) = self.cross_edges.get(at + i)
+                        {
+                            set_bit(self.bits, e);
+                        }
+                    }
+                    tested += len;
+                }
+                at += len;
+            }
+        }
+        tested
+    }
+}
+
+/// The magnitude bounds of the per-face terms of a cluster for `view`: the rounding bound `R`
+/// of the exact per-face test (module docs), or `None` when an `f32` term could overflow.
+#[inline]
+fn rounding(b: &Bounds, view: &View) -> Option<f64> {
+    let scale = f64::from(b.nmax) * view.v1 + f64::from(b.wmax) * view.s;
+    (scale < SCALE_LIMIT).then_some(scale * MARGIN)
+}
+
+/// The view relative to the cluster centre: `u = v - s c`.
+#[inline]
+fn relative(b: &Bounds, view: &View) -> DVec3 {
+    if view.s > 0.0 {
+        view.v - b.center.as_dvec3()
+    } else {
+        view.v
+    }
+}
+
+/// Whether every face of the cluster is provably front ([`HAS_FRONT`]), provably back
+/// ([`HAS_BACK`]), or neither is proven (0).
+#[inline(never)]
+fn classify(b: &Bounds, view: &View) -> u8 {
+    if !b.usable {
+        return 0;
+    }
+    let Some(r) = rounding(b, view) else {
+        return 0;
+    };
+    let a = b.axis.as_dvec3();
+    let u = relative(b, view);
+    let t = a.dot(u);
+    let perp = (u - a * t).length();
+    let (x, y) = (f64::from(b.along[0]) * t, f64::from(b.along[1]) * t);
+    let across = f64::from(b.across) * perp;
+    let lo = x.min(y) - across + view.s * f64::from(b.height[0]);
+    let hi = x.max(y) + across + view.s * f64::from(b.height[1]);
+    let hmax = f64::from(b.height[0].abs().max(b.height[1].abs()));
+    let margin =
+        r + MARGIN * (f64::from(b.nmax) * u.abs().element_sum() + view.s * hmax) + TINY;
+    if lo > margin {
+        HAS_FRONT
+    } else if hi < -margin {
+        HAS_BACK
+    } else {
+        0
+    }
+}
+
+/// Facing codes of a usable mixed cluster's faces: from the quantized planes where their sign
+/// is certain, exactly from `planes` otherwise. Returns how many faces were tested exactly.
+#[inline(never)]
+fn face_codes(
+    b: &Bounds,
+    qz: &Quantized,
+    planes: &[Vec4],
+    view: &View,
+    codes: &mut [u8],
+) -> usize {
+    let n = planes.len();
+    let exact_all = |codes: &mut [u8]| {
+        for (code, &p) in codes.iter_mut().zip(planes) {
+            *code = facing_code(p, view.q) as u8;
+        }
+        n
+    };
+    let Some(r) = rounding(b, view) else {
+        return exact_all(codes);
+    };
+    let u = relative(b, view);
+    let (h0, h1) = (f64::from(b.height[0]), f64::from(b.height[1]));
+    let (hmid, hhalf) = ((h0 + h1) * 0.5 * view.s, (h1 - h0) * 0.5 * view.s);
+    let sn = f64::from(b.nmax);
+    // d ≈ x·U + h·Hs + Hm, with U = u |N|max / Q, Hs = Hhalf / Q, Hm = Hmid (all f32).
+    let uq = (u * (sn / Q)).as_vec3();
+    let (hs, hm) = ((hhalf / Q) as f32, hmid as f32);
+    // Quantization error, the f32 evaluation of the approximation (5 terms, each at most
+    // |N|max |u|₁, Hhalf or |Hmid|, plus the rounding of U, Hs, Hm), and the exact test's own
+    // rounding r; with slack.
+    let big = sn * u.abs().element_sum() + hhalf;
+    let bound = (big * (0.5 / Q + 1.0 / (1u64 << 18) as f64)
+        + hmid.abs() / (1u64 << 18) as f64
+        + r
+        + TINY)
+        * 1.01;
+    if !(bound.is_finite() && big < SCALE_LIMIT) {
+        return exact_all(codes);
+    }
+    let e = bound as f32 * (1.0 + f32::EPSILON * 4.0);
+    let mut approx = [0u8; WORD];
+    for (i, code) in approx.iter_mut().enumerate() {
+        let d = f32::from(qz.x[i]) * uq.x
+            + f32::from(qz.y[i]) * uq.y
+            + f32::from(qz.z[i]) * uq.z
+            + (f32::from(qz.h[i]) * hs + hm);
+        *code = u8::from(d > e) * HAS_FRONT | u8::from(d < -e) * HAS_BACK;
+    }
+    for (code, a) in codes.iter_mut().zip(approx) {
+        *code = a;
+    }
+    let mut exact = 0;
+    for (i, code) in codes.iter_mut().enumerate() {
+        if i >= n {
+            *code = 0;
+        } else if *code == 0 {
+            exact += 1;
+            *code = planes.get(i).map_or(0, |&p| facing_code(p, view.q) as u8);
+        }
+    }
+    exact
+}
+
+/// Stores the quantized planes of a usable cluster (see the module docs).
+fn quantize(b: &Bounds, planes: &[Vec4], out: &mut Quantized) {
+    let c = b.center.as_dvec3();
+    let (h0, h1) = (f64::from(b.height[0]), f64::from(b.height[1]));
+    let (hmid, hhalf) = ((h0 + h1) * 0.5, (h1 - h0) * 0.5);
+    let sn = f64::from(b.nmax);
+    let q = |x: f64, scale: f64| {
+        if scale > 0.0 {
+            (x / scale * Q).round().clamp(-Q, Q) as i16
+        } else {
+            0
+        }
+    };
+    for (i, p) in planes.iter().enumerate().take(WORD) {
+        let n = p.truncate().as_dvec3();
+        out.x[i] = q(n.x, sn);
+        out.y[i] = q(n.y, sn);
+        out.z[i] = q(n.z, sn);
+        out.h[i] = q(n.dot(c) + f64::from(p.w) - hmid, hhalf);
+    }
+}
+
+/// The largest `f32` not above `x`.
+fn down(x: f64) -> f32 {
+    let y = x as f32;
+    if f64::from(y) > x { y.next_down() } else { y }
+}
+
+/// The smallest `f32` not below `x`.
+fn up(x: f64) -> f32 {
+    let y = x as f32;
+    if f64::from(y) < x { y.next_up() } else { y }
+}
+
+/// The bounds of one cluster's faces (`planes[i]` is face `faces[i]`'s).
+fn cluster_bounds(mesh: &Mesh, faces: &[u32], planes: &[Vec4]) -> Bounds {
+    let usable = !planes.is_empty() && planes.iter().all(|p| p.is_finite());
+    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    for &f in faces {
+        let p = centroid(mesh, f as usize);
+        if p.is_finite() {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    let center = if lo.cmple(hi).all() {
+        (lo + hi) * 0.5
+    } else {
+        Vec3::ZERO
+    };
+    let sum: DVec3 = planes.iter().map(|p| p.truncate().as_dvec3()).sum();
+    let axis = match sum.try_normalize() {
+        Some(a) => a.as_vec3(),
+        None => Vec3::Z,
+    };
+    // The axis exactly as the frame test will use it (unit only up to rounding).
+    let a = axis.as_dvec3();
+    let c = center.as_dvec3();
+    let (mut al, mut ah, mut across) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    let (mut hl, mut hh, mut nmax, mut wmax) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0.0f64);
+    for p in planes {
+        let n = p.truncate().as_dvec3();
+        let w = f64::from(p.w);
+        let along = n.dot(a);
+        al = al.min(along);
+        ah = ah.max(along);
+        across = across.max((n - a * along).length());
+        let h = n.dot(c) + w;
+        hl = hl.min(h);
+        hh = hh.max(h);
+        nmax = nmax.max(n.length());
+        wmax = wmax.max(w.abs());
+    }
+    // The f64 sums above are exact to ~1e-16 relative; widen by far more before rounding out.
+    let pad = |x: f64, m: f64| (x.abs() + m) * 1e-12;
+    let mag = nmax * c.abs().element_sum() + wmax;
+    Bounds {
+        center,
+        axis,
+        along: [down(al - pad(al, nmax)), up(ah + pad(ah, nmax))],
+        across: up(across + pad(across, nmax)),
+        height: [down(hl - pad(hl, mag)), up(hh + pad(hh, mag))],
+        nmax: up(nmax),
+        wmax: up(wmax),
+        count: planes.len() as u16,
+        usable: usable
+            && nmax > 0.0
+            && al.is_finite()
+            && hl.is_finite()
+            && mag.is_finite()
+            && (a.length() - 1.0).abs() < 1e-6,
+        grouped: true,
+    }
+}
+
+/// Buckets the faces by a coarse grid over their centroids (non-finite ones last), returning
+/// the face ids in cell order and the size of each non-empty cell.
+fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<usize>) {
+    let nf = mesh.indices.len();
+    let (lo, hi) = mesh
+        .positions
+        .par_iter()
+        .filter(|c| c.is_finite())
+        .fold(
+            || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+            |(lo, hi), &c| (lo.min(c), hi.max(c)),
+        )
+        .reduce(
+            || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        );
+    let g = ((nf as f64 / CELL_FACES).sqrt().ceil() as usize).clamp(1, MAX_GRID);
+    let ext = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
+    let scale = Vec3::splat(g as f32) / ext;
+    let cells = g * g * g;
+    let ids: Vec<u32> = (0..nf)
+        .into_par_iter()
+        .map(|f| {
+            let c = centroid(mesh, f);
+            if !c.is_finite() || !scale.is_finite() {
+                return cells as u32;
+            }
+            let i = ((c - lo) * scale)
+                .as_uvec3()
+                .min(glam::UVec3::splat(g as u32 - 1));
+            (i.x as usize + g * (i.y as usize + g * i.z as usize)) as u32
+        })
+        .collect();
+    let mut start = vec![0usize; cells + 2];
+    for &c in &ids {
+        if let Some(n) = start.get_mut(c as usize + 1) {
+            *n += 1;
+        }
+    }
+    let sizes: Vec<usize> = start.iter().copied().filter(|&n| n > 0).collect();
+    for k in 0..=cells {
+        start[k + 1] += start[k];
+    }
+    let mut order = vec![0u32; nf];
+    for (f, &c) in ids.iter().enumerate() {
+        if let Some(at) = start.get_mut(c as usize) {
+            if let Some(o) = order.get_mut(*at) {
+                *o = f as u32;
+            }
+            *at += 1;
+        }
+    }
+    (order, sizes)
+}
+
+/// Orders `items` into runs of `k` consecutive items (the last may be shorter): kd-style splits
+/// at a multiple of `k`, along the widest of the centroid axes and the weighted normal axes.
+fn split(items: &mut [Item], k: usize) {
+    let n = items.len();
+    let m = n.div_ceil(k);
+    if m <= 1 {
+        return;
+    }
+    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    let (mut nlo, mut nhi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    for it in items.iter() {
+        if it.centroid.is_finite() {
+            lo = lo.min(it.centroid);
+            hi = hi.max(it.centroid);
+        }
+        nlo = nlo.min(it.normal);
+        nhi = nhi.max(it.normal);
+    }
+    let ext = (hi - lo).max(Vec3::ZERO);
+    let nw: f32 = std::env::var("TMP_NW")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(NORMAL_WEIGHT);
+    let next = (nhi - nlo).max(Vec3::ZERO) * (ext.length() * nw);
+    let mut axis = 0;
+    let mut best = f32::NEG_INFINITY;
+    for (i, e) in ext.to_array().into_iter().chain(next.to_array()).enumerate() {
+        if e > best {
+            best = e;
+            axis = i;
+        }
+    }
+    let key = |it: &Item| {
+        if axis < 3 {
+            it.centroid.to_array()[axis]
+        } else {
+            it.normal.to_array()[axis - 3]
+        }
+    };
+    let left = (m / 2) * k;
+    items.select_nth_unstable_by(left, |a, b| key(a).total_cmp(&key(b)));
+    let (l, r) = items.split_at_mut(left);
+    if n > PAR_SPLIT {
+        rayon::join(|| split(l, k), || split(r, k));
+    } else {
+        split(l, k);
+        split(r, k);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pack8_gathers_bit_zero_of_each_byte() {
+        for x in [0u64, 1, 0x0100, 0x0101_0101_0101_0101, 0x0302_0100_0302_0100] {
+            let want = (0..8).fold(0, |m, k| m | (((x >> (8 * k)) & 1) << k));
+            assert_eq!(pack8(x), want, "{x:#x}");
+        }
+    }
+
+    #[test]
+    fn pair_indices_cover_the_upper_triangle_once() {
+        let mut seen = [false; PAIRS];
+        for i in 0..WORDS {
+            for j in i..WORDS {
+                let p = pair_index(i, j);
+                assert!(!seen[p]);
+                seen[p] = true;
+            }
+        }
+        assert!(seen.iter().all(|&s| s));
+    }
+}
