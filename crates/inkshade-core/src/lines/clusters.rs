@@ -53,8 +53,6 @@
 //! Clusters with a degenerate or non-finite plane, views whose terms could overflow `f32`, and
 //! NaN views are always "mixed" and tested exactly face by face.
 
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use glam::{DVec3, Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -65,6 +63,8 @@ use crate::topology::Topology;
 /// Faces per cluster: a multiple of 32 (whole facing words) and at most 256 (slot offsets are
 /// `u8`).
 pub(super) const CLUSTER: usize = 128;
+/// Clusters per parallel task.
+const BLOCK: usize = 64;
 /// Faces per word.
 const WORD: usize = 32;
 /// Facing words per cluster.
@@ -77,9 +77,13 @@ const ALL_BACK: u64 = 0xffff_ffff << 32;
 /// Facing codes and class bits of a word or cluster: holds a front face / holds a back face.
 const HAS_FRONT: u8 = 1;
 const HAS_BACK: u8 = 2;
-/// Per-cluster class byte (2 bits per word) of an all-front / all-back cluster.
-const CLASS_FRONT: u8 = 0b0101_0101;
-const CLASS_BACK: u8 = 0b1010_1010;
+/// Per-cluster class (2 bits per word: [`HAS_FRONT`], [`HAS_BACK`]) of an all-front /
+/// all-back cluster.
+type Class = u16;
+const CLASS_FRONT: Class = 0x5555;
+const CLASS_BACK: Class = 0xaaaa;
+/// Longest run of cross edges in one record.
+const RUN_MAX: u64 = (1 << 26) - 1;
 /// Relative margin of the cluster test (see the module docs).
 const MARGIN: f64 = 1.0 / (1u64 << 19) as f64;
 /// Absolute margin (subnormal rounding of the `f32` products; far above it).
@@ -94,7 +98,7 @@ const PAR_SPLIT: usize = 1 << 13;
 /// (normal components, in `[-1, 1]`, are scaled by the node's diagonal times this). Splitting
 /// by normal where they spread most narrows the clusters' normal cones, so more clusters are
 /// decided whole.
-const NORMAL_WEIGHT: f32 = 5.0;
+const NORMAL_WEIGHT: f32 = 8.0;
 /// Target faces per grid cell, assuming a surface covers about `3 G²` of the `G³` cells.
 const CELL_FACES: f64 = 2000.0;
 /// At most this many grid cells per axis.
@@ -175,28 +179,28 @@ pub(super) struct Clusters {
     /// `int_counts[c][p]` edges (word pairs `(0,0), (0,1), .., (1,1), ..`).
     int_start: Vec<u32>,
     int_counts: Vec<[u8; PAIRS]>,
-    /// Slot offsets (within the cluster) of an interior edge's faces.
-    int_pairs: Vec<[u8; 2]>,
-    int_edges: Vec<u32>,
-    /// Cross-edge groups of cluster `a` (the lower one): `groups[group_start[a]..]`, each the
-    /// other cluster, its first run and its first edge (the next group's end them; there is a
-    /// sentinel group at the end).
-    group_start: Vec<u32>,
-    groups: Vec<[u32; 3]>,
-    /// Runs of a group: `(word in a) << 14 | (word in b) << 12 | length`.
-    runs: Vec<u16>,
-    /// Slot offsets of a cross edge's faces (in cluster `a`, in cluster `b`).
-    cross_pairs: Vec<[u8; 2]>,
-    cross_edges: Vec<u32>,
+    /// Interior edges as [`edge_record`]s (slot offsets within the cluster).
+    int_edges: Vec<u64>,
+    /// Cross edges of cluster `a` (the lower of the two) in runs of one word pair each:
+    /// `runs[run_start[a]..run_start[a + 1]]` (see [`run_record`]), over the edges
+    /// `cross_edges[cross_start[a]..]` in order.
+    run_start: Vec<u32>,
+    cross_start: Vec<u32>,
+    runs: Vec<u64>,
+    /// Cross edges as [`edge_record`]s (slot offsets in cluster `a`, in cluster `b`).
+    cross_edges: Vec<u64>,
     /// Non-manifold edges and the slots of their faces (`nm_slots[nm_start[i]..nm_start[i+1]]`).
     nm_edges: Vec<u32>,
     nm_start: Vec<u32>,
     nm_slots: Vec<u32>,
     /// Per frame: word classes by cluster (2 bits per word), facing words by slot, silhouette
     /// bit per edge.
-    class: Vec<u8>,
+    class: Vec<Class>,
     facing: Vec<u64>,
-    bits: Vec<AtomicU64>,
+    bits: Vec<u64>,
+    /// Per frame: the silhouettes found by each block of [`BLOCK`] clusters (kept, like their
+    /// capacity, between frames).
+    hits: Vec<Vec<u32>>,
     work: Work,
 }
 
@@ -231,10 +235,10 @@ fn differ(a: u64, b: u64) -> bool {
     x & (x >> 32) & 1 != 0
 }
 
-/// The OR of a class byte's word classes.
+/// The class of word `i` of a cluster.
 #[inline]
-fn class_of(c: u8) -> u8 {
-    (c | c >> 2 | c >> 4 | c >> 6) & 3
+fn word_class(c: Class, i: usize) -> Class {
+    (c >> (2 * i)) & 3
 }
 
 /// Packs bit 0 of each of the 8 bytes of `x` into the 8 low bits (byte `k` to bit `k`).
@@ -358,8 +362,7 @@ impl Clusters {
         let t4 = t0.elapsed();
         if std::env::var_os("TMP_PASS").is_some() {
             eprintln!(
-                "TMPBUILD bucket {t1:?} split {t2:?} planes {t3:?} edges {t4:?} groups {} runs {} cross {} interior {}",
-                self.groups.len(),
+                "TMPBUILD bucket {t1:?} split {t2:?} planes {t3:?} edges {t4:?} runs {} cross {} interior {}",
                 self.runs.len(),
                 self.cross_edges.len(),
                 self.int_edges.len()
@@ -371,8 +374,8 @@ impl Clusters {
         self.facing.clear();
         self.facing.resize(nc * WORDS, 0);
         self.bits.clear();
-        self.bits
-            .resize_with(topo.edges.len().div_ceil(64), || AtomicU64::new(0));
+        self.bits.resize(topo.edges.len().div_ceil(64), 0);
+        self.hits.resize_with(nc.div_ceil(BLOCK), Vec::new);
         self.work = Work::default();
     }
 
@@ -410,7 +413,7 @@ impl Clusters {
                 // Cross edge: key (cluster a, cluster b, word in a, word in b), a < b.
                 let [s, t] = p;
                 let (a, b) = (cluster(s) as u64, cluster(t) as u64);
-                let k = (a << 30) | (b << 4) | ((word(s) as u64) << 2) | word(t) as u64;
+                let k = (a << 32) | (b << 6) | ((word(s) as u64) << 3) | word(t) as u64;
                 cross.push((k, e as u32));
             }
         }
@@ -435,8 +438,6 @@ impl Clusters {
         self.int_start
             .extend((0..=nc).map(|c| counts.get(c * PAIRS).copied().unwrap_or(0)));
         let total = counts.last().copied().unwrap_or(0) as usize;
-        self.int_pairs.clear();
-        self.int_pairs.resize(total, [0, 0]);
         self.int_edges.clear();
         self.int_edges.resize(total, 0);
         for (e, &p) in pairs.iter().enumerate() {
@@ -445,51 +446,40 @@ impl Clusters {
             {
                 let i = *at as usize;
                 *at += 1;
-                if let (Some(pp), Some(pe)) = (self.int_pairs.get_mut(i), self.int_edges.get_mut(i))
-                {
-                    *pp = [local(p[0]), local(p[1])];
-                    *pe = e as u32;
+                if let Some(r) = self.int_edges.get_mut(i) {
+                    *r = edge_record(e as u32, local(p[0]), local(p[1]));
                 }
             }
         }
 
-        // Cross edges: groups by cluster pair, runs by word pair.
+        // Cross edges: by cluster pair and word pair, in runs.
         cross.par_sort_unstable();
-        self.group_start.clear();
-        self.groups.clear();
+        self.run_start.clear();
+        self.cross_start.clear();
         self.runs.clear();
-        self.cross_pairs.clear();
         self.cross_edges.clear();
-        let mut last = (u64::MAX, u64::MAX);
+        let mut last = u64::MAX;
         for (i, &(k, e)) in cross.iter().enumerate() {
             let [s, t] = pairs.get(e as usize).copied().unwrap_or([0, 0]);
-            self.cross_pairs.push([local(s), local(t)]);
-            self.cross_edges.push(e);
-            let (a, b) = (k >> 30, (k >> 4) & ((1 << 26) - 1));
-            while self.group_start.len() <= a as usize {
-                self.group_start.push(self.groups.len() as u32);
-            }
-            if (a, b) != (last.0 >> 30, (last.0 >> 4) & ((1 << 26) - 1)) {
-                self.groups.push([b as u32, self.runs.len() as u32, i as u32]);
-                last.1 = u64::MAX;
+            self.cross_edges.push(edge_record(e, local(s), local(t)));
+            let a = (k >> 32) as usize;
+            while self.run_start.len() <= a {
+                self.run_start.push(self.runs.len() as u32);
+                self.cross_start.push(i as u32);
             }
             match self.runs.last_mut() {
-                Some(r) if last.1 == k && *r & 0xfff < 0xfff => *r += 1,
+                Some(r) if last == k && *r >> 38 < RUN_MAX => *r += 1 << 38,
                 _ => {
-                    self.runs.push((((k & 15) as u16) << 12) | 1);
-                    last.1 = k;
+                    let (b, wa, wb) = ((k >> 6) & ((1 << 26) - 1), (k >> 3) & 7, k & 7);
+                    self.runs.push(run_record(b as u32, wa as usize, wb as usize, 1));
+                    last = k;
                 }
             }
-            last.0 = k;
         }
-        while self.group_start.len() <= nc {
-            self.group_start.push(self.groups.len() as u32);
+        while self.run_start.len() <= nc {
+            self.run_start.push(self.runs.len() as u32);
+            self.cross_start.push(self.cross_edges.len() as u32);
         }
-        self.groups.push([
-            0,
-            self.runs.len() as u32,
-            self.cross_edges.len() as u32,
-        ]);
 
         // Non-manifold edges and their faces' slots.
         self.nm_edges.clear();
@@ -539,6 +529,7 @@ impl Clusters {
             facing,
             class,
             bounds,
+            hits,
             ..
         } = self;
         let frame = Frame {
@@ -547,18 +538,28 @@ impl Clusters {
             planes: &self.planes,
             int_start: &self.int_start,
             int_counts: &self.int_counts,
-            int_pairs: &self.int_pairs,
             int_edges: &self.int_edges,
-            bits: &self.bits,
             view,
         };
         let mut work = facing
-            .par_chunks_mut(WORDS)
-            .zip(class.par_iter_mut())
-            .zip(bounds.par_iter())
+            .par_chunks_mut(WORDS * BLOCK)
+            .zip(class.par_chunks_mut(BLOCK))
+            .zip(bounds.par_chunks(BLOCK))
+            .zip(hits.par_iter_mut())
             .enumerate()
-            .with_min_len(16)
-            .map(|(c, ((words, class), b))| frame.cluster(c, b, words, class))
+            .map(|(block, (((words, class), bounds), hits))| {
+                hits.clear();
+                let mut work = Work::default();
+                for (i, ((words, class), b)) in words
+                    .chunks_exact_mut(WORDS)
+                    .zip(class)
+                    .zip(bounds)
+                    .enumerate()
+                {
+                    work = work + frame.cluster(block * BLOCK + i, b, words, class, hits);
+                }
+                work
+            })
             .reduce(Work::default, |a, b| a + b);
         let p1 = tt.elapsed();
 
@@ -566,20 +567,28 @@ impl Clusters {
         let cross = Cross {
             class: &self.class,
             facing: &self.facing,
-            group_start: &self.group_start,
-            groups: &self.groups,
+            run_start: &self.run_start,
+            cross_start: &self.cross_start,
             runs: &self.runs,
-            cross_pairs: &self.cross_pairs,
             cross_edges: &self.cross_edges,
-            bits: &self.bits,
         };
         work.edges += self
             .class
-            .par_iter()
+            .par_chunks(BLOCK)
+            .zip(self.hits.par_iter_mut())
             .enumerate()
-            .with_min_len(64)
-            .map(|(a, &ca)| cross.cluster(a, ca))
+            .map(|(block, (class, hits))| {
+                class
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &ca)| cross.cluster(block * BLOCK + i, ca, hits))
+                    .sum::<usize>()
+            })
             .sum::<usize>();
+        // The hits, into the bitmap (one thread: plain writes, no atomics).
+        for &e in self.hits.iter().flatten() {
+            set_bit(&mut self.bits, e);
+        }
         // Non-manifold edges: silhouettes when any two faces disagree.
         for (i, &e) in self.nm_edges.iter().enumerate() {
             let s = self.nm_start.get(i).copied().unwrap_or(0) as usize;
@@ -591,7 +600,7 @@ impl Clusters {
                 .iter()
                 .fold(0, |m, &s| m | cross.look(s as usize));
             if differ(m, 0) {
-                set_bit(&self.bits, e);
+                set_bit(&mut self.bits, e);
             }
         }
         work.edges += self.nm_edges.len();
@@ -601,16 +610,16 @@ impl Clusters {
         // Pass 3: the set bits, in edge order, clearing them for the next frame.
         let words_per_chunk = edge_chunk / 64;
         self.bits
-            .par_chunks(words_per_chunk)
+            .par_chunks_mut(words_per_chunk)
             .zip(chunk_out.par_iter_mut())
             .enumerate()
             .for_each(|(ci, (words, out))| {
                 out.clear();
                 let base = (ci * edge_chunk) as u32;
-                for (i, w) in words.iter().enumerate() {
-                    let mut x = w.load(Ordering::Relaxed);
+                for (i, w) in words.iter_mut().enumerate() {
+                    let mut x = *w;
                     if x != 0 {
-                        w.store(0, Ordering::Relaxed);
+                        *w = 0;
                         while x != 0 {
                             out.push(base + i as u32 * 64 + x.trailing_zeros());
                             x &= x - 1;
@@ -629,11 +638,22 @@ impl Clusters {
     }
 }
 
+/// An edge and the slot offsets of its two faces, packed: `e | a << 32 | b << 40`.
+const fn edge_record(e: u32, a: u8, b: u8) -> u64 {
+    e as u64 | (a as u64) << 32 | (b as u64) << 40
+}
+
+/// The fields of an [`edge_record`].
+#[inline]
+const fn edge_fields(r: u64) -> (u32, u8, u8) {
+    (r as u32, (r >> 32) as u8, (r >> 40) as u8)
+}
+
 /// Marks edge `e` as a silhouette.
 #[inline]
-fn set_bit(bits: &[AtomicU64], e: u32) {
-    if let Some(w) = bits.get((e >> 6) as usize) {
-        w.fetch_or(1 << (e & 63), Ordering::Relaxed);
+fn set_bit(bits: &mut [u64], e: u32) {
+    if let Some(w) = bits.get_mut((e >> 6) as usize) {
+        *w |= 1 << (e & 63);
     }
 }
 
@@ -644,16 +664,21 @@ struct Frame<'a> {
     planes: &'a [Vec4],
     int_start: &'a [u32],
     int_counts: &'a [[u8; PAIRS]],
-    int_pairs: &'a [[u8; 2]],
-    int_edges: &'a [u32],
-    bits: &'a [AtomicU64],
+    int_edges: &'a [u64],
     view: View,
 }
 
 impl Frame<'_> {
     /// Pass 1 for cluster `c`: its class and facing words, and its interior silhouettes.
     #[inline(never)]
-    fn cluster(&self, c: usize, b: &Bounds, words: &mut [u64], class: &mut u8) -> Work {
+    fn cluster(
+        &self,
+        c: usize,
+        b: &Bounds,
+        words: &mut [u64],
+        class: &mut Class,
+        hits: &mut Vec<u32>,
+    ) -> Work {
         let view = &self.view;
         match classify(b, view) {
             HAS_FRONT => {
@@ -682,7 +707,13 @@ impl Frame<'_> {
             .unwrap_or(&[]);
         let mut codes = [0u8; CLUSTER];
         let (mut faces, mut exact) = (0, 0);
-        for (i, (codes, planes)) in codes.chunks_exact_mut(WORD).zip(planes.chunks(WORD)).enumerate() {
+        for (i, (codes, planes)) in codes
+            .as_chunks_mut::<WORD>()
+            .0
+            .iter_mut()
+            .zip(planes.chunks(WORD))
+            .enumerate()
+        {
             let w = c * WORDS + i;
             let wb = self.word_bounds.get(w).copied().unwrap_or_default();
             match classify(&wb, view) {
@@ -704,7 +735,7 @@ impl Frame<'_> {
         }
         let cls = pack_words(&codes, words);
         *class = cls;
-        let edges = self.interior(c, b, cls, &codes);
+        let edges = self.interior(c, b, cls, &codes, hits);
         Work {
             mixed: 1,
             faces,
@@ -717,36 +748,36 @@ impl Frame<'_> {
     /// Marks the silhouettes among the interior edges of mixed cluster `c` whose word pair
     /// may disagree; returns how many edges were compared.
     #[inline(never)]
-    fn interior(&self, c: usize, b: &Bounds, cls: u8, codes: &[u8; CLUSTER]) -> usize {
+    fn interior(
+        &self,
+        c: usize,
+        b: &Bounds,
+        cls: Class,
+        codes: &[u8; CLUSTER],
+        hits: &mut Vec<u32>,
+    ) -> usize {
         let look = |s: u8| codes[s as usize % CLUSTER];
-        let test = |pairs: &[[u8; 2]], edges: &[u32]| {
-            for (i, &[a, b]) in pairs.iter().enumerate() {
-                if look(a) | look(b) == HAS_FRONT | HAS_BACK
-                    && let Some(&e) = edges.get(i)
-                {
-                    set_bit(self.bits, e);
+        let mut test = |edges: &[u64]| {
+            for &r in edges {
+                let (e, a, b) = edge_fields(r);
+                if look(a) | look(b) == HAS_FRONT | HAS_BACK {
+                    hits.push(e);
                 }
             }
-            pairs.len()
+            edges.len()
         };
         let mut at = self.int_start.get(c).copied().unwrap_or(0) as usize;
         if !b.grouped {
             let end = self.int_start.get(c + 1).copied().unwrap_or(0) as usize;
-            return test(
-                self.int_pairs.get(at..end).unwrap_or(&[]),
-                self.int_edges.get(at..end).unwrap_or(&[]),
-            );
+            return test(self.int_edges.get(at..end).unwrap_or(&[]));
         }
         let counts = self.int_counts.get(c).copied().unwrap_or([0; PAIRS]);
         let mut tested = 0;
         for i in 0..WORDS {
             for j in i..WORDS {
                 let len = counts[pair_index(i, j)] as usize;
-                if ((cls >> (2 * i)) | (cls >> (2 * j))) & 3 == 3 {
-                    tested += test(
-                        self.int_pairs.get(at..at + len).unwrap_or(&[]),
-                        self.int_edges.get(at..at + len).unwrap_or(&[]),
-                    );
+                if word_class(cls, i) | word_class(cls, j) == 3 {
+                    tested += test(self.int_edges.get(at..at + len).unwrap_or(&[]));
                 }
                 at += len;
             }
@@ -757,8 +788,8 @@ impl Frame<'_> {
 
 /// Packs a cluster's facing codes into its facing words; returns its class byte.
 #[inline(never)]
-fn pack_words(codes: &[u8; CLUSTER], words: &mut [u64]) -> u8 {
-    let mut cls = 0u8;
+fn pack_words(codes: &[u8; CLUSTER], words: &mut [u64]) -> Class {
+    let mut cls: Class = 0;
     for (i, (w, codes)) in words.iter_mut().zip(codes.chunks_exact(WORD)).enumerate() {
         let (mut front, mut back) = (0u64, 0u64);
         for (k, eight) in codes.chunks_exact(8).enumerate() {
@@ -769,21 +800,19 @@ fn pack_words(codes: &[u8; CLUSTER], words: &mut [u64]) -> u8 {
             back |= pack8(x >> 1) << (8 * k);
         }
         *w = front | (back << 32);
-        cls |= (u8::from(front != 0) * HAS_FRONT | u8::from(back != 0) * HAS_BACK) << (2 * i);
+        cls |= (Class::from(front != 0) | Class::from(back != 0) << 1) << (2 * i);
     }
     cls
 }
 
 /// What pass 2 reads.
 struct Cross<'a> {
-    class: &'a [u8],
+    class: &'a [Class],
     facing: &'a [u64],
-    group_start: &'a [u32],
-    groups: &'a [[u32; 3]],
-    runs: &'a [u16],
-    cross_pairs: &'a [[u8; 2]],
-    cross_edges: &'a [u32],
-    bits: &'a [AtomicU64],
+    run_start: &'a [u32],
+    cross_start: &'a [u32],
+    runs: &'a [u64],
+    cross_edges: &'a [u64],
 }
 
 impl Cross<'_> {
@@ -796,42 +825,49 @@ impl Cross<'_> {
     /// Pass 2 for the cross edges of cluster `a` (class byte `ca`) with later clusters;
     /// returns how many edges were compared.
     #[inline(never)]
-    fn cluster(&self, a: usize, ca: u8) -> usize {
-        let g0 = self.group_start.get(a).copied().unwrap_or(0) as usize;
-        let g1 = self.group_start.get(a + 1).copied().unwrap_or(0) as usize;
+    fn cluster(&self, a: usize, ca: Class, hits: &mut Vec<u32>) -> usize {
+        let r0 = self.run_start.get(a).copied().unwrap_or(0) as usize;
+        let r1 = self.run_start.get(a + 1).copied().unwrap_or(0) as usize;
+        let mut at = self.cross_start.get(a).copied().unwrap_or(0) as usize;
         let mut tested = 0;
-        for g in g0..g1 {
-            let ([b, r0, e0], r1) = (
-                self.groups.get(g).copied().unwrap_or([0; 3]),
-                self.groups.get(g + 1).map_or(0, |g| g[1]),
-            );
+        let base_a = a * CLUSTER;
+        for &r in self.runs.get(r0..r1).unwrap_or(&[]) {
+            let (b, wa, wb, len) = run_fields(r);
             let cb = self.class.get(b as usize).copied().unwrap_or(0);
-            if (class_of(ca) | class_of(cb)) != 3 {
-                continue;
-            }
-            let runs = self.runs.get(r0 as usize..r1 as usize).unwrap_or(&[]);
-            let mut at = e0 as usize;
-            let (base_a, base_b) = (a * CLUSTER, b as usize * CLUSTER);
-            for &r in runs {
-                let (wa, wb, len) = (r >> 14, (r >> 12) & 3, (r & 0xfff) as usize);
-                if ((ca >> (2 * wa)) | (cb >> (2 * wb))) & 3 == 3 {
-                    let pairs = self.cross_pairs.get(at..at + len).unwrap_or(&[]);
-                    for (i, &[s, t]) in pairs.iter().enumerate() {
-                        if differ(
-                            self.look(base_a + s as usize),
-                            self.look(base_b + t as usize),
-                        ) && let Some(&e) = self.cross_edges.get(at + i)
-                        {
-                            set_bit(self.bits, e);
-                        }
+            if word_class(ca, wa) | word_class(cb, wb) == 3 {
+                let base_b = b as usize * CLUSTER;
+                for &r in self.cross_edges.get(at..at + len).unwrap_or(&[]) {
+                    let (e, s, t) = edge_fields(r);
+                    if differ(
+                        self.look(base_a + s as usize),
+                        self.look(base_b + t as usize),
+                    ) {
+                        hits.push(e);
                     }
-                    tested += len;
                 }
-                at += len;
+                tested += len;
             }
+            at += len;
         }
         tested
     }
+}
+
+/// A run of cross edges: the other cluster `b`, the words of its faces in `a` and in `b`, and
+/// its length: `b | wa << 32 | wb << 35 | len << 38`.
+const fn run_record(b: u32, wa: usize, wb: usize, len: u64) -> u64 {
+    b as u64 | (wa as u64) << 32 | (wb as u64) << 35 | len << 38
+}
+
+/// The fields of a [`run_record`].
+#[inline]
+const fn run_fields(r: u64) -> (u32, usize, usize, usize) {
+    (
+        r as u32,
+        (r >> 32) as usize & 7,
+        (r >> 35) as usize & 7,
+        (r >> 38) as usize,
+    )
 }
 
 /// The magnitude bounds of the per-face terms of a cluster for `view`: the rounding bound `R`
@@ -890,10 +926,10 @@ fn face_codes(
     qz: &Quantized,
     planes: &[Vec4],
     view: &View,
-    codes: &mut [u8],
+    codes: &mut [u8; WORD],
 ) -> usize {
     let n = planes.len();
-    let exact_all = |codes: &mut [u8]| {
+    let exact_all = |codes: &mut [u8; WORD]| {
         for (code, &p) in codes.iter_mut().zip(planes) {
             *code = facing_code(p, view.q) as u8;
         }
@@ -922,24 +958,35 @@ fn face_codes(
         return exact_all(codes);
     }
     let e = bound as f32 * (1.0 + f32::EPSILON * 4.0);
-    let mut approx = [0u8; WORD];
-    for (i, code) in approx.iter_mut().enumerate() {
+    for (i, code) in codes.iter_mut().enumerate() {
         let d = f32::from(qz.x[i]) * uq.x
             + f32::from(qz.y[i]) * uq.y
             + f32::from(qz.z[i]) * uq.z
             + (f32::from(qz.h[i]) * hs + hm);
         *code = u8::from(d > e) * HAS_FRONT | u8::from(d < -e) * HAS_BACK;
     }
-    for (code, a) in codes.iter_mut().zip(approx) {
-        *code = a;
+    if let Some(tail) = codes.get_mut(n..) {
+        tail.fill(0);
     }
+    // The faces left open (code 0 among the first n), eight at a time.
     let mut exact = 0;
-    for (i, code) in codes.iter_mut().enumerate() {
-        if i >= n {
-            *code = 0;
-        } else if *code == 0 {
+    for k in 0..WORD / 8 {
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(&codes[8 * k..8 * k + 8]);
+        let x = u64::from_le_bytes(bytes);
+        let valid = match n.saturating_sub(8 * k) {
+            0 => 0,
+            m if m >= 8 => u64::MAX,
+            m => (1u64 << (8 * m)) - 1,
+        };
+        let mut open = !(x | x >> 1) & 0x0101_0101_0101_0101 & valid;
+        while open != 0 {
+            let i = 8 * k + open.trailing_zeros() as usize / 8;
+            open &= open - 1;
             exact += 1;
-            *code = planes.get(i).map_or(0, |&p| facing_code(p, view.q) as u8);
+            if let (Some(code), Some(&p)) = (codes.get_mut(i), planes.get(i)) {
+                *code = facing_code(p, view.q) as u8;
+            }
         }
     }
     exact
