@@ -77,13 +77,18 @@ const ALL_BACK: u64 = 0xffff_ffff << 32;
 /// Facing codes and class bits of a word or cluster: holds a front face / holds a back face.
 const HAS_FRONT: u8 = 1;
 const HAS_BACK: u8 = 2;
-/// Per-cluster class (2 bits per word: [`HAS_FRONT`], [`HAS_BACK`]) of an all-front /
-/// all-back cluster.
+/// Per-cluster class: 2 bits per word ([`HAS_FRONT`], [`HAS_BACK`]) and, from bit
+/// [`SUMMARY`], their OR.
 type Class = u16;
-const CLASS_FRONT: Class = 0x5555;
-const CLASS_BACK: Class = 0xaaaa;
-/// Longest run of cross edges in one record.
-const RUN_MAX: u64 = (1 << 26) - 1;
+const SUMMARY: u32 = 14;
+/// The class of an all-front / all-back cluster.
+const CLASS_FRONT: Class = 0x5555 >> (16 - 2 * WORDS) | 1 << SUMMARY;
+const CLASS_BACK: Class = 0xaaaa >> (16 - 2 * WORDS) | 2 << SUMMARY;
+/// Bits of a cross-edge run header: word in `a` (3), word in `b` (3), length.
+const RUN_LEN_BITS: u32 = 10;
+const RUN_MAX: u16 = (1 << RUN_LEN_BITS) - 1;
+// The summary bits sit above the word classes.
+const _: () = assert!(2 * WORDS <= SUMMARY as usize && CLUSTER % WORD == 0 && CLUSTER <= 256);
 /// Relative margin of the cluster test (see the module docs).
 const MARGIN: f64 = 1.0 / (1u64 << 19) as f64;
 /// Absolute margin (subnormal rounding of the `f32` products; far above it).
@@ -181,12 +186,14 @@ pub(super) struct Clusters {
     int_counts: Vec<[u8; PAIRS]>,
     /// Interior edges as [`edge_record`]s (slot offsets within the cluster).
     int_edges: Vec<u64>,
-    /// Cross edges of cluster `a` (the lower of the two) in runs of one word pair each:
-    /// `runs[run_start[a]..run_start[a + 1]]` (see [`run_record`]), over the edges
-    /// `cross_edges[cross_start[a]..]` in order.
-    run_start: Vec<u32>,
-    cross_start: Vec<u32>,
-    runs: Vec<u64>,
+    /// Cross-edge groups of cluster `a` (the lower one): `groups[group_start[a]..]`, each the
+    /// other cluster, its first run and its first edge (the next group's end them; there is a
+    /// sentinel group at the end).
+    group_start: Vec<u32>,
+    groups: Vec<[u32; 3]>,
+    /// Runs of a group: `(word in a) << 13 | (word in b) << 10 | length`, each over the next
+    /// `length` edges of `cross_edges`.
+    runs: Vec<u16>,
     /// Cross edges as [`edge_record`]s (slot offsets in cluster `a`, in cluster `b`).
     cross_edges: Vec<u64>,
     /// Non-manifold edges and the slots of their faces (`nm_slots[nm_start[i]..nm_start[i+1]]`).
@@ -362,7 +369,8 @@ impl Clusters {
         let t4 = t0.elapsed();
         if std::env::var_os("TMP_PASS").is_some() {
             eprintln!(
-                "TMPBUILD bucket {t1:?} split {t2:?} planes {t3:?} edges {t4:?} runs {} cross {} interior {}",
+                "TMPBUILD bucket {t1:?} split {t2:?} planes {t3:?} edges {t4:?} groups {} runs {} cross {} interior {}",
+                self.groups.len(),
                 self.runs.len(),
                 self.cross_edges.len(),
                 self.int_edges.len()
@@ -452,34 +460,42 @@ impl Clusters {
             }
         }
 
-        // Cross edges: by cluster pair and word pair, in runs.
+        // Cross edges: groups by cluster pair, runs by word pair.
         cross.par_sort_unstable();
-        self.run_start.clear();
-        self.cross_start.clear();
+        self.group_start.clear();
+        self.groups.clear();
         self.runs.clear();
         self.cross_edges.clear();
+        let pair_of = |k: u64| k >> 6;
         let mut last = u64::MAX;
         for (i, &(k, e)) in cross.iter().enumerate() {
             let [s, t] = pairs.get(e as usize).copied().unwrap_or([0, 0]);
             self.cross_edges.push(edge_record(e, local(s), local(t)));
-            let a = (k >> 32) as usize;
-            while self.run_start.len() <= a {
-                self.run_start.push(self.runs.len() as u32);
-                self.cross_start.push(i as u32);
+            let (a, b) = ((k >> 32) as usize, (k >> 6) & ((1 << 26) - 1));
+            while self.group_start.len() <= a {
+                self.group_start.push(self.groups.len() as u32);
+            }
+            if last == u64::MAX || pair_of(last) != pair_of(k) {
+                self.groups
+                    .push([b as u32, self.runs.len() as u32, i as u32]);
+                last = u64::MAX;
             }
             match self.runs.last_mut() {
-                Some(r) if last == k && *r >> 38 < RUN_MAX => *r += 1 << 38,
+                Some(r) if last == k && *r & RUN_MAX < RUN_MAX => *r += 1,
                 _ => {
-                    let (b, wa, wb) = ((k >> 6) & ((1 << 26) - 1), (k >> 3) & 7, k & 7);
-                    self.runs.push(run_record(b as u32, wa as usize, wb as usize, 1));
+                    self.runs.push((((k & 63) as u16) << RUN_LEN_BITS) | 1);
                     last = k;
                 }
             }
         }
-        while self.run_start.len() <= nc {
-            self.run_start.push(self.runs.len() as u32);
-            self.cross_start.push(self.cross_edges.len() as u32);
+        while self.group_start.len() <= nc {
+            self.group_start.push(self.groups.len() as u32);
         }
+        self.groups.push([
+            0,
+            self.runs.len() as u32,
+            self.cross_edges.len() as u32,
+        ]);
 
         // Non-manifold edges and their faces' slots.
         self.nm_edges.clear();
@@ -556,7 +572,7 @@ impl Clusters {
                     .zip(bounds)
                     .enumerate()
                 {
-                    work = work + frame.cluster(block * BLOCK + i, b, words, class, hits);
+                    frame.cluster(block * BLOCK + i, b, words, class, hits, &mut work);
                 }
                 work
             })
@@ -567,8 +583,8 @@ impl Clusters {
         let cross = Cross {
             class: &self.class,
             facing: &self.facing,
-            run_start: &self.run_start,
-            cross_start: &self.cross_start,
+            group_start: &self.group_start,
+            groups: &self.groups,
             runs: &self.runs,
             cross_edges: &self.cross_edges,
         };
@@ -669,7 +685,8 @@ struct Frame<'a> {
 }
 
 impl Frame<'_> {
-    /// Pass 1 for cluster `c`: its class and facing words, and its interior silhouettes.
+    /// Pass 1 for cluster `c`: its class and facing words, and its interior silhouettes (into
+    /// `hits`), counting the work done into `work`.
     #[inline(never)]
     fn cluster(
         &self,
@@ -678,24 +695,21 @@ impl Frame<'_> {
         words: &mut [u64],
         class: &mut Class,
         hits: &mut Vec<u32>,
-    ) -> Work {
+        work: &mut Work,
+    ) {
         let view = &self.view;
         match classify(b, view) {
             HAS_FRONT => {
                 words.fill(ALL_FRONT);
                 *class = CLASS_FRONT;
-                return Work {
-                    front: 1,
-                    ..Work::default()
-                };
+                work.front += 1;
+                return;
             }
             HAS_BACK => {
                 words.fill(ALL_BACK);
                 *class = CLASS_BACK;
-                return Work {
-                    back: 1,
-                    ..Work::default()
-                };
+                work.back += 1;
+                return;
             }
             _ => {}
         }
@@ -706,7 +720,6 @@ impl Frame<'_> {
             .get(c * CLUSTER..c * CLUSTER + n)
             .unwrap_or(&[]);
         let mut codes = [0u8; CLUSTER];
-        let (mut faces, mut exact) = (0, 0);
         for (i, (codes, planes)) in codes
             .as_chunks_mut::<WORD>()
             .0
@@ -717,11 +730,11 @@ impl Frame<'_> {
             let w = c * WORDS + i;
             let wb = self.word_bounds.get(w).copied().unwrap_or_default();
             match classify(&wb, view) {
-                HAS_FRONT => codes[..planes.len()].fill(HAS_FRONT),
-                HAS_BACK => codes[..planes.len()].fill(HAS_BACK),
+                HAS_FRONT => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_FRONT),
+                HAS_BACK => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_BACK),
                 _ => {
-                    faces += planes.len();
-                    exact += match self.quantized.get(w) {
+                    work.faces += planes.len();
+                    work.exact += match self.quantized.get(w) {
                         Some(qz) if wb.usable => face_codes(&wb, qz, planes, view, codes),
                         _ => {
                             for (code, &p) in codes.iter_mut().zip(planes) {
@@ -735,14 +748,8 @@ impl Frame<'_> {
         }
         let cls = pack_words(&codes, words);
         *class = cls;
-        let edges = self.interior(c, b, cls, &codes, hits);
-        Work {
-            mixed: 1,
-            faces,
-            exact,
-            edges,
-            ..Work::default()
-        }
+        work.edges += self.interior(c, b, cls, &codes, hits);
+        work.mixed += 1;
     }
 
     /// Marks the silhouettes among the interior edges of mixed cluster `c` whose word pair
@@ -802,16 +809,17 @@ fn pack_words(codes: &[u8; CLUSTER], words: &mut [u64]) -> Class {
         *w = front | (back << 32);
         cls |= (Class::from(front != 0) | Class::from(back != 0) << 1) << (2 * i);
     }
-    cls
+    let any = (0..WORDS).fold(0, |m, i| m | word_class(cls, i));
+    cls | any << SUMMARY
 }
 
 /// What pass 2 reads.
 struct Cross<'a> {
     class: &'a [Class],
     facing: &'a [u64],
-    run_start: &'a [u32],
-    cross_start: &'a [u32],
-    runs: &'a [u64],
+    group_start: &'a [u32],
+    groups: &'a [[u32; 3]],
+    runs: &'a [u16],
     cross_edges: &'a [u64],
 }
 
@@ -826,48 +834,39 @@ impl Cross<'_> {
     /// returns how many edges were compared.
     #[inline(never)]
     fn cluster(&self, a: usize, ca: Class, hits: &mut Vec<u32>) -> usize {
-        let r0 = self.run_start.get(a).copied().unwrap_or(0) as usize;
-        let r1 = self.run_start.get(a + 1).copied().unwrap_or(0) as usize;
-        let mut at = self.cross_start.get(a).copied().unwrap_or(0) as usize;
+        let g0 = self.group_start.get(a).copied().unwrap_or(0) as usize;
+        let g1 = self.group_start.get(a + 1).copied().unwrap_or(0) as usize;
+        let (sa, base_a) = (ca >> SUMMARY, a * CLUSTER);
         let mut tested = 0;
-        let base_a = a * CLUSTER;
-        for &r in self.runs.get(r0..r1).unwrap_or(&[]) {
-            let (b, wa, wb, len) = run_fields(r);
+        for g in g0..g1 {
+            let [b, r0, e0] = self.groups.get(g).copied().unwrap_or([0; 3]);
             let cb = self.class.get(b as usize).copied().unwrap_or(0);
-            if word_class(ca, wa) | word_class(cb, wb) == 3 {
-                let base_b = b as usize * CLUSTER;
-                for &r in self.cross_edges.get(at..at + len).unwrap_or(&[]) {
-                    let (e, s, t) = edge_fields(r);
-                    if differ(
-                        self.look(base_a + s as usize),
-                        self.look(base_b + t as usize),
-                    ) {
-                        hits.push(e);
-                    }
-                }
-                tested += len;
+            if sa | cb >> SUMMARY != 3 {
+                continue;
             }
-            at += len;
+            let r1 = self.groups.get(g + 1).map_or(0, |g| g[1]);
+            let base_b = b as usize * CLUSTER;
+            let mut at = e0 as usize;
+            for &r in self.runs.get(r0 as usize..r1 as usize).unwrap_or(&[]) {
+                let (wa, wb) = (r >> (RUN_LEN_BITS + 3), (r >> RUN_LEN_BITS) & 7);
+                let len = (r & RUN_MAX) as usize;
+                if word_class(ca, wa as usize) | word_class(cb, wb as usize) == 3 {
+                    for &r in self.cross_edges.get(at..at + len).unwrap_or(&[]) {
+                        let (e, s, t) = edge_fields(r);
+                        if differ(
+                            self.look(base_a + s as usize),
+                            self.look(base_b + t as usize),
+                        ) {
+                            hits.push(e);
+                        }
+                    }
+                    tested += len;
+                }
+                at += len;
+            }
         }
         tested
     }
-}
-
-/// A run of cross edges: the other cluster `b`, the words of its faces in `a` and in `b`, and
-/// its length: `b | wa << 32 | wb << 35 | len << 38`.
-const fn run_record(b: u32, wa: usize, wb: usize, len: u64) -> u64 {
-    b as u64 | (wa as u64) << 32 | (wb as u64) << 35 | len << 38
-}
-
-/// The fields of a [`run_record`].
-#[inline]
-const fn run_fields(r: u64) -> (u32, usize, usize, usize) {
-    (
-        r as u32,
-        (r >> 32) as usize & 7,
-        (r >> 35) as usize & 7,
-        (r >> 38) as usize,
-    )
 }
 
 /// The magnitude bounds of the per-face terms of a cluster for `view`: the rounding bound `R`
