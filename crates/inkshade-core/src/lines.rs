@@ -214,9 +214,6 @@ pub enum LinesError {
 const FRONT: u64 = 1;
 const BACK: u64 = 2;
 
-/// Edges per parallel task when the silhouette bits are gathered in edge order (a multiple of
-/// 64: whole bit words).
-const EDGE_CHUNK: usize = 1 << 15;
 
 /// Identity of a buffer: its address and length.
 fn buffer_id<T>(v: &[T]) -> (usize, usize) {
@@ -320,7 +317,8 @@ pub struct LineExtractor {
     clusters: clusters::Clusters,
     /// View-independent lines, sorted by edge id.
     static_lines: Vec<LineEdge>,
-    chunk_out: Vec<Vec<u32>>,
+    /// This frame's silhouettes, sorted.
+    silhouettes: Vec<u32>,
     out: Vec<LineEdge>,
     stats: ExtractStats,
 }
@@ -353,8 +351,6 @@ impl LineExtractor {
     /// Rebuilds the clusters (the topology has been checked).
     fn prepare_clusters(&mut self, mesh: &Mesh, topo: &Topology) {
         self.clusters.build(mesh, topo);
-        let chunks = topo.edges.len().div_ceil(EDGE_CHUNK);
-        self.chunk_out.resize_with(chunks, Vec::new);
         self.geometry = Some(GeometryKey::new(mesh, topo));
     }
 
@@ -422,7 +418,7 @@ impl LineExtractor {
             self.prepare_clusters(mesh, topo);
         }
         self.clusters
-            .silhouettes(view, EDGE_CHUNK, &mut self.chunk_out);
+            .silhouettes(view, &mut self.silhouettes);
         let work = self.clusters.work();
         self.stats = ExtractStats {
             clusters: work.front + work.back + work.mixed,
@@ -436,7 +432,7 @@ impl LineExtractor {
 
         // Merge the sorted silhouettes with the sorted static lines.
         let mut st = self.static_lines.iter().peekable();
-        for &e in self.chunk_out.iter().flatten() {
+        for &e in &self.silhouettes {
             while let Some(s) = st.next_if(|s| s.edge < e) {
                 self.out.push(*s);
             }

@@ -311,6 +311,65 @@ fn degenerate_faces_and_odd_normals_match_the_brute_force() {
 }
 
 #[test]
+fn eyes_next_to_a_tilted_plane_match_the_brute_force() {
+    // A flat, tilted, far-from-origin sheet (its f32 corners are off the exact plane by their
+    // rounding) seen from eyes at 1e-7 .. 1e-2 of its size from its plane, on both sides, and
+    // along it: facing values are at the level of the f32 rounding, where only the margins
+    // keep the cluster tests exact.
+    let n = 80;
+    let mut sheet = grid(n);
+    let (u, v) = (
+        Vec3::new(2.0, -1.0, 0.0).normalize(),
+        Vec3::new(1.0, 2.0, -5.0).normalize(),
+    );
+    let origin = Vec3::new(310.7, -127.3, 911.1);
+    for p in &mut sheet.positions {
+        *p = origin + u * (p.x * 1.37) + v * (p.y * 1.37);
+    }
+    let topo = build_topology(&sheet);
+    let normal = u.cross(v).normalize();
+    let mut rng = Rng(29);
+    let mut views = Vec::new();
+    for k in 0..200 {
+        let at = origin + u * rng.range(-20.0, 130.0) + v * rng.range(-20.0, 130.0);
+        let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+        let h = 110.0 * 10f32.powf(rng.range(-7.0, -2.0)) * side;
+        views.push(Viewpoint::Perspective {
+            eye: at + normal * h,
+        });
+        views.push(Viewpoint::Orthographic {
+            dir_to_eye: (normal * h * 1e-3 + u * rng.range(-1.0, 1.0)).normalize(),
+        });
+    }
+    check("tilted sheet", &sheet, &topo, &views);
+}
+
+#[test]
+fn malformed_topologies_match_the_brute_force() {
+    // The topology's fields are public: edges repeated many times over one face pair (more
+    // than a cluster's edge groups and runs hold), an edge naming one face twice, edges
+    // without faces and with four.
+    let mesh = blob(40);
+    let mut topo = build_topology(&mesh);
+    let nf = mesh.indices.len() as u32;
+    let mut add = |topo: &mut Topology, faces: &[u32]| {
+        topo.edges.push([0, 1]);
+        topo.edge_faces.extend_from_slice(faces);
+        topo.edge_face_start.push(topo.edge_faces.len() as u32);
+    };
+    for _ in 0..1500 {
+        add(&mut topo, &[0, 1]);
+        add(&mut topo, &[3, nf - 2]);
+    }
+    for faces in [&[5, 5][..], &[], &[7, 8, nf / 2, nf - 1], &[nf / 3, 2 * nf / 3]] {
+        add(&mut topo, faces);
+    }
+    let views = views(&mesh, &topo, 23, 60);
+    let lit = check("malformed", &mesh, &topo, &views);
+    assert!(lit > views.len() / 2);
+}
+
+#[test]
 fn clusters_skip_most_faces_of_a_smooth_mesh() {
     // The point of the clusters: seen from outside, a smooth mesh's faces are mostly decided a
     // cluster at a time. (Bounds: the silhouette band of a sphere is thin.)

@@ -211,11 +211,11 @@ pub(super) struct Clusters {
     work: Work,
 }
 
-/// One face's sort record while clusters are built.
+/// One face's sort record while clusters are built: its centroid and normal (zero when not
+/// finite) as split keys.
 #[derive(Clone, Copy, Debug)]
 struct Item {
-    centroid: Vec3,
-    normal: Vec3,
+    keys: [f32; 6],
     face: u32,
 }
 
@@ -271,22 +271,25 @@ impl Clusters {
     pub(super) fn build(&mut self, mesh: &Mesh, topo: &Topology) {
         let nf = mesh.indices.len();
         let t0 = std::time::Instant::now();
-        let (order, cells) = bucket(mesh);
+        let (mut order, mut cents, cells) = bucket(mesh);
         let t1 = t0.elapsed();
 
-        // Split every cell into clusters, and every cluster into words.
-        let mut order = order;
-        let mut slices: Vec<&mut [u32]> = Vec::with_capacity(cells.len());
-        let mut rest: &mut [u32] = &mut order;
+        // Split every cell into clusters, and every cluster into words; keep the centroids in
+        // the same order.
+        let mut slices: Vec<(&mut [u32], &mut [Vec3])> = Vec::with_capacity(cells.len());
+        let (mut rest, mut rest_c): (&mut [u32], &mut [Vec3]) = (&mut order, &mut cents);
         for &n in &cells {
             let (cell, tail) = rest.split_at_mut(n.min(rest.len()));
-            slices.push(cell);
+            let (cell_c, tail_c) = rest_c.split_at_mut(n.min(rest_c.len()));
+            slices.push((cell, cell_c));
             rest = tail;
+            rest_c = tail_c;
         }
-        slices.par_iter_mut().for_each(|cell| {
+        slices.par_iter_mut().for_each(|(cell, cell_c)| {
             let mut items: Vec<Item> = cell
                 .iter()
-                .map(|&f| {
+                .zip(cell_c.iter())
+                .map(|(&f, &c)| {
                     let n = topo
                         .face_normals
                         .get(f as usize)
@@ -294,8 +297,7 @@ impl Clusters {
                         .filter(|n| n.is_finite())
                         .unwrap_or(Vec3::ZERO);
                     Item {
-                        centroid: centroid(mesh, f as usize),
-                        normal: n,
+                        keys: [c.x, c.y, c.z, n.x, n.y, n.z],
                         face: f,
                     }
                 })
@@ -304,8 +306,10 @@ impl Clusters {
             for cluster in items.chunks_mut(CLUSTER) {
                 split(cluster, WORD);
             }
-            for (o, it) in cell.iter_mut().zip(&items) {
+            for ((o, oc), it) in cell.iter_mut().zip(cell_c.iter_mut()).zip(&items) {
+                let [x, y, z, ..] = it.keys;
                 *o = it.face;
+                *oc = Vec3::new(x, y, z);
             }
         });
         drop(slices);
@@ -322,6 +326,7 @@ impl Clusters {
         }
         let nc = list.len();
         let faces = |&(s, n): &(usize, usize)| order.get(s..s + n).unwrap_or(&[]);
+        let centroids = |&(s, n): &(usize, usize)| cents.get(s..s + n).unwrap_or(&[]);
 
         self.planes.clear();
         self.planes
@@ -336,23 +341,23 @@ impl Clusters {
             .zip(self.word_bounds.par_chunks_mut(WORDS))
             .zip(list.par_iter())
             .map(|(((planes, quantized), word_bounds), c)| {
-                let faces = faces(c);
+                let (faces, cents) = (faces(c), centroids(c));
                 for (p, &f) in planes.iter_mut().zip(faces) {
                     *p = face_plane(mesh, topo, f as usize);
                 }
                 let planes = planes.get(..faces.len()).unwrap_or(planes);
-                for (((wb, qz), faces), planes) in word_bounds
+                for (((wb, qz), cents), planes) in word_bounds
                     .iter_mut()
                     .zip(quantized)
-                    .zip(faces.chunks(WORD))
+                    .zip(cents.chunks(WORD))
                     .zip(planes.chunks(WORD))
                 {
-                    *wb = cluster_bounds(mesh, faces, planes);
+                    *wb = cluster_bounds(cents, planes);
                     if wb.usable {
                         quantize(wb, planes, qz);
                     }
                 }
-                cluster_bounds(mesh, faces, planes)
+                cluster_bounds(cents, planes)
             })
             .collect_into_vec(&mut self.bounds);
         let mut slot_of = vec![u32::MAX; nf];
@@ -522,12 +527,7 @@ impl Clusters {
     /// Finds this frame's silhouette edges: `chunk_out[i]` receives, sorted, those with ids in
     /// `i * edge_chunk ..` (`chunk_out` has `edges.div_ceil(edge_chunk)` entries; `edge_chunk`
     /// is a multiple of 64).
-    pub(super) fn silhouettes(
-        &mut self,
-        view: &Viewpoint,
-        edge_chunk: usize,
-        chunk_out: &mut [Vec<u32>],
-    ) {
+    pub(super) fn silhouettes(&mut self, view: &Viewpoint, out: &mut Vec<u32>) {
         let (v, s) = match *view {
             Viewpoint::Perspective { eye } => (eye, 1.0),
             Viewpoint::Orthographic { dir_to_eye } => (dir_to_eye, 0.0),
@@ -623,26 +623,19 @@ impl Clusters {
         self.work = work;
         let p2 = tt.elapsed();
 
-        // Pass 3: the set bits, in edge order, clearing them for the next frame.
-        let words_per_chunk = edge_chunk / 64;
-        self.bits
-            .par_chunks_mut(words_per_chunk)
-            .zip(chunk_out.par_iter_mut())
-            .enumerate()
-            .for_each(|(ci, (words, out))| {
-                out.clear();
-                let base = (ci * edge_chunk) as u32;
-                for (i, w) in words.iter_mut().enumerate() {
-                    let mut x = *w;
-                    if x != 0 {
-                        *w = 0;
-                        while x != 0 {
-                            out.push(base + i as u32 * 64 + x.trailing_zeros());
-                            x &= x - 1;
-                        }
-                    }
+        // The set bits, in edge order, clearing them for the next frame (one thread: a few
+        // tens of microseconds, less than waking the pool again).
+        out.clear();
+        for (i, w) in self.bits.iter_mut().enumerate() {
+            let mut x = *w;
+            if x != 0 {
+                *w = 0;
+                while x != 0 {
+                    out.push(i as u32 * 64 + x.trailing_zeros());
+                    x &= x - 1;
                 }
-            });
+            }
+        }
         if std::env::var_os("TMP_PASS").is_some() {
             eprintln!(
                 "TMPPASS {} {} {}",
@@ -687,7 +680,6 @@ struct Frame<'a> {
 impl Frame<'_> {
     /// Pass 1 for cluster `c`: its class and facing words, and its interior silhouettes (into
     /// `hits`), counting the work done into `work`.
-    #[inline(never)]
     fn cluster(
         &self,
         c: usize,
@@ -754,7 +746,6 @@ impl Frame<'_> {
 
     /// Marks the silhouettes among the interior edges of mixed cluster `c` whose word pair
     /// may disagree; returns how many edges were compared.
-    #[inline(never)]
     fn interior(
         &self,
         c: usize,
@@ -794,7 +785,6 @@ impl Frame<'_> {
 }
 
 /// Packs a cluster's facing codes into its facing words; returns its class byte.
-#[inline(never)]
 fn pack_words(codes: &[u8; CLUSTER], words: &mut [u64]) -> Class {
     let mut cls: Class = 0;
     for (i, (w, codes)) in words.iter_mut().zip(codes.chunks_exact(WORD)).enumerate() {
@@ -832,7 +822,6 @@ impl Cross<'_> {
 
     /// Pass 2 for the cross edges of cluster `a` (class byte `ca`) with later clusters;
     /// returns how many edges were compared.
-    #[inline(never)]
     fn cluster(&self, a: usize, ca: Class, hits: &mut Vec<u32>) -> usize {
         let g0 = self.group_start.get(a).copied().unwrap_or(0) as usize;
         let g1 = self.group_start.get(a + 1).copied().unwrap_or(0) as usize;
@@ -889,7 +878,6 @@ fn relative(b: &Bounds, view: &View) -> DVec3 {
 
 /// Whether every face of the cluster is provably front ([`HAS_FRONT`]), provably back
 /// ([`HAS_BACK`]), or neither is proven (0).
-#[inline(never)]
 fn classify(b: &Bounds, view: &View) -> u8 {
     if !b.usable {
         return 0;
@@ -919,7 +907,6 @@ fn classify(b: &Bounds, view: &View) -> u8 {
 
 /// Facing codes of a usable mixed cluster's faces: from the quantized planes where their sign
 /// is certain, exactly from `planes` otherwise. Returns how many faces were tested exactly.
-#[inline(never)]
 fn face_codes(
     b: &Bounds,
     qz: &Quantized,
@@ -997,19 +984,17 @@ fn quantize(b: &Bounds, planes: &[Vec4], out: &mut Quantized) {
     let (h0, h1) = (f64::from(b.height[0]), f64::from(b.height[1]));
     let (hmid, hhalf) = ((h0 + h1) * 0.5, (h1 - h0) * 0.5);
     let sn = f64::from(b.nmax);
-    let q = |x: f64, scale: f64| {
-        if scale > 0.0 {
-            (x / scale * Q).round().clamp(-Q, Q) as i16
-        } else {
-            0
-        }
-    };
+    // Steps per unit (0 for an empty range: every value is then the midpoint). The f64
+    // rounding of x * step is far inside the slack of the error bound.
+    let step = |scale: f64| if scale > 0.0 { Q / scale } else { 0.0 };
+    let (sn, sh) = (step(sn), step(hhalf));
+    let q = |x: f64, step: f64| (x * step).round().clamp(-Q, Q) as i16;
     for (i, p) in planes.iter().enumerate().take(WORD) {
         let n = p.truncate().as_dvec3();
         out.x[i] = q(n.x, sn);
         out.y[i] = q(n.y, sn);
         out.z[i] = q(n.z, sn);
-        out.h[i] = q(n.dot(c) + f64::from(p.w) - hmid, hhalf);
+        out.h[i] = q(n.dot(c) + f64::from(p.w) - hmid, sh);
     }
 }
 
@@ -1025,12 +1010,12 @@ fn up(x: f64) -> f32 {
     if f64::from(y) < x { y.next_up() } else { y }
 }
 
-/// The bounds of one cluster's faces (`planes[i]` is face `faces[i]`'s).
-fn cluster_bounds(mesh: &Mesh, faces: &[u32], planes: &[Vec4]) -> Bounds {
+/// The bounds of the faces with centroids `centroids` and planes `planes` (any centre would
+/// do; the middle of the centroids keeps the height range small).
+fn cluster_bounds(centroids: &[Vec3], planes: &[Vec4]) -> Bounds {
     let usable = !planes.is_empty() && planes.iter().all(|p| p.is_finite());
     let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-    for &f in faces {
-        let p = centroid(mesh, f as usize);
+    for &p in centroids {
         if p.is_finite() {
             lo = lo.min(p);
             hi = hi.max(p);
@@ -1057,13 +1042,15 @@ fn cluster_bounds(mesh: &Mesh, faces: &[u32], planes: &[Vec4]) -> Bounds {
         let along = n.dot(a);
         al = al.min(along);
         ah = ah.max(along);
-        across = across.max((n - a * along).length());
+        across = across.max((n - a * along).length_squared());
         let h = n.dot(c) + w;
         hl = hl.min(h);
         hh = hh.max(h);
-        nmax = nmax.max(n.length());
+        nmax = nmax.max(n.length_squared());
         wmax = wmax.max(w.abs());
     }
+    // (Maxima of squared lengths above; the square root is monotonic.)
+    let (across, nmax) = (across.sqrt(), nmax.sqrt());
     // The f64 sums above are exact to ~1e-16 relative; widen by far more before rounding out.
     let pad = |x: f64, m: f64| (x.abs() + m) * 1e-12;
     let mag = nmax * c.abs().element_sum() + wmax;
@@ -1087,8 +1074,8 @@ fn cluster_bounds(mesh: &Mesh, faces: &[u32], planes: &[Vec4]) -> Bounds {
 }
 
 /// Buckets the faces by a coarse grid over their centroids (non-finite ones last), returning
-/// the face ids in cell order and the size of each non-empty cell.
-fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<usize>) {
+/// the face ids and their centroids in cell order, and the size of each non-empty cell.
+fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<Vec3>, Vec<usize>) {
     let nf = mesh.indices.len();
     let (lo, hi) = mesh
         .positions
@@ -1106,10 +1093,10 @@ fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<usize>) {
     let ext = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
     let scale = Vec3::splat(g as f32) / ext;
     let cells = g * g * g;
-    let ids: Vec<u32> = (0..nf)
-        .into_par_iter()
-        .map(|f| {
-            let c = centroid(mesh, f);
+    let cents: Vec<Vec3> = (0..nf).into_par_iter().map(|f| centroid(mesh, f)).collect();
+    let ids: Vec<u32> = cents
+        .par_iter()
+        .map(|&c| {
             if !c.is_finite() || !scale.is_finite() {
                 return cells as u32;
             }
@@ -1130,15 +1117,17 @@ fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<usize>) {
         start[k + 1] += start[k];
     }
     let mut order = vec![0u32; nf];
-    for (f, &c) in ids.iter().enumerate() {
+    let mut sorted = vec![Vec3::ZERO; nf];
+    for (f, (&c, &p)) in ids.iter().zip(&cents).enumerate() {
         if let Some(at) = start.get_mut(c as usize) {
-            if let Some(o) = order.get_mut(*at) {
+            if let (Some(o), Some(q)) = (order.get_mut(*at), sorted.get_mut(*at)) {
                 *o = f as u32;
+                *q = p;
             }
             *at += 1;
         }
     }
-    (order, sizes)
+    (order, sorted, sizes)
 }
 
 /// Orders `items` into runs of `k` consecutive items (the last may be shorter): kd-style splits
@@ -1149,39 +1138,28 @@ fn split(items: &mut [Item], k: usize) {
     if m <= 1 {
         return;
     }
-    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-    let (mut nlo, mut nhi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    // Extents of the keys (NaN centroids are skipped by min/max).
+    let (mut lo, mut hi) = ([f32::INFINITY; 6], [f32::NEG_INFINITY; 6]);
     for it in items.iter() {
-        if it.centroid.is_finite() {
-            lo = lo.min(it.centroid);
-            hi = hi.max(it.centroid);
+        for ((l, h), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(&it.keys) {
+            *l = l.min(x);
+            *h = h.max(x);
         }
-        nlo = nlo.min(it.normal);
-        nhi = nhi.max(it.normal);
     }
-    let ext = (hi - lo).max(Vec3::ZERO);
-    let nw: f32 = std::env::var("TMP_NW")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(NORMAL_WEIGHT);
-    let next = (nhi - nlo).max(Vec3::ZERO) * (ext.length() * nw);
+    let ext: [f32; 6] = std::array::from_fn(|i| (hi[i] - lo[i]).max(0.0));
+    let diag = Vec3::new(ext[0], ext[1], ext[2]).length();
     let mut axis = 0;
     let mut best = f32::NEG_INFINITY;
-    for (i, e) in ext.to_array().into_iter().chain(next.to_array()).enumerate() {
+    for (i, &e) in ext.iter().enumerate() {
+        let e = if i < 3 { e } else { e * diag * NORMAL_WEIGHT };
         if e > best {
             best = e;
             axis = i;
         }
     }
-    let key = |it: &Item| {
-        if axis < 3 {
-            it.centroid.to_array()[axis]
-        } else {
-            it.normal.to_array()[axis - 3]
-        }
-    };
+    let axis = axis.min(5);
     let left = (m / 2) * k;
-    items.select_nth_unstable_by(left, |a, b| key(a).total_cmp(&key(b)));
+    items.select_nth_unstable_by(left, |a, b| a.keys[axis].total_cmp(&b.keys[axis]));
     let (l, r) = items.split_at_mut(left);
     if n > PAR_SPLIT {
         rayon::join(|| split(l, k), || split(r, k));
@@ -1201,6 +1179,35 @@ mod tests {
             let want = (0..8).fold(0, |m, k| m | (((x >> (8 * k)) & 1) << k));
             assert_eq!(pack8(x), want, "{x:#x}");
         }
+    }
+
+    #[test]
+    fn oversized_groups_and_runs_are_handled() {
+        // One face pair repeated on many edges (a malformed but accepted topology): an
+        // interior group too large for its count, or a cross run split at its length limit.
+        let mesh = crate::procedural::blob(40);
+        let mut topo = Topology::build(&mesh, 1e-6);
+        let nf = mesh.indices.len() as u32;
+        let pair = |f: u32, g: u32, topo: &mut Topology| {
+            for _ in 0..1500 {
+                topo.edges.push([0, 1]);
+                topo.edge_faces.extend_from_slice(&[f, g]);
+                topo.edge_face_start.push(topo.edge_faces.len() as u32);
+            }
+        };
+        pair(0, 1, &mut topo);
+        pair(3, nf - 2, &mut topo);
+        let mut cl = Clusters::default();
+        cl.build(&mesh, &topo);
+        let ungrouped = cl.bounds.iter().filter(|b| !b.grouped).count();
+        let full_runs = cl.runs.iter().filter(|&&r| r & RUN_MAX == RUN_MAX).count();
+        assert!(ungrouped + full_runs >= 2, "{ungrouped} ungrouped, {full_runs} full runs");
+        // Every repeated edge is still somewhere: in an interior list or a cross run.
+        let listed = cl.int_edges.len() + cl.cross_edges.len();
+        let manifold = (0..topo.edges.len())
+            .filter(|&e| topo.faces_of(e).len() == 2)
+            .count();
+        assert_eq!(listed, manifold);
     }
 
     #[test]
