@@ -1,4 +1,5 @@
-//! Line benchmarks: silhouette extraction, chaining, and widths + projection + tessellation, on a
+//! Line benchmarks: silhouette extraction (clustered, against the plain brute-force reference),
+//! its once-per-mesh preparation, chaining, and widths + projection + tessellation, on a
 //! generated ~1.38M-triangle noisy torus and on the shared models (missing or unloadable models
 //! are skipped with a SKIP line).
 //!
@@ -9,7 +10,8 @@ use std::path::PathBuf;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat4, Vec3};
 use inkshade_core::lines::{
-    Chainer, LineExtractor, LineOptions, StrokeSet, Viewpoint, welded_vertex_normals,
+    Chainer, LineExtractor, LineOptions, StrokeSet, Viewpoint, brute_force_silhouettes,
+    welded_vertex_normals,
 };
 use inkshade_core::mesh::Mesh;
 use inkshade_core::stroke::{
@@ -52,7 +54,11 @@ struct Case {
 
 fn cases() -> Vec<Case> {
     let mut meshes = vec![("noisy-torus-1.38M".to_owned(), noisy_torus())];
-    for name in ["bun_zipper.ply", "Armadillo.ply", "armadillo-loop1.ply"] {
+    for name in [
+        "stanford-bunny.obj",
+        "Armadillo.ply",
+        "armadillo-loop1.ply",
+    ] {
         let path = models_dir().join(name);
         match inkshade_core::io::load(&path) {
             Ok(l) => meshes.push((name.to_owned(), l.mesh)),
@@ -113,7 +119,13 @@ fn bench_lines(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("lines/{}", case.name));
         group.sample_size(20);
         let mut ex = LineExtractor::new();
+        let t = std::time::Instant::now();
         ex.prepare_static(&case.mesh, &case.topo, &opts).unwrap();
+        eprintln!(
+            "{}: prepare_static (clusters + view-independent lines) {:.1} ms",
+            case.name,
+            t.elapsed().as_secs_f64() * 1e3
+        );
 
         if let Some(t0) = cpu_ms() {
             let frames = 200;
@@ -136,8 +148,45 @@ fn bench_lines(c: &mut Criterion) {
                 );
             }
         }
+        let close = Viewpoint::Perspective {
+            eye: case.center + Vec3::new(0.3, 0.2, 0.9).normalize() * case.radius * 0.8,
+        };
+        for (what, view) in [("orbit", Viewpoint::Perspective { eye: eye(&case, 5) }), ("close-up", close)] {
+            ex.extract(&case.mesh, &case.topo, &view, &opts).unwrap();
+            let s = ex.stats();
+            eprintln!(
+                "{}: {what} view: {} of {} clusters mixed ({} front, {} back), {} faces and \
+                 {} edges tested, {} faces exactly",
+                case.name,
+                s.mixed_clusters,
+                s.clusters,
+                s.front_clusters,
+                s.back_clusters,
+                s.faces_tested,
+                s.edges_tested,
+                s.faces_exact
+            );
+        }
         group.throughput(Throughput::Elements(edges as u64));
+        group.bench_function("prepare_static", |b| {
+            let mut fresh = LineExtractor::new();
+            b.iter(|| fresh.prepare_static(&case.mesh, &case.topo, &opts).unwrap())
+        });
         let mut k = 0;
+        group.bench_function("brute_force_silhouettes (serial reference)", |b| {
+            b.iter(|| {
+                k += 1;
+                let view = Viewpoint::Perspective {
+                    eye: eye(&case, k % 16),
+                };
+                brute_force_silhouettes(&case.mesh, &case.topo, &view)
+                    .unwrap()
+                    .len()
+            })
+        });
+        group.bench_function("extract close-up", |b| {
+            b.iter(|| ex.extract(&case.mesh, &case.topo, &close, &opts).unwrap().len())
+        });
         group.bench_function("extract", |b| {
             b.iter(|| {
                 k += 1;

@@ -13,7 +13,9 @@
 //!
 //! - **front** when `d = N_f · (eye - p_f) > 0` (perspective, `p_f` any point of the face's plane,
 //!   which makes the test exact for a planar triangle) or `d = N_f · dir_to_eye > 0`
-//!   (orthographic);
+//!   (orthographic), evaluated in `f32` from the face plane `(N_f, -N_f·p_f)` with `p_f` the
+//!   face's first corner, in one fixed order of operations ([`brute_force_silhouettes`] spells
+//!   it out);
 //! - **back** when `d <= 0`, so a face seen exactly edge-on belongs to the back side;
 //! - **neither** when the face is degenerate (zero normal) or `d` is NaN (a non-finite view).
 //!
@@ -32,6 +34,18 @@
 //! - *material*: two of the edge's faces have different [`Mesh::material_ids`].
 //!
 //! An edge may have several types at once ([`LineKinds`] is a bit set).
+//!
+//! # Speed
+//!
+//! Testing every face and every edge each frame streams the whole mesh through memory (about
+//! 40 MB a frame for 1.4M triangles). [`LineExtractor`] instead groups the faces once per mesh
+//! into clusters of up to 128 nearby faces with similar normals, with conservative bounds of
+//! their planes, and each frame skips the clusters its bounds prove to face entirely towards or
+//! away from the eye (with a margin above the `f32` rounding of the per-face test), tests the
+//! rest face by face from compact 16-bit planes (falling back to the full plane when those
+//! leave the sign open), and compares only the edges whose faces may disagree. The output is
+//! the same edge set, in the same order, as the plain rule ([`brute_force_silhouettes`]);
+//! [`LineExtractor::stats`] tells how much was skipped.
 
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
@@ -491,6 +505,13 @@ fn facing_code(plane: Vec4, q: Vec4) -> u64 {
 /// face, then every edge's faces compared (see the module docs). Sequential and allocating;
 /// [`LineExtractor::extract`] returns exactly these edges (as [`LineKinds::SILHOUETTE`]) much
 /// faster. Meant as a reference for tests and benchmarks.
+///
+/// Face `f` with normal `N = topo.face_normals[f]` and first corner `p` has the plane
+/// `(N, w)`, `w = -N·p` (`f32`, `N·p` summed x, y, z in order); it is "neither" when `N` is
+/// zero or not finite, or `p` is not finite. For the view `(v, s)` — `(eye, 1)` or
+/// `(dir_to_eye, 0)` — its facing value is `d = (N.x v.x + N.z v.z) + (N.y v.y + w s)`, rounded
+/// in `f32` in exactly that order (that of glam's SSE2 `Vec4::dot`, which the extraction used
+/// before it was clustered): front when `d > 0`, back when `d <= 0`, neither when NaN.
 ///
 /// # Errors
 /// [`LinesError::TopologyMismatch`] when `topo` was not built for `mesh`.
