@@ -105,7 +105,7 @@ const PAR_SPLIT: usize = 1 << 13;
 /// decided whole.
 const NORMAL_WEIGHT: f32 = 8.0;
 /// Target faces per grid cell, assuming a surface covers about `3 G²` of the `G³` cells.
-const CELL_FACES: f64 = 2000.0;
+const CELL_FACES: f64 = 30000.0;
 /// At most this many grid cells per axis.
 const MAX_GRID: usize = 64;
 
@@ -145,6 +145,19 @@ struct Bounds {
     grouped: bool,
 }
 
+/// The data of cluster `c` that only a mixed frame reads: its words' bounds and quantized
+/// planes, and where its interior edges are (from `start`, in [`PAIRS`] groups of `counts[p]`
+/// edges for the word pairs `(0,0), (0,1), .., (1,1), ..`, up to `end`).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C)]
+struct Mixed {
+    words: [Bounds; WORDS],
+    start: u32,
+    end: u32,
+    counts: [u8; PAIRS],
+    quantized: [Quantized; WORDS],
+}
+
 /// Work done by the last frame (see [`super::ExtractStats`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(super) struct Work {
@@ -174,23 +187,20 @@ impl std::ops::Add for Work {
 #[derive(Debug, Default)]
 pub(super) struct Clusters {
     bounds: Vec<Bounds>,
-    /// Bounds of each word of each cluster (`c * WORDS + i`), tested when the cluster is mixed.
-    word_bounds: Vec<Bounds>,
-    /// Quantized planes by word.
-    quantized: Vec<Quantized>,
+    /// What a mixed cluster needs, in one record per cluster (so that its memory is one
+    /// contiguous run).
+    mixed: Vec<Mixed>,
     /// Exact face planes by slot (padding NaN), for the faces the quantized test leaves open.
     planes: Vec<Vec4>,
-    /// Interior edges of cluster `c` start at `int_start[c]`, in [`PAIRS`] groups of
-    /// `int_counts[c][p]` edges (word pairs `(0,0), (0,1), .., (1,1), ..`).
-    int_start: Vec<u32>,
-    int_counts: Vec<[u8; PAIRS]>,
     /// Interior edges as [`edge_record`]s (slot offsets within the cluster).
     int_edges: Vec<u64>,
-    /// Cross-edge groups of cluster `a` (the lower one): `groups[group_start[a]..]`, each the
-    /// other cluster, its first run and its first edge (the next group's end them; there is a
-    /// sentinel group at the end).
+    /// Cross-edge groups of cluster `a` (the lower one): `group_start[a]..group_start[a + 1]`,
+    /// each the other cluster (`group_b`, all read every frame) and its first run and first
+    /// edge (`group_at`, read for the groups that may hold a silhouette; the next group's end
+    /// them, and there is a sentinel at the end).
     group_start: Vec<u32>,
-    groups: Vec<[u32; 3]>,
+    group_b: Vec<u32>,
+    group_at: Vec<[u32; 2]>,
     /// Runs of a group: `(word in a) << 13 | (word in b) << 10 | length`, each over the next
     /// `length` edges of `cross_edges`.
     runs: Vec<u16>,
@@ -212,11 +222,24 @@ pub(super) struct Clusters {
 }
 
 /// One face's sort record while clusters are built: its centroid and normal (zero when not
-/// finite) as split keys.
+/// finite) as split keys, each as [`sortable`] bits (so comparing keys is an integer compare).
 #[derive(Clone, Copy, Debug)]
 struct Item {
-    keys: [f32; 6],
+    keys: [u32; 6],
     face: u32,
+}
+
+/// Order-preserving bits of an `f32` (the order of `f32::total_cmp`).
+#[inline]
+fn sortable(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 1 << 31 }
+}
+
+/// The inverse of [`sortable`].
+#[inline]
+fn unsortable(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & !(1 << 31) } else { !k })
 }
 
 /// The per-frame view in f64: `(v, s)` and the 1-norm of `v`, and in f32 for the exact test.
@@ -266,6 +289,69 @@ fn centroid(mesh: &Mesh, f: usize) -> Vec3 {
     }
 }
 
+/// One cluster's edges, while clusters are built: its interior edges by word pair, and its
+/// cross edges in groups by other cluster and runs by word pair (offsets local).
+#[derive(Debug, Default)]
+struct ClusterEdges {
+    interior: Vec<u64>,
+    counts: [u32; PAIRS],
+    group_b: Vec<u32>,
+    group_at: Vec<[u32; 2]>,
+    runs: Vec<u16>,
+    cross: Vec<u64>,
+}
+
+/// Sorts the edges of cluster `c` (each an edge id and its two slots, the one in `c` first).
+fn cluster_edges(c: usize, edges: &[(u32, [u32; 2])]) -> ClusterEdges {
+    let word = |s: u32| (s as usize / WORD) % WORDS;
+    let local = |s: u32| (s as usize % CLUSTER) as u8;
+    let cluster = |s: u32| s as usize / CLUSTER;
+    let mut out = ClusterEdges::default();
+    // Interior: by word pair, then edge id. Cross: by (other cluster, word in c, word in the
+    // other), then edge id.
+    // Sort keys: the group key above the edge id (edges are unique, so are the keys).
+    let mut interior: Vec<(u64, u64)> = Vec::with_capacity(edges.len());
+    let mut cross: Vec<(u64, u64)> = Vec::with_capacity(edges.len());
+    for &(e, [s, t]) in edges {
+        if cluster(t) == c {
+            let p = pair_index(word(s).min(word(t)), word(s).max(word(t)));
+            let (a, b) = if word(s) <= word(t) { (s, t) } else { (t, s) };
+            interior.push(((p as u64) << 32 | u64::from(e), edge_record(e, local(a), local(b))));
+        } else {
+            let k = (cluster(t) as u64) << 6 | (word(s) as u64) << 3 | word(t) as u64;
+            cross.push((k << 32 | u64::from(e), edge_record(e, local(s), local(t))));
+        }
+    }
+    interior.sort_unstable_by_key(|x| x.0);
+    out.interior.reserve(interior.len());
+    for &(key, r) in &interior {
+        if let Some(n) = out.counts.get_mut((key >> 32) as usize) {
+            *n += 1;
+        }
+        out.interior.push(r);
+    }
+    cross.sort_unstable_by_key(|x| x.0);
+    out.cross.reserve(cross.len());
+    let mut last = u64::MAX;
+    for (i, &(key, r)) in cross.iter().enumerate() {
+        let k = key >> 32;
+        out.cross.push(r);
+        if last == u64::MAX || last >> 6 != k >> 6 {
+            out.group_b.push((k >> 6) as u32);
+            out.group_at.push([out.runs.len() as u32, i as u32]);
+            last = u64::MAX;
+        }
+        match out.runs.last_mut() {
+            Some(run) if last == k && *run & RUN_MAX < RUN_MAX => *run += 1,
+            _ => {
+                out.runs.push((((k & 63) as u16) << RUN_LEN_BITS) | 1);
+                last = k;
+            }
+        }
+    }
+    out
+}
+
 impl Clusters {
     /// Builds the clusters of `mesh` (whose topology `check_topology` accepted).
     pub(super) fn build(&mut self, mesh: &Mesh, topo: &Topology) {
@@ -297,7 +383,7 @@ impl Clusters {
                         .filter(|n| n.is_finite())
                         .unwrap_or(Vec3::ZERO);
                     Item {
-                        keys: [c.x, c.y, c.z, n.x, n.y, n.z],
+                        keys: [c.x, c.y, c.z, n.x, n.y, n.z].map(sortable),
                         face: f,
                     }
                 })
@@ -307,7 +393,7 @@ impl Clusters {
                 split(cluster, WORD);
             }
             for ((o, oc), it) in cell.iter_mut().zip(cell_c.iter_mut()).zip(&items) {
-                let [x, y, z, ..] = it.keys;
+                let [x, y, z, ..] = it.keys.map(unsortable);
                 *o = it.face;
                 *oc = Vec3::new(x, y, z);
             }
@@ -331,24 +417,22 @@ impl Clusters {
         self.planes.clear();
         self.planes
             .resize(nc * CLUSTER, Vec4::new(0.0, 0.0, 0.0, f32::NAN));
-        self.quantized.clear();
-        self.quantized.resize(nc * WORDS, Quantized::default());
-        self.word_bounds.clear();
-        self.word_bounds.resize(nc * WORDS, Bounds::default());
+        self.mixed.clear();
+        self.mixed.resize(nc, Mixed::default());
         self.planes
             .par_chunks_mut(CLUSTER)
-            .zip(self.quantized.par_chunks_mut(WORDS))
-            .zip(self.word_bounds.par_chunks_mut(WORDS))
+            .zip(self.mixed.par_iter_mut())
             .zip(list.par_iter())
-            .map(|(((planes, quantized), word_bounds), c)| {
+            .map(|((planes, mixed), c)| {
                 let (faces, cents) = (faces(c), centroids(c));
                 for (p, &f) in planes.iter_mut().zip(faces) {
                     *p = face_plane(mesh, topo, f as usize);
                 }
                 let planes = planes.get(..faces.len()).unwrap_or(planes);
-                for (((wb, qz), cents), planes) in word_bounds
+                for (((wb, qz), cents), planes) in mixed
+                    .words
                     .iter_mut()
-                    .zip(quantized)
+                    .zip(&mut mixed.quantized)
                     .zip(cents.chunks(WORD))
                     .zip(planes.chunks(WORD))
                 {
@@ -375,7 +459,7 @@ impl Clusters {
         if std::env::var_os("TMP_PASS").is_some() {
             eprintln!(
                 "TMPBUILD bucket {t1:?} split {t2:?} planes {t3:?} edges {t4:?} groups {} runs {} cross {} interior {}",
-                self.groups.len(),
+                self.group_b.len(),
                 self.runs.len(),
                 self.cross_edges.len(),
                 self.int_edges.len()
@@ -396,7 +480,8 @@ impl Clusters {
     fn build_edges(&mut self, topo: &Topology, slot_of: &[u32], nc: usize) {
         let ne = topo.edges.len();
         let slot = |f: u32| slot_of.get(f as usize).copied().unwrap_or(u32::MAX);
-        // Per edge: the two slots of a manifold edge (`u32::MAX` otherwise), the lower first.
+        // Per edge: the two slots of a manifold edge (`u32::MAX` otherwise), the lower first;
+        // the edge belongs to the lower slot's cluster.
         let pairs: Vec<[u32; 2]> = (0..ne)
             .into_par_iter()
             .map(|e| match faces_of(topo, e) {
@@ -406,101 +491,90 @@ impl Clusters {
                 _ => [u32::MAX; 2],
             })
             .collect();
-        let word = |s: u32| (s as usize / WORD) % WORDS;
-        let local = |s: u32| (s as usize % CLUSTER) as u8;
-        let cluster = |s: u32| s as usize / CLUSTER;
-
-        // Interior edges: counting-sorted by (cluster, word pair), edge order within a group.
-        let key = |[s, t]: [u32; 2]| {
-            (s != u32::MAX && cluster(s) == cluster(t))
-                .then(|| cluster(s) * PAIRS + pair_index(word(s), word(t)))
-        };
-        let mut counts = vec![0u32; nc * PAIRS + 1];
-        let mut cross: Vec<(u64, u32)> = Vec::new();
-        for (e, &p) in pairs.iter().enumerate() {
-            if let Some(k) = key(p) {
-                if let Some(n) = counts.get_mut(k + 1) {
-                    *n += 1;
+        // Per slab of clusters (a few per thread, each scanning all edges for its own): the
+        // edges of each cluster in edge order, then sorted into groups and runs.
+        let slabs = rayon::current_num_threads().clamp(1, 64);
+        let per_slab = nc.div_ceil(slabs).max(1);
+        let per: Vec<ClusterEdges> = (0..slabs)
+            .into_par_iter()
+            .flat_map_iter(|k| {
+                let (c0, c1) = (k * per_slab, ((k + 1) * per_slab).min(nc));
+                let owner = |p: &[u32; 2]| {
+                    let c = p[0] as usize / CLUSTER;
+                    (c0..c1).contains(&c).then(|| c - c0)
+                };
+                // Counting sort of this slab's edges by cluster (edge order within).
+                let mut start = vec![0u32; c1.saturating_sub(c0) + 1];
+                for p in &pairs {
+                    if let Some(n) = owner(p).and_then(|c| start.get_mut(c + 1)) {
+                        *n += 1;
+                    }
                 }
-            } else if p[0] != u32::MAX {
-                // Cross edge: key (cluster a, cluster b, word in a, word in b), a < b.
-                let [s, t] = p;
-                let (a, b) = (cluster(s) as u64, cluster(t) as u64);
-                let k = (a << 32) | (b << 6) | ((word(s) as u64) << 3) | word(t) as u64;
-                cross.push((k, e as u32));
-            }
-        }
-        self.int_counts.clear();
-        self.int_counts.resize(nc, [0; PAIRS]);
-        for (c, (g, b)) in self
-            .int_counts
-            .iter_mut()
-            .zip(&mut self.bounds)
-            .enumerate()
-        {
-            for (p, n) in g.iter_mut().enumerate() {
-                let count = counts.get(c * PAIRS + p + 1).copied().unwrap_or(0);
+                for c in 1..start.len() {
+                    start[c] += start[c - 1];
+                }
+                let mut mine = vec![(0u32, [0u32; 2]); start.last().copied().unwrap_or(0) as usize];
+                let mut cursor = start.clone();
+                for (e, p) in pairs.iter().enumerate() {
+                    if let Some(at) = owner(p).and_then(|c| cursor.get_mut(c)) {
+                        if let Some(o) = mine.get_mut(*at as usize) {
+                            *o = (e as u32, *p);
+                        }
+                        *at += 1;
+                    }
+                }
+                (c0..c1)
+                    .map(|c| {
+                        let (s, t) = (start[c - c0] as usize, start[c - c0 + 1] as usize);
+                        cluster_edges(c, mine.get(s..t).unwrap_or(&[]))
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        drop(pairs);
+
+        // Flatten (offsets first, then the copies in parallel).
+        let mut offsets = Vec::with_capacity(per.len());
+        let (mut ni, mut nr, mut nx) = (0u32, 0u32, 0u32);
+        for ((ce, m), b) in per.iter().zip(&mut self.mixed).zip(&mut self.bounds) {
+            offsets.push((nr, nx));
+            m.start = ni;
+            ni += ce.interior.len() as u32;
+            m.end = ni;
+            nr += ce.runs.len() as u32;
+            nx += ce.cross.len() as u32;
+            for (n, &count) in m.counts.iter_mut().zip(&ce.counts) {
                 *n = u8::try_from(count).unwrap_or(u8::MAX);
                 b.grouped &= count <= u32::from(u8::MAX);
             }
         }
-        for k in 0..nc * PAIRS {
-            counts[k + 1] += counts[k];
-        }
-        self.int_start.clear();
-        self.int_start
-            .extend((0..=nc).map(|c| counts.get(c * PAIRS).copied().unwrap_or(0)));
-        let total = counts.last().copied().unwrap_or(0) as usize;
         self.int_edges.clear();
-        self.int_edges.resize(total, 0);
-        for (e, &p) in pairs.iter().enumerate() {
-            if let Some(k) = key(p)
-                && let Some(at) = counts.get_mut(k)
-            {
-                let i = *at as usize;
-                *at += 1;
-                if let Some(r) = self.int_edges.get_mut(i) {
-                    *r = edge_record(e as u32, local(p[0]), local(p[1]));
-                }
-            }
-        }
-
-        // Cross edges: groups by cluster pair, runs by word pair.
-        cross.par_sort_unstable();
-        self.group_start.clear();
-        self.groups.clear();
-        self.runs.clear();
+        self.int_edges
+            .par_extend(per.par_iter().flat_map_iter(|ce| ce.interior.iter().copied()));
         self.cross_edges.clear();
-        let pair_of = |k: u64| k >> 6;
-        let mut last = u64::MAX;
-        for (i, &(k, e)) in cross.iter().enumerate() {
-            let [s, t] = pairs.get(e as usize).copied().unwrap_or([0, 0]);
-            self.cross_edges.push(edge_record(e, local(s), local(t)));
-            let (a, b) = ((k >> 32) as usize, (k >> 6) & ((1 << 26) - 1));
-            while self.group_start.len() <= a {
-                self.group_start.push(self.groups.len() as u32);
-            }
-            if last == u64::MAX || pair_of(last) != pair_of(k) {
-                self.groups
-                    .push([b as u32, self.runs.len() as u32, i as u32]);
-                last = u64::MAX;
-            }
-            match self.runs.last_mut() {
-                Some(r) if last == k && *r & RUN_MAX < RUN_MAX => *r += 1,
-                _ => {
-                    self.runs.push((((k & 63) as u16) << RUN_LEN_BITS) | 1);
-                    last = k;
-                }
-            }
+        self.cross_edges
+            .par_extend(per.par_iter().flat_map_iter(|ce| ce.cross.iter().copied()));
+        self.runs.clear();
+        self.runs
+            .par_extend(per.par_iter().flat_map_iter(|ce| ce.runs.iter().copied()));
+        self.group_b.clear();
+        self.group_b
+            .par_extend(per.par_iter().flat_map_iter(|ce| ce.group_b.iter().copied()));
+        self.group_at.clear();
+        self.group_at.par_extend(
+            per.par_iter()
+                .zip(&offsets)
+                .flat_map_iter(|(ce, &(r, e))| ce.group_at.iter().map(move |&[r0, e0]| [r + r0, e + e0])),
+        );
+        self.group_at.push([nr, nx]);
+        self.group_start.clear();
+        let mut g = 0u32;
+        for ce in &per {
+            self.group_start.push(g);
+            g += ce.group_b.len() as u32;
         }
-        while self.group_start.len() <= nc {
-            self.group_start.push(self.groups.len() as u32);
-        }
-        self.groups.push([
-            0,
-            self.runs.len() as u32,
-            self.cross_edges.len() as u32,
-        ]);
+        self.group_start.push(g);
+        drop(per);
 
         // Non-manifold edges and their faces' slots.
         self.nm_edges.clear();
@@ -549,11 +623,8 @@ impl Clusters {
             ..
         } = self;
         let frame = Frame {
-            quantized: &self.quantized,
-            word_bounds: &self.word_bounds,
+            mixed: &self.mixed,
             planes: &self.planes,
-            int_start: &self.int_start,
-            int_counts: &self.int_counts,
             int_edges: &self.int_edges,
             view,
         };
@@ -566,14 +637,7 @@ impl Clusters {
             .map(|(block, (((words, class), bounds), hits))| {
                 hits.clear();
                 let mut work = Work::default();
-                for (i, ((words, class), b)) in words
-                    .chunks_exact_mut(WORDS)
-                    .zip(class)
-                    .zip(bounds)
-                    .enumerate()
-                {
-                    frame.cluster(block * BLOCK + i, b, words, class, hits, &mut work);
-                }
+                frame.block(block * BLOCK, words, class, bounds, hits, &mut work);
                 work
             })
             .reduce(Work::default, |a, b| a + b);
@@ -584,7 +648,8 @@ impl Clusters {
             class: &self.class,
             facing: &self.facing,
             group_start: &self.group_start,
-            groups: &self.groups,
+            group_b: &self.group_b,
+            group_at: &self.group_at,
             runs: &self.runs,
             cross_edges: &self.cross_edges,
         };
@@ -668,18 +733,94 @@ fn set_bit(bits: &mut [u64], e: u32) {
 
 /// What pass 1 reads.
 struct Frame<'a> {
-    quantized: &'a [Quantized],
-    word_bounds: &'a [Bounds],
+    mixed: &'a [Mixed],
     planes: &'a [Vec4],
-    int_start: &'a [u32],
-    int_counts: &'a [[u8; PAIRS]],
     int_edges: &'a [u64],
     view: View,
 }
 
 impl Frame<'_> {
-    /// Pass 1 for cluster `c`: its class and facing words, and its interior silhouettes (into
-    /// `hits`), counting the work done into `work`.
+    /// Pass 1 for the clusters `first..` of one block: their classes and facing words, and
+    /// their interior silhouettes (into `hits`), counting the work done into `work`.
+    ///
+    /// The clusters are classified first; then each mixed one is processed while the records
+    /// of the next are already being loaded (plain reads whose values are not waited for, so
+    /// that the memory latency overlaps the work).
+    fn block(
+        &self,
+        first: usize,
+        words: &mut [u64],
+        class: &mut [Class],
+        bounds: &[Bounds],
+        hits: &mut Vec<u32>,
+        work: &mut Work,
+    ) {
+        let mut mixed = [0u8; BLOCK];
+        let mut count = 0;
+        for (i, ((words, class), b)) in words
+            .chunks_exact_mut(WORDS)
+            .zip(class.iter_mut())
+            .zip(bounds)
+            .enumerate()
+        {
+            match classify(b, &self.view) {
+                HAS_FRONT => {
+                    words.fill(ALL_FRONT);
+                    *class = CLASS_FRONT;
+                    work.front += 1;
+                }
+                HAS_BACK => {
+                    words.fill(ALL_BACK);
+                    *class = CLASS_BACK;
+                    work.back += 1;
+                }
+                _ => {
+                    if let Some(m) = mixed.get_mut(count) {
+                        *m = i as u8;
+                        count += 1;
+                    }
+                }
+            }
+        }
+        let mixed = mixed.get(..count).unwrap_or(&[]);
+        let mut sink = mixed.first().map_or(0, |&i| self.touch(first + i as usize));
+        for (k, &i) in mixed.iter().enumerate() {
+            if let Some(&next) = mixed.get(k + 1) {
+                sink ^= self.touch(first + next as usize);
+            }
+            let i = i as usize;
+            if let (Some(w), Some(cl), Some(b)) = (
+                words.get_mut(i * WORDS..(i + 1) * WORDS),
+                class.get_mut(i),
+                bounds.get(i),
+            ) {
+                self.cluster(first + i, b, w, cl, hits, work);
+            }
+        }
+        std::hint::black_box(sink);
+    }
+
+    /// Reads one value from each cache line of the records a mixed cluster `c` will need.
+    fn touch(&self, c: usize) -> u64 {
+        let Some(m) = self.mixed.get(c) else {
+            return 0;
+        };
+        let mut x = 0u64;
+        for (w, q) in m.words.iter().zip(&m.quantized) {
+            x ^= u64::from(w.count) ^ (q.x[0] ^ q.y[0] ^ q.z[0] ^ q.h[0]) as u64;
+        }
+        let edges = self
+            .int_edges
+            .get(m.start as usize..m.end as usize)
+            .unwrap_or(&[]);
+        for r in edges.iter().step_by(8) {
+            x ^= r;
+        }
+        x
+    }
+
+    /// Pass 1 for mixed cluster `c`: its class and facing words, and its interior silhouettes
+    /// (into `hits`), counting the work done into `work`.
     fn cluster(
         &self,
         c: usize,
@@ -690,27 +831,15 @@ impl Frame<'_> {
         work: &mut Work,
     ) {
         let view = &self.view;
-        match classify(b, view) {
-            HAS_FRONT => {
-                words.fill(ALL_FRONT);
-                *class = CLASS_FRONT;
-                work.front += 1;
-                return;
-            }
-            HAS_BACK => {
-                words.fill(ALL_BACK);
-                *class = CLASS_BACK;
-                work.back += 1;
-                return;
-            }
-            _ => {}
-        }
         // Each word: decided whole by its own bounds, or face by face.
         let n = b.count as usize;
         let planes = self
             .planes
             .get(c * CLUSTER..c * CLUSTER + n)
             .unwrap_or(&[]);
+        let Some(mixed) = self.mixed.get(c) else {
+            return;
+        };
         let mut codes = [0u8; CLUSTER];
         for (i, (codes, planes)) in codes
             .as_chunks_mut::<WORD>()
@@ -719,15 +848,14 @@ impl Frame<'_> {
             .zip(planes.chunks(WORD))
             .enumerate()
         {
-            let w = c * WORDS + i;
-            let wb = self.word_bounds.get(w).copied().unwrap_or_default();
-            match classify(&wb, view) {
+            let wb = &mixed.words[i % WORDS];
+            match classify(wb, view) {
                 HAS_FRONT => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_FRONT),
                 HAS_BACK => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_BACK),
                 _ => {
                     work.faces += planes.len();
-                    work.exact += match self.quantized.get(w) {
-                        Some(qz) if wb.usable => face_codes(&wb, qz, planes, view, codes),
+                    work.exact += match mixed.quantized.get(i) {
+                        Some(qz) if wb.usable => face_codes(wb, qz, planes, view, codes),
                         _ => {
                             for (code, &p) in codes.iter_mut().zip(planes) {
                                 *code = facing_code(p, view.q) as u8;
@@ -740,15 +868,15 @@ impl Frame<'_> {
         }
         let cls = pack_words(&codes, words);
         *class = cls;
-        work.edges += self.interior(c, b, cls, &codes, hits);
+        work.edges += self.interior(mixed, b, cls, &codes, hits);
         work.mixed += 1;
     }
 
-    /// Marks the silhouettes among the interior edges of mixed cluster `c` whose word pair
-    /// may disagree; returns how many edges were compared.
+    /// Marks the silhouettes among the interior edges of a mixed cluster whose word pair may
+    /// disagree; returns how many edges were compared.
     fn interior(
         &self,
-        c: usize,
+        mixed: &Mixed,
         b: &Bounds,
         cls: Class,
         codes: &[u8; CLUSTER],
@@ -764,12 +892,11 @@ impl Frame<'_> {
             }
             edges.len()
         };
-        let mut at = self.int_start.get(c).copied().unwrap_or(0) as usize;
+        let mut at = mixed.start as usize;
         if !b.grouped {
-            let end = self.int_start.get(c + 1).copied().unwrap_or(0) as usize;
-            return test(self.int_edges.get(at..end).unwrap_or(&[]));
+            return test(self.int_edges.get(at..mixed.end as usize).unwrap_or(&[]));
         }
-        let counts = self.int_counts.get(c).copied().unwrap_or([0; PAIRS]);
+        let counts = mixed.counts;
         let mut tested = 0;
         for i in 0..WORDS {
             for j in i..WORDS {
@@ -808,7 +935,8 @@ struct Cross<'a> {
     class: &'a [Class],
     facing: &'a [u64],
     group_start: &'a [u32],
-    groups: &'a [[u32; 3]],
+    group_b: &'a [u32],
+    group_at: &'a [[u32; 2]],
     runs: &'a [u16],
     cross_edges: &'a [u64],
 }
@@ -827,13 +955,13 @@ impl Cross<'_> {
         let g1 = self.group_start.get(a + 1).copied().unwrap_or(0) as usize;
         let (sa, base_a) = (ca >> SUMMARY, a * CLUSTER);
         let mut tested = 0;
-        for g in g0..g1 {
-            let [b, r0, e0] = self.groups.get(g).copied().unwrap_or([0; 3]);
+        for (g, &b) in (g0..).zip(self.group_b.get(g0..g1).unwrap_or(&[])) {
             let cb = self.class.get(b as usize).copied().unwrap_or(0);
             if sa | cb >> SUMMARY != 3 {
                 continue;
             }
-            let r1 = self.groups.get(g + 1).map_or(0, |g| g[1]);
+            let [r0, e0] = self.group_at.get(g).copied().unwrap_or([0; 2]);
+            let r1 = self.group_at.get(g + 1).map_or(0, |g| g[0]);
             let base_b = b as usize * CLUSTER;
             let mut at = e0 as usize;
             for &r in self.runs.get(r0 as usize..r1 as usize).unwrap_or(&[]) {
@@ -1089,7 +1217,8 @@ fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<Vec3>, Vec<usize>) {
             || (Vec3::INFINITY, Vec3::NEG_INFINITY),
             |a, b| (a.0.min(b.0), a.1.max(b.1)),
         );
-    let g = ((nf as f64 / CELL_FACES).sqrt().ceil() as usize).clamp(1, MAX_GRID);
+    let cf: f64 = std::env::var("TMP_CF").ok().and_then(|s| s.parse().ok()).unwrap_or(CELL_FACES);
+    let g = ((nf as f64 / cf).sqrt().ceil() as usize).clamp(1, MAX_GRID);
     let ext = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
     let scale = Vec3::splat(g as f32) / ext;
     let cells = g * g * g;
@@ -1132,26 +1261,30 @@ fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<Vec3>, Vec<usize>) {
 
 /// Orders `items` into runs of `k` consecutive items (the last may be shorter): kd-style splits
 /// at a multiple of `k`, along the widest of the centroid axes and the weighted normal axes.
+static TMPNW: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
 fn split(items: &mut [Item], k: usize) {
     let n = items.len();
     let m = n.div_ceil(k);
     if m <= 1 {
         return;
     }
-    // Extents of the keys (NaN centroids are skipped by min/max).
-    let (mut lo, mut hi) = ([f32::INFINITY; 6], [f32::NEG_INFINITY; 6]);
-    for it in items.iter() {
+    // Extents of the keys (NaN sorts outside every finite key: an extent with a NaN end is
+    // NaN and never chosen).
+    // (From at most about 256 evenly spaced items: the split axis only steers quality.)
+    let (mut lo, mut hi) = ([u32::MAX; 6], [0u32; 6]);
+    for it in items.iter().step_by((n / 256).max(1)) {
         for ((l, h), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(&it.keys) {
-            *l = l.min(x);
-            *h = h.max(x);
+            *l = (*l).min(x);
+            *h = (*h).max(x);
         }
     }
-    let ext: [f32; 6] = std::array::from_fn(|i| (hi[i] - lo[i]).max(0.0));
+    let ext: [f32; 6] = std::array::from_fn(|i| unsortable(hi[i]) - unsortable(lo[i]));
+    let nw = *TMPNW.get_or_init(|| std::env::var("TMP_NW").ok().and_then(|s| s.parse().ok()).unwrap_or(NORMAL_WEIGHT));
     let diag = Vec3::new(ext[0], ext[1], ext[2]).length();
     let mut axis = 0;
     let mut best = f32::NEG_INFINITY;
     for (i, &e) in ext.iter().enumerate() {
-        let e = if i < 3 { e } else { e * diag * NORMAL_WEIGHT };
+        let e = if i < 3 { e } else { e * diag * nw };
         if e > best {
             best = e;
             axis = i;
@@ -1159,7 +1292,7 @@ fn split(items: &mut [Item], k: usize) {
     }
     let axis = axis.min(5);
     let left = (m / 2) * k;
-    items.select_nth_unstable_by(left, |a, b| a.keys[axis].total_cmp(&b.keys[axis]));
+    items.select_nth_unstable_by_key(left, |it| it.keys[axis]);
     let (l, r) = items.split_at_mut(left);
     if n > PAR_SPLIT {
         rayon::join(|| split(l, k), || split(r, k));
