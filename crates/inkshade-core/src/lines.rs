@@ -25,6 +25,21 @@
 //! never none. A non-manifold edge (3+ faces) is a silhouette when any pair of its faces
 //! disagrees. Degenerate faces never create a silhouette.
 //!
+//! # Hysteresis on the facing test
+//!
+//! On a slowly turning model, faces seen almost edge-on flip between front and back from one
+//! frame to the next, and the silhouette jumps between neighbouring edges (flicker). With
+//! [`LineOptions::facing_hysteresis_deg`] = `h > 0`, a face whose plane is within about `h` of
+//! the line of sight through its centroid — `|d| < sin(h) |N| |eye - c|` — keeps the facing it had
+//! in the previous frame; a face changes side only once it is clearly on the other side. The
+//! silhouette then lags the exact one by at most a band of faces within `h` of grazing, and is
+//! still closed (it is the exact silhouette of a consistent front/back labelling). The first
+//! frame, and the first after [`LineExtractor::reset_history`], is plain Eq. 6.
+//! [`brute_force_silhouettes_with_history`] is the reference implementation; the clustered
+//! extractor widens each cluster's margin by `sin(h) |N|max (|eye - centre| + radius)` so that
+//! it decides a cluster whole only when none of its faces can be grazing, and returns the same
+//! edges.
+//!
 //! # Line types
 //!
 //! - *boundary*: an edge with exactly one face, or a non-manifold edge (3+ faces) — both are
@@ -177,6 +192,11 @@ pub struct LineOptions {
     /// An edge is a crease when the angle between its faces' unit normals is strictly above this
     /// many degrees (0..180; a cube's edges are 90°, a flat quad's diagonal 0°). Default: `60`.
     pub crease_angle_deg: f32,
+    /// Hysteresis on the facing test, in degrees (clamped to 0..=45): a face seen within this
+    /// angle of edge-on keeps the facing it had in the previous [`LineExtractor::extract`]
+    /// call, so silhouettes on nearly grazing faces do not flicker from frame to frame (see the
+    /// module docs). Default: `0` (off: every frame is exactly Eq. 6 for its own camera).
+    pub facing_hysteresis_deg: f32,
 }
 
 impl Default for LineOptions {
@@ -184,6 +204,19 @@ impl Default for LineOptions {
         Self {
             types: LineTypes::default(),
             crease_angle_deg: 60.0,
+            facing_hysteresis_deg: 0.0,
+        }
+    }
+}
+
+impl LineOptions {
+    /// The sine of the hysteresis angle (0 when off or not finite).
+    pub fn hysteresis_sin(&self) -> f32 {
+        let deg = self.facing_hysteresis_deg;
+        if deg.is_finite() && deg > 0.0 {
+            deg.min(45.0).to_radians().sin()
+        } else {
+            0.0
         }
     }
 }
@@ -227,7 +260,6 @@ pub enum LinesError {
 /// byte per face).
 const FRONT: u64 = 1;
 const BACK: u64 = 2;
-
 
 /// Identity of a buffer: its address and length.
 fn buffer_id<T>(v: &[T]) -> (usize, usize) {
@@ -432,7 +464,7 @@ impl LineExtractor {
             self.prepare_clusters(mesh, topo);
         }
         self.clusters
-            .silhouettes(view, &mut self.silhouettes);
+            .silhouettes(view, opts.hysteresis_sin(), &mut self.silhouettes);
         let work = self.clusters.work();
         self.stats = ExtractStats {
             clusters: work.front + work.back + work.mixed,
@@ -458,6 +490,13 @@ impl LineExtractor {
         }
         self.out.extend(st);
         Ok(&self.out)
+    }
+
+    /// Forgets the previous frame's facing, so that the next [`LineExtractor::extract`] with
+    /// [`LineOptions::facing_hysteresis_deg`] starts afresh (exactly Eq. 6). Call it when the
+    /// camera jumps (a new shot, another model); a rebuild of the clusters does it as well.
+    pub fn reset_history(&mut self) {
+        self.clusters.reset_history();
     }
 
     /// The lines of the last [`LineExtractor::extract`] call (empty before the first).
@@ -492,6 +531,23 @@ fn face_plane(mesh: &Mesh, topo: &Topology, f: usize) -> Vec4 {
 /// SSE2 `Vec4::dot`, so the same as the four-faces-at-a-time test of the clusters).
 pub(crate) fn plane_distance(p: Vec4, q: Vec4) -> f32 {
     (p.x * q.x + p.z * q.z) + (p.y * q.y + p.w * q.w)
+}
+
+/// The grazing threshold of the facing hysteresis for a face with `|N| = normal_len` and
+/// centroid `centroid` under the view `q = (v, s)`: `sin_h |N| |eye - centroid|` for a pinhole
+/// view (`s > 0`), `sin_h |N| |dir_to_eye|` for a parallel one (the distance computed in `f64`
+/// and rounded to `f32`, the products in `f32` in that order). A face
+/// is grazing when `|d| <` this, i.e. when its plane is within about `asin(sin_h)` of the
+/// line of sight through its centroid.
+pub(crate) fn grazing_threshold(sin_h: f32, normal_len: f32, centroid: Vec3, q: Vec4) -> f32 {
+    // The distance in f64, so that far eyes (|v| up to f32::MAX) do not overflow its square.
+    let v = q.truncate().as_dvec3();
+    let dist = if q.w > 0.0 {
+        (v - centroid.as_dvec3()).length()
+    } else {
+        v.length()
+    };
+    sin_h * normal_len * dist as f32
 }
 
 /// The facing code of a face plane: [`FRONT`] when `d > 0`, [`BACK`] when `d <= 0`, 0 when `d`
@@ -539,6 +595,77 @@ pub fn brute_force_silhouettes(
         })
         .map(|e| e as u32)
         .collect())
+}
+
+/// [`brute_force_silhouettes`] with the facing hysteresis of
+/// [`LineOptions::facing_hysteresis_deg`] (given as its sine, [`LineOptions::hysteresis_sin`]):
+/// `history` holds each face's facing code from the previous call (1 front, 2 back, 0 none;
+/// empty or of the wrong length means no previous frame) and is replaced by this call's codes.
+///
+/// A face is *grazing* when `|d| < sin_h |N| |eye - c|` (`c` the face centroid, the mean of its
+/// corners in `f32`; `|dir_to_eye|` instead of `|eye - c|` for a parallel view); a grazing face
+/// keeps its previous code when it had one, every other face takes the plain code. Sequential
+/// and allocating; [`LineExtractor::extract`] with the same sequence of views returns exactly
+/// these edges. Meant as a reference for tests.
+///
+/// # Errors
+/// [`LinesError::TopologyMismatch`] when `topo` was not built for `mesh`.
+pub fn brute_force_silhouettes_with_history(
+    mesh: &Mesh,
+    topo: &Topology,
+    view: &Viewpoint,
+    sin_h: f32,
+    history: &mut Vec<u8>,
+) -> Result<Vec<u32>, LinesError> {
+    check_topology(mesh, topo)?;
+    let q = match *view {
+        Viewpoint::Perspective { eye } => eye.extend(1.0),
+        Viewpoint::Orthographic { dir_to_eye } => dir_to_eye.extend(0.0),
+    };
+    let nf = mesh.indices.len();
+    let had = history.len() == nf && sin_h > 0.0;
+    let codes: Vec<u64> = (0..nf)
+        .map(|f| {
+            let plane = face_plane(mesh, topo, f);
+            let fresh = facing_code(plane, q);
+            if !had {
+                return fresh;
+            }
+            let c = face_centroid(mesh, f);
+            let d = plane_distance(plane, q);
+            let old = u64::from(history.get(f).copied().unwrap_or(0));
+            if d.abs() < grazing_threshold(sin_h, plane.truncate().length(), c, q) && old != 0 {
+                old
+            } else {
+                fresh
+            }
+        })
+        .collect();
+    history.clear();
+    history.extend(codes.iter().map(|&c| c as u8));
+    Ok((0..topo.edges.len())
+        .filter(|&e| {
+            let faces = faces_of(topo, e);
+            faces.len() >= 2
+                && faces
+                    .iter()
+                    .fold(0, |m, &f| m | codes.get(f as usize).copied().unwrap_or(0))
+                    == FRONT | BACK
+        })
+        .map(|e| e as u32)
+        .collect())
+}
+
+/// The centroid of face `f`, `(a + b + c) / 3` in `f32` (NaN when a corner is missing).
+pub(crate) fn face_centroid(mesh: &Mesh, f: usize) -> Vec3 {
+    let p = mesh
+        .indices
+        .get(f)
+        .map(|tri| tri.map(|i| mesh.positions.get(i as usize).copied()));
+    match p {
+        Some([Some(a), Some(b), Some(c)]) => (a + b + c) / 3.0,
+        _ => Vec3::NAN,
+    }
 }
 
 /// The faces of edge `e`, empty when the CSR offsets are out of range (never panics).

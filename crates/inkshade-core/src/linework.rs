@@ -67,6 +67,7 @@ pub fn line_options(style: &LineStyle) -> LineOptions {
             material: style.material,
         },
         crease_angle_deg: style.crease_angle_deg,
+        facing_hysteresis_deg: style.facing_hysteresis_deg,
     }
 }
 
@@ -147,6 +148,12 @@ impl Linework {
     /// An empty pipeline; buffers grow on first use.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Forgets the previous frame's facing (see
+    /// [`LineStyle::facing_hysteresis_deg`]): call it when the camera jumps.
+    pub fn reset_history(&mut self) {
+        self.extractor.reset_history();
     }
 
     /// The last frame's statistics.

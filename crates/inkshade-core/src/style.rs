@@ -68,6 +68,11 @@ pub struct LineStyle {
     /// Tiny silhouette loops on near-grazing faces appear and vanish from one frame to the
     /// next; dropping them is the simplest cure for that flicker. Default: 0.
     pub min_length_px: f32,
+    /// Hysteresis on the facing test in degrees, in `[0, 45]`: in an animation (turntable,
+    /// viewer), a face seen within this angle of edge-on keeps last frame's facing, so
+    /// silhouettes on near-grazing faces stop flickering. A single image is unaffected (it has
+    /// no previous frame). Default: 0 (off).
+    pub facing_hysteresis_deg: f32,
 }
 
 impl Default for LineStyle {
@@ -86,6 +91,7 @@ impl Default for LineStyle {
             darkness: LineDarkness::Band,
             stylized: true,
             min_length_px: 0.0,
+            facing_hysteresis_deg: 0.0,
         }
     }
 }
@@ -127,6 +133,13 @@ impl LineStyle {
             return Err(format!(
                 "min_length_px is {}; it must be a length in pixels >= 0 (0 keeps every stroke)",
                 self.min_length_px
+            ));
+        }
+        if !(self.facing_hysteresis_deg >= 0.0 && self.facing_hysteresis_deg <= 45.0) {
+            return Err(format!(
+                "facing_hysteresis_deg is {}; it must be an angle in degrees in [0, 45] (0 turns \
+                 it off; 2 to 5 removes most silhouette flicker)",
+                self.facing_hysteresis_deg
             ));
         }
         if !self.color.is_finite() || self.color.min_element() < 0.0 || self.color.w > 1.0 {

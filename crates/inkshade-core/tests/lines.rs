@@ -328,6 +328,7 @@ fn cube_creases_are_its_twelve_edges() {
             material: false,
         },
         crease_angle_deg: angle,
+        ..LineOptions::default()
     };
     let view = Viewpoint::Perspective {
         eye: Vec3::new(3.0, 4.0, 5.0),
@@ -486,6 +487,7 @@ fn extractor_reuses_its_buffers_after_warm_up() {
             material: false,
         },
         crease_angle_deg: 20.0,
+        ..LineOptions::default()
     };
     let views = [
         Viewpoint::Perspective {

@@ -45,6 +45,7 @@ fn extraction_allocates_nothing_after_warm_up() {
             ..LineTypes::default()
         },
         crease_angle_deg: 15.0,
+        ..LineOptions::default()
     };
     let views: Vec<Viewpoint> = (0..6)
         .map(|k| {

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 
 use glam::Vec3;
 use inkshade_core::lines::{
-    LineEdge, LineExtractor, LineKinds, LineOptions, LineTypes, Viewpoint,
-    brute_force_silhouettes,
+    LineEdge, LineExtractor, LineKinds, LineOptions, LineTypes, Viewpoint, brute_force_silhouettes,
+    brute_force_silhouettes_with_history,
 };
 use inkshade_core::mesh::Mesh;
 use inkshade_core::procedural::{blob, torus, torus_knot, uv_sphere};
@@ -197,6 +197,7 @@ fn check(name: &str, mesh: &Mesh, topo: &Topology, views: &[Viewpoint]) -> usize
             material: true,
         },
         crease_angle_deg: 30.0,
+        ..LineOptions::default()
     };
     let no_sil = LineOptions {
         types: LineTypes {
@@ -212,7 +213,11 @@ fn check(name: &str, mesh: &Mesh, topo: &Topology, views: &[Viewpoint]) -> usize
     for view in views.iter().step_by(5) {
         let sil = brute_force_silhouettes(mesh, topo, view).unwrap();
         let got = ex.extract(mesh, topo, view, &all).unwrap();
-        assert_eq!(got, expected(&static_lines, &sil).as_slice(), "{name}: {view:?}");
+        assert_eq!(
+            got,
+            expected(&static_lines, &sil).as_slice(),
+            "{name}: {view:?}"
+        );
     }
     with_lines
 }
@@ -352,7 +357,7 @@ fn malformed_topologies_match_the_brute_force() {
     let mesh = blob(40);
     let mut topo = build_topology(&mesh);
     let nf = mesh.indices.len() as u32;
-    let mut add = |topo: &mut Topology, faces: &[u32]| {
+    let add = |topo: &mut Topology, faces: &[u32]| {
         topo.edges.push([0, 1]);
         topo.edge_faces.extend_from_slice(faces);
         topo.edge_face_start.push(topo.edge_faces.len() as u32);
@@ -361,7 +366,12 @@ fn malformed_topologies_match_the_brute_force() {
         add(&mut topo, &[0, 1]);
         add(&mut topo, &[3, nf - 2]);
     }
-    for faces in [&[5, 5][..], &[], &[7, 8, nf / 2, nf - 1], &[nf / 3, 2 * nf / 3]] {
+    for faces in [
+        &[5, 5][..],
+        &[],
+        &[7, 8, nf / 2, nf - 1],
+        &[nf / 3, 2 * nf / 3],
+    ] {
         add(&mut topo, faces);
     }
     let views = views(&mesh, &topo, 23, 60);
@@ -476,6 +486,168 @@ fn tiny_meshes_match_the_brute_force() {
     let view = Viewpoint::Orthographic {
         dir_to_eye: Vec3::Z,
     };
-    assert!(ex.extract(&empty, &topo, &view, &sil_only()).unwrap().is_empty());
+    assert!(
+        ex.extract(&empty, &topo, &view, &sil_only())
+            .unwrap()
+            .is_empty()
+    );
     assert_eq!(ex.stats().clusters, 0);
+}
+
+/// A slow orbit (`steps` views, `step_deg` apart) around `mesh`, perspective or parallel, with
+/// a slight wobble in height so faces cross the grazing band in both directions.
+fn orbit(mesh: &Mesh, steps: usize, step_deg: f32, ortho: bool) -> Vec<Viewpoint> {
+    let (c, r) = bounds(mesh);
+    (0..steps)
+        .map(|k| {
+            let a = (k as f32 * step_deg).to_radians();
+            let y = 0.3 * (k as f32 * 0.37).sin();
+            let dir = Vec3::new(a.sin(), y, a.cos()).normalize();
+            if ortho {
+                Viewpoint::Orthographic { dir_to_eye: dir }
+            } else {
+                Viewpoint::Perspective {
+                    eye: c + dir * r * 2.5,
+                }
+            }
+        })
+        .collect()
+}
+
+/// Edges in exactly one of two sorted sets.
+fn changed(a: &[u32], b: &[u32]) -> usize {
+    a.iter().filter(|e| b.binary_search(e).is_err()).count()
+        + b.iter().filter(|e| a.binary_search(e).is_err()).count()
+}
+
+/// Runs `views` in order through one extractor with hysteresis `deg` and checks every frame
+/// against the reference; returns the silhouette edges that changed between consecutive
+/// frames, summed, with and without hysteresis, and how many frames differed from plain Eq. 6.
+fn check_history(
+    name: &str,
+    mesh: &Mesh,
+    topo: &Topology,
+    views: &[Viewpoint],
+    deg: f32,
+) -> (usize, usize, usize) {
+    let opts = LineOptions {
+        facing_hysteresis_deg: deg,
+        ..sil_only()
+    };
+    let sin_h = opts.hysteresis_sin();
+    let mut ex = LineExtractor::new();
+    let mut history = Vec::new();
+    let (mut prev, mut prev_plain): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+    let (mut flips, mut flips_plain, mut differs) = (0, 0, 0);
+    for (i, view) in views.iter().enumerate() {
+        let want =
+            brute_force_silhouettes_with_history(mesh, topo, view, sin_h, &mut history).unwrap();
+        let got: Vec<u32> = ex
+            .extract(mesh, topo, view, &opts)
+            .unwrap()
+            .iter()
+            .map(|l| l.edge)
+            .collect();
+        assert!(
+            got == want,
+            "{name} ({deg} deg): frame {i} {view:?}: {} edges, reference {}, {} differ",
+            got.len(),
+            want.len(),
+            changed(&got, &want)
+        );
+        let plain = brute_force_silhouettes(mesh, topo, view).unwrap();
+        if i == 0 {
+            assert_eq!(got, plain, "{name}: the first frame is plain Eq. 6");
+        } else {
+            flips += changed(&prev, &got);
+            flips_plain += changed(&prev_plain, &plain);
+        }
+        differs += usize::from(got != plain);
+        prev = got;
+        prev_plain = plain;
+    }
+    (flips, flips_plain, differs)
+}
+
+#[test]
+fn hysteresis_matches_its_reference_and_steadies_the_silhouette() {
+    for (name, mesh) in [
+        ("sphere", uv_sphere(60, 120)),
+        ("knot", torus_knot(2, 3, 400, 24)),
+        ("blob", blob(120)),
+    ] {
+        let topo = real_topology(&mesh);
+        for ortho in [false, true] {
+            let views = orbit(&mesh, 48, 0.5, ortho);
+            let (flips_off, plain, differs_off) = check_history(name, &mesh, &topo, &views, 0.0);
+            assert_eq!(flips_off, plain, "{name}: off is plain Eq. 6");
+            assert_eq!(differs_off, 0);
+            for deg in [2.0, 8.0] {
+                let (flips, plain, differs) = check_history(name, &mesh, &topo, &views, deg);
+                eprintln!(
+                    "{name} ortho={ortho} {deg} deg: {flips} silhouette edge changes over {} \
+                     frames ({plain} without hysteresis), {differs} frames differ from Eq. 6",
+                    views.len()
+                );
+                assert!(
+                    differs > 0,
+                    "{name}: hysteresis {deg} never changed anything"
+                );
+                assert!(
+                    flips < plain,
+                    "{name}: hysteresis {deg} did not steady the silhouette ({flips} >= {plain})"
+                );
+            }
+        }
+        // Random jumps (close, inside, grazing, non-finite) against the reference too.
+        let jumps = views(&mesh, &topo, 4242, 60);
+        check_history(name, &mesh, &topo, &jumps, 5.0);
+    }
+}
+
+#[test]
+fn hysteresis_on_real_models_matches_its_reference() {
+    for name in ["stanford-bunny.obj", "fandisk.obj"] {
+        let path = models_dir().join(name);
+        if !path.exists() {
+            eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
+            continue;
+        }
+        let loaded = inkshade_core::io::load(&path).unwrap();
+        let prepared = prepare(loaded.mesh, &PrepareOptions::default()).unwrap();
+        let views = orbit(&prepared.mesh, 24, 1.0, false);
+        let (flips, plain, _) =
+            check_history(name, &prepared.mesh, &prepared.topology, &views, 3.0);
+        eprintln!("{name}: 3 deg: {flips} silhouette edge changes ({plain} without)");
+        assert!(flips < plain, "{name}: {flips} >= {plain}");
+    }
+}
+
+#[test]
+fn reset_history_makes_the_next_frame_plain() {
+    let mesh = blob(120);
+    let topo = real_topology(&mesh);
+    let opts = LineOptions {
+        facing_hysteresis_deg: 10.0,
+        ..sil_only()
+    };
+    let views = orbit(&mesh, 12, 2.0, false);
+    let mut ex = LineExtractor::new();
+    let mut sticky = false;
+    for view in &views {
+        let got = ex.extract(&mesh, &topo, view, &opts).unwrap().to_vec();
+        let plain: Vec<LineEdge> = brute_force_silhouettes(&mesh, &topo, view)
+            .unwrap()
+            .into_iter()
+            .map(|edge| LineEdge {
+                edge,
+                kinds: LineKinds::SILHOUETTE,
+            })
+            .collect();
+        sticky |= got != plain;
+        ex.reset_history();
+        let fresh = ex.extract(&mesh, &topo, view, &opts).unwrap();
+        assert_eq!(fresh, plain.as_slice());
+    }
+    assert!(sticky, "10 deg of hysteresis never kept a facing");
 }

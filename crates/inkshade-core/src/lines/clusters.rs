@@ -56,7 +56,9 @@
 use glam::{DVec3, Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::{Viewpoint, face_plane, faces_of, facing_code};
+use super::{
+    Viewpoint, face_centroid, face_plane, faces_of, facing_code, grazing_threshold, plane_distance,
+};
 use crate::mesh::Mesh;
 use crate::topology::Topology;
 
@@ -88,7 +90,8 @@ const CLASS_BACK: Class = 0xaaaa >> (16 - 2 * WORDS) | 2 << SUMMARY;
 const RUN_LEN_BITS: u32 = 10;
 const RUN_MAX: u16 = (1 << RUN_LEN_BITS) - 1;
 // The summary bits sit above the word classes.
-const _: () = assert!(2 * WORDS <= SUMMARY as usize && CLUSTER % WORD == 0 && CLUSTER <= 256);
+const _: () =
+    assert!(2 * WORDS <= SUMMARY as usize && CLUSTER.is_multiple_of(WORD) && CLUSTER <= 256);
 /// Relative margin of the cluster test (see the module docs).
 const MARGIN: f64 = 1.0 / (1u64 << 19) as f64;
 /// Absolute margin (subnormal rounding of the `f32` products; far above it).
@@ -135,6 +138,8 @@ struct Bounds {
     nmax: f32,
     /// Largest `|w|`.
     wmax: f32,
+    /// Largest distance of a face centroid from `center` (for the hysteresis margin).
+    radius: f32,
     /// Faces in the cluster (`1..=CLUSTER`).
     count: u16,
     /// Whether every plane is finite and non-degenerate (otherwise always mixed and tested
@@ -192,6 +197,9 @@ pub(super) struct Clusters {
     mixed: Vec<Mixed>,
     /// Exact face planes by slot (padding NaN), for the faces the quantized test leaves open.
     planes: Vec<Vec4>,
+    /// By slot: the face centroid and `|N|` (padding NaN), for the grazing test of hysteresis
+    /// ([`super::grazing_threshold`]).
+    graze: Vec<Vec4>,
     /// Interior edges as [`edge_record`]s (slot offsets within the cluster).
     int_edges: Vec<u64>,
     /// Cross-edge groups of cluster `a` (the lower one): `group_start[a]..group_start[a + 1]`,
@@ -215,6 +223,10 @@ pub(super) struct Clusters {
     class: Vec<Class>,
     facing: Vec<u64>,
     bits: Vec<u64>,
+    /// The previous frame's facing words (swapped with `facing` after each frame), and whether
+    /// there was a previous frame on these clusters.
+    prev: Vec<u64>,
+    prev_valid: bool,
     /// Per frame: the silhouettes found by each block of [`BLOCK`] clusters (kept, like their
     /// capacity, between frames).
     hits: Vec<Vec<u32>>,
@@ -242,13 +254,17 @@ fn unsortable(k: u32) -> f32 {
     f32::from_bits(if k >> 31 == 1 { k & !(1 << 31) } else { !k })
 }
 
-/// The per-frame view in f64: `(v, s)` and the 1-norm of `v`, and in f32 for the exact test.
+/// The per-frame view in f64: `(v, s)`, the 1-norm and length of `v`, and in f32 for the
+/// exact test; and the sine of the facing hysteresis angle (0: off) in both.
 #[derive(Clone, Copy)]
 struct View {
     v: DVec3,
     s: f64,
     v1: f64,
+    vlen: f64,
     q: Vec4,
+    h: f64,
+    hf: f32,
 }
 
 /// The index of word pair `(i, j)`, `i <= j < WORDS`, in the interior groups.
@@ -275,18 +291,6 @@ fn word_class(c: Class, i: usize) -> Class {
 #[inline]
 fn pack8(x: u64) -> u64 {
     ((x & 0x0101_0101_0101_0101).wrapping_mul(0x0102_0408_1020_4080)) >> 56
-}
-
-/// The centroid of face `f` (NaN when a corner is missing).
-fn centroid(mesh: &Mesh, f: usize) -> Vec3 {
-    let p = mesh
-        .indices
-        .get(f)
-        .map(|tri| tri.map(|i| mesh.positions.get(i as usize).copied()));
-    match p {
-        Some([Some(a), Some(b), Some(c)]) => (a + b + c) / 3.0,
-        _ => Vec3::NAN,
-    }
 }
 
 /// One cluster's edges, while clusters are built: its interior edges by word pair, and its
@@ -316,7 +320,10 @@ fn cluster_edges(c: usize, edges: &[(u32, [u32; 2])]) -> ClusterEdges {
         if cluster(t) == c {
             let p = pair_index(word(s).min(word(t)), word(s).max(word(t)));
             let (a, b) = if word(s) <= word(t) { (s, t) } else { (t, s) };
-            interior.push(((p as u64) << 32 | u64::from(e), edge_record(e, local(a), local(b))));
+            interior.push((
+                (p as u64) << 32 | u64::from(e),
+                edge_record(e, local(a), local(b)),
+            ));
         } else {
             let k = (cluster(t) as u64) << 6 | (word(s) as u64) << 3 | word(t) as u64;
             cross.push((k << 32 | u64::from(e), edge_record(e, local(s), local(t))));
@@ -356,9 +363,7 @@ impl Clusters {
     /// Builds the clusters of `mesh` (whose topology `check_topology` accepted).
     pub(super) fn build(&mut self, mesh: &Mesh, topo: &Topology) {
         let nf = mesh.indices.len();
-        let t0 = std::time::Instant::now();
         let (mut order, mut cents, cells) = bucket(mesh);
-        let t1 = t0.elapsed();
 
         // Split every cell into clusters, and every cluster into words; keep the centroids in
         // the same order.
@@ -399,7 +404,6 @@ impl Clusters {
             }
         });
         drop(slices);
-        let t2 = t0.elapsed();
 
         // Clusters: (first index into `order`, count), cells in order.
         let mut list: Vec<(usize, usize)> = Vec::new();
@@ -444,6 +448,17 @@ impl Clusters {
                 cluster_bounds(cents, planes)
             })
             .collect_into_vec(&mut self.bounds);
+        self.graze.clear();
+        self.graze.resize(nc * CLUSTER, Vec4::NAN);
+        self.graze
+            .par_chunks_mut(CLUSTER)
+            .zip(self.planes.par_chunks(CLUSTER))
+            .zip(list.par_iter())
+            .for_each(|((graze, planes), c)| {
+                for ((g, p), &cent) in graze.iter_mut().zip(planes).zip(centroids(c)) {
+                    *g = cent.extend(p.truncate().length());
+                }
+            });
         let mut slot_of = vec![u32::MAX; nf];
         for (c, l) in list.iter().enumerate() {
             for (i, &f) in faces(l).iter().enumerate() {
@@ -453,23 +468,15 @@ impl Clusters {
             }
         }
         drop(order);
-        let t3 = t0.elapsed();
         self.build_edges(topo, &slot_of, nc);
-        let t4 = t0.elapsed();
-        if std::env::var_os("TMP_PASS").is_some() {
-            eprintln!(
-                "TMPBUILD bucket {t1:?} split {t2:?} planes {t3:?} edges {t4:?} groups {} runs {} cross {} interior {}",
-                self.group_b.len(),
-                self.runs.len(),
-                self.cross_edges.len(),
-                self.int_edges.len()
-            );
-        }
 
         self.class.clear();
         self.class.resize(nc, 0);
         self.facing.clear();
         self.facing.resize(nc * WORDS, 0);
+        self.prev.clear();
+        self.prev.resize(nc * WORDS, 0);
+        self.prev_valid = false;
         self.bits.clear();
         self.bits.resize(topo.edges.len().div_ceil(64), 0);
         self.hits.resize_with(nc.div_ceil(BLOCK), Vec::new);
@@ -549,8 +556,10 @@ impl Clusters {
             }
         }
         self.int_edges.clear();
-        self.int_edges
-            .par_extend(per.par_iter().flat_map_iter(|ce| ce.interior.iter().copied()));
+        self.int_edges.par_extend(
+            per.par_iter()
+                .flat_map_iter(|ce| ce.interior.iter().copied()),
+        );
         self.cross_edges.clear();
         self.cross_edges
             .par_extend(per.par_iter().flat_map_iter(|ce| ce.cross.iter().copied()));
@@ -558,14 +567,15 @@ impl Clusters {
         self.runs
             .par_extend(per.par_iter().flat_map_iter(|ce| ce.runs.iter().copied()));
         self.group_b.clear();
-        self.group_b
-            .par_extend(per.par_iter().flat_map_iter(|ce| ce.group_b.iter().copied()));
-        self.group_at.clear();
-        self.group_at.par_extend(
+        self.group_b.par_extend(
             per.par_iter()
-                .zip(&offsets)
-                .flat_map_iter(|(ce, &(r, e))| ce.group_at.iter().map(move |&[r0, e0]| [r + r0, e + e0])),
+                .flat_map_iter(|ce| ce.group_b.iter().copied()),
         );
+        self.group_at.clear();
+        self.group_at
+            .par_extend(per.par_iter().zip(&offsets).flat_map_iter(|(ce, &(r, e))| {
+                ce.group_at.iter().map(move |&[r0, e0]| [r + r0, e + e0])
+            }));
         self.group_at.push([nr, nx]);
         self.group_start.clear();
         let mut g = 0u32;
@@ -601,19 +611,30 @@ impl Clusters {
     /// Finds this frame's silhouette edges: `chunk_out[i]` receives, sorted, those with ids in
     /// `i * edge_chunk ..` (`chunk_out` has `edges.div_ceil(edge_chunk)` entries; `edge_chunk`
     /// is a multiple of 64).
-    pub(super) fn silhouettes(&mut self, view: &Viewpoint, out: &mut Vec<u32>) {
+    ///
+    /// With `sin_h > 0` (the sine of the hysteresis angle), a face whose facing value is within
+    /// [`super::grazing_threshold`] of 0 keeps its facing from the previous call (when it had
+    /// one); clusters are decided whole only when that cannot happen to any of their faces.
+    pub(super) fn silhouettes(&mut self, view: &Viewpoint, sin_h: f32, out: &mut Vec<u32>) {
         let (v, s) = match *view {
             Viewpoint::Perspective { eye } => (eye, 1.0),
             Viewpoint::Orthographic { dir_to_eye } => (dir_to_eye, 0.0),
         };
         let v64 = v.as_dvec3();
+        let hf = if sin_h.is_finite() {
+            sin_h.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let view = View {
             v: v64,
             s: f64::from(s),
             v1: v64.abs().element_sum(),
+            vlen: v64.length(),
             q: v.extend(s),
+            h: f64::from(hf),
+            hf,
         };
-        let tt = std::time::Instant::now();
         // Pass 1: classify clusters; facing words of every slot; interior edges of mixed ones.
         let Self {
             facing,
@@ -625,6 +646,8 @@ impl Clusters {
         let frame = Frame {
             mixed: &self.mixed,
             planes: &self.planes,
+            graze: &self.graze,
+            prev: (hf > 0.0 && self.prev_valid).then_some(self.prev.as_slice()),
             int_edges: &self.int_edges,
             view,
         };
@@ -641,7 +664,6 @@ impl Clusters {
                 work
             })
             .reduce(Work::default, |a, b| a + b);
-        let p1 = tt.elapsed();
 
         // Pass 2: cross edges between clusters, and words, that may disagree.
         let cross = Cross {
@@ -686,7 +708,6 @@ impl Clusters {
         }
         work.edges += self.nm_edges.len();
         self.work = work;
-        let p2 = tt.elapsed();
 
         // The set bits, in edge order, clearing them for the next frame (one thread: a few
         // tens of microseconds, less than waking the pool again).
@@ -701,14 +722,15 @@ impl Clusters {
                 }
             }
         }
-        if std::env::var_os("TMP_PASS").is_some() {
-            eprintln!(
-                "TMPPASS {} {} {}",
-                p1.as_secs_f64() * 1e3,
-                (p2 - p1).as_secs_f64() * 1e3,
-                (tt.elapsed() - p2).as_secs_f64() * 1e3
-            );
-        }
+        // This frame's facing becomes the history; every word of `facing` is written again
+        // next frame.
+        std::mem::swap(&mut self.facing, &mut self.prev);
+        self.prev_valid = true;
+    }
+
+    /// Forgets the previous frame's facing (hysteresis starts afresh).
+    pub(super) fn reset_history(&mut self) {
+        self.prev_valid = false;
     }
 }
 
@@ -735,6 +757,9 @@ fn set_bit(bits: &mut [u64], e: u32) {
 struct Frame<'a> {
     mixed: &'a [Mixed],
     planes: &'a [Vec4],
+    graze: &'a [Vec4],
+    /// The previous frame's facing words, when hysteresis is on and there was one.
+    prev: Option<&'a [u64]>,
     int_edges: &'a [u64],
     view: View,
 }
@@ -833,25 +858,38 @@ impl Frame<'_> {
         let view = &self.view;
         // Each word: decided whole by its own bounds, or face by face.
         let n = b.count as usize;
-        let planes = self
-            .planes
-            .get(c * CLUSTER..c * CLUSTER + n)
-            .unwrap_or(&[]);
+        let planes = self.planes.get(c * CLUSTER..c * CLUSTER + n).unwrap_or(&[]);
         let Some(mixed) = self.mixed.get(c) else {
             return;
         };
         let mut codes = [0u8; CLUSTER];
         for (i, (codes, planes)) in codes
-            .as_chunks_mut::<WORD>()
-            .0
-            .iter_mut()
+            .chunks_exact_mut(WORD)
             .zip(planes.chunks(WORD))
             .enumerate()
         {
+            let Ok(codes): Result<&mut [u8; WORD], _> = codes.try_into() else {
+                continue;
+            };
             let wb = &mixed.words[i % WORDS];
             match classify(wb, view) {
-                HAS_FRONT => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_FRONT),
-                HAS_BACK => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_BACK),
+                HAS_FRONT => codes
+                    .iter_mut()
+                    .take(planes.len())
+                    .for_each(|c| *c = HAS_FRONT),
+                HAS_BACK => codes
+                    .iter_mut()
+                    .take(planes.len())
+                    .for_each(|c| *c = HAS_BACK),
+                _ if view.h > 0.0 => {
+                    // Hysteresis: every face exactly, with its grazing test.
+                    work.faces += planes.len();
+                    work.exact += planes.len();
+                    let base = c * CLUSTER + i * WORD;
+                    for (j, (code, &p)) in codes.iter_mut().zip(planes).enumerate() {
+                        *code = self.sticky_code(base + j, p);
+                    }
+                }
                 _ => {
                     work.faces += planes.len();
                     work.exact += match mixed.quantized.get(i) {
@@ -870,6 +908,26 @@ impl Frame<'_> {
         *class = cls;
         work.edges += self.interior(mixed, b, cls, &codes, hits);
         work.mixed += 1;
+    }
+
+    /// The facing code of slot `slot` (plane `p`) under hysteresis: its previous code when the
+    /// face is grazing ([`super::grazing_threshold`]) and had a facing last frame, else the
+    /// plain code.
+    fn sticky_code(&self, slot: usize, p: Vec4) -> u8 {
+        let fresh = facing_code(p, self.view.q) as u8;
+        let Some(prev) = self.prev else {
+            return fresh;
+        };
+        let d = plane_distance(p, self.view.q);
+        let g = self.graze.get(slot).copied().unwrap_or(Vec4::NAN);
+        if d.abs() < grazing_threshold(self.view.hf, g.w, g.truncate(), self.view.q) {
+            let w = prev.get(slot / WORD).map_or(0, |w| w >> (slot % WORD));
+            let old = ((w & 1) as u8 * HAS_FRONT) | (((w >> 32) & 1) as u8 * HAS_BACK);
+            if old != 0 {
+                return old;
+            }
+        }
+        fresh
     }
 
     /// Marks the silhouettes among the interior edges of a mixed cluster whose word pair may
@@ -1022,8 +1080,21 @@ fn classify(b: &Bounds, view: &View) -> u8 {
     let lo = x.min(y) - across + view.s * f64::from(b.height[0]);
     let hi = x.max(y) + across + view.s * f64::from(b.height[1]);
     let hmax = f64::from(b.height[0].abs().max(b.height[1].abs()));
+    // Hysteresis: no face may be grazing, i.e. |d| >= sin_h |N| |eye - centroid| for all,
+    // where |eye - centroid| <= |u| + radius (|v| for a parallel view); the factor covers
+    // the f32 rounding of the per-face threshold.
+    let graze = if view.h > 0.0 {
+        let dist = if view.s > 0.0 {
+            u.length() + f64::from(b.radius)
+        } else {
+            view.vlen
+        };
+        view.h * f64::from(b.nmax) * dist * (1.0 + 1e-5)
+    } else {
+        0.0
+    };
     let margin =
-        r + MARGIN * (f64::from(b.nmax) * u.abs().element_sum() + view.s * hmax) + TINY;
+        r + MARGIN * (f64::from(b.nmax) * u.abs().element_sum() + view.s * hmax) + TINY + graze;
     if lo > margin {
         HAS_FRONT
     } else if hi < -margin {
@@ -1063,11 +1134,9 @@ fn face_codes(
     // |N|max |u|₁, Hhalf or |Hmid|, plus the rounding of U, Hs, Hm), and the exact test's own
     // rounding r; with slack.
     let big = sn * u.abs().element_sum() + hhalf;
-    let bound = (big * (0.5 / Q + 1.0 / (1u64 << 18) as f64)
-        + hmid.abs() / (1u64 << 18) as f64
-        + r
-        + TINY)
-        * 1.01;
+    let bound =
+        (big * (0.5 / Q + 1.0 / (1u64 << 18) as f64) + hmid.abs() / (1u64 << 18) as f64 + r + TINY)
+            * 1.01;
     if !(bound.is_finite() && big < SCALE_LIMIT) {
         return exact_all(codes);
     }
@@ -1077,7 +1146,7 @@ fn face_codes(
             + f32::from(qz.y[i]) * uq.y
             + f32::from(qz.z[i]) * uq.z
             + (f32::from(qz.h[i]) * hs + hm);
-        *code = u8::from(d > e) * HAS_FRONT | u8::from(d < -e) * HAS_BACK;
+        *code = (u8::from(d > e) * HAS_FRONT) | (u8::from(d < -e) * HAS_BACK);
     }
     if let Some(tail) = codes.get_mut(n..) {
         tail.fill(0);
@@ -1154,6 +1223,11 @@ fn cluster_bounds(centroids: &[Vec3], planes: &[Vec4]) -> Bounds {
     } else {
         Vec3::ZERO
     };
+    let radius = centroids
+        .iter()
+        .filter(|p| p.is_finite())
+        .map(|p| (p.as_dvec3() - center.as_dvec3()).length())
+        .fold(0.0f64, f64::max);
     let sum: DVec3 = planes.iter().map(|p| p.truncate().as_dvec3()).sum();
     let axis = match sum.try_normalize() {
         Some(a) => a.as_vec3(),
@@ -1190,6 +1264,7 @@ fn cluster_bounds(centroids: &[Vec3], planes: &[Vec4]) -> Bounds {
         height: [down(hl - pad(hl, mag)), up(hh + pad(hh, mag))],
         nmax: up(nmax),
         wmax: up(wmax),
+        radius: up(radius + pad(radius, 0.0)),
         count: planes.len() as u16,
         usable: usable
             && nmax > 0.0
@@ -1217,12 +1292,14 @@ fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<Vec3>, Vec<usize>) {
             || (Vec3::INFINITY, Vec3::NEG_INFINITY),
             |a, b| (a.0.min(b.0), a.1.max(b.1)),
         );
-    let cf: f64 = std::env::var("TMP_CF").ok().and_then(|s| s.parse().ok()).unwrap_or(CELL_FACES);
-    let g = ((nf as f64 / cf).sqrt().ceil() as usize).clamp(1, MAX_GRID);
+    let g = ((nf as f64 / CELL_FACES).sqrt().ceil() as usize).clamp(1, MAX_GRID);
     let ext = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
     let scale = Vec3::splat(g as f32) / ext;
     let cells = g * g * g;
-    let cents: Vec<Vec3> = (0..nf).into_par_iter().map(|f| centroid(mesh, f)).collect();
+    let cents: Vec<Vec3> = (0..nf)
+        .into_par_iter()
+        .map(|f| face_centroid(mesh, f))
+        .collect();
     let ids: Vec<u32> = cents
         .par_iter()
         .map(|&c| {
@@ -1261,7 +1338,6 @@ fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<Vec3>, Vec<usize>) {
 
 /// Orders `items` into runs of `k` consecutive items (the last may be shorter): kd-style splits
 /// at a multiple of `k`, along the widest of the centroid axes and the weighted normal axes.
-static TMPNW: std::sync::OnceLock<f32> = std::sync::OnceLock::new();
 fn split(items: &mut [Item], k: usize) {
     let n = items.len();
     let m = n.div_ceil(k);
@@ -1279,12 +1355,11 @@ fn split(items: &mut [Item], k: usize) {
         }
     }
     let ext: [f32; 6] = std::array::from_fn(|i| unsortable(hi[i]) - unsortable(lo[i]));
-    let nw = *TMPNW.get_or_init(|| std::env::var("TMP_NW").ok().and_then(|s| s.parse().ok()).unwrap_or(NORMAL_WEIGHT));
     let diag = Vec3::new(ext[0], ext[1], ext[2]).length();
     let mut axis = 0;
     let mut best = f32::NEG_INFINITY;
     for (i, &e) in ext.iter().enumerate() {
-        let e = if i < 3 { e } else { e * diag * nw };
+        let e = if i < 3 { e } else { e * diag * NORMAL_WEIGHT };
         if e > best {
             best = e;
             axis = i;
@@ -1308,7 +1383,13 @@ mod tests {
 
     #[test]
     fn pack8_gathers_bit_zero_of_each_byte() {
-        for x in [0u64, 1, 0x0100, 0x0101_0101_0101_0101, 0x0302_0100_0302_0100] {
+        for x in [
+            0u64,
+            1,
+            0x0100,
+            0x0101_0101_0101_0101,
+            0x0302_0100_0302_0100,
+        ] {
             let want = (0..8).fold(0, |m, k| m | (((x >> (8 * k)) & 1) << k));
             assert_eq!(pack8(x), want, "{x:#x}");
         }
@@ -1334,7 +1415,10 @@ mod tests {
         cl.build(&mesh, &topo);
         let ungrouped = cl.bounds.iter().filter(|b| !b.grouped).count();
         let full_runs = cl.runs.iter().filter(|&&r| r & RUN_MAX == RUN_MAX).count();
-        assert!(ungrouped + full_runs >= 2, "{ungrouped} ungrouped, {full_runs} full runs");
+        assert!(
+            ungrouped + full_runs >= 2,
+            "{ungrouped} ungrouped, {full_runs} full runs"
+        );
         // Every repeated edge is still somewhere: in an interior list or a cross run.
         let listed = cl.int_edges.len() + cl.cross_edges.len();
         let manifold = (0..topo.edges.len())
