@@ -53,6 +53,7 @@ pub struct GpuMesh {
     vertex_count: usize,
     flat_normals: bool,
     closed: bool,
+    vertex_colors: bool,
     upload_time: Duration,
 }
 
@@ -98,6 +99,11 @@ impl GpuMesh {
     /// How long the upload took (building the vertex data and creating the buffers).
     pub fn upload_time(&self) -> Duration {
         self.upload_time
+    }
+
+    /// Whether the mesh has per-vertex colours (otherwise the shader skips them).
+    pub fn has_vertex_colors(&self) -> bool {
+        self.vertex_colors
     }
 
     /// Number of draw calls per frame (one per material that has triangles).
@@ -430,6 +436,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         vertex_count: vertices.len(),
         flat_normals,
         closed: false,
+        vertex_colors: mesh.colors.is_some(),
         upload_time: start.elapsed(),
     })
 }

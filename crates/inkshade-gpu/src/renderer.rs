@@ -354,6 +354,9 @@ struct PipelineKey {
     /// Back faces culled (a closed mesh wholly beyond the near plane, see
     /// [`GpuMesh::set_closed`]).
     cull: bool,
+    /// Per-pixel shading of a draw without texture or vertex colours: the entry points that
+    /// interpolate only the normal and position (`vs_pixel_plain`, `fs_pixel_plain`).
+    plain: bool,
     spec: ShaderSpec,
 }
 
@@ -695,8 +698,14 @@ impl Renderer {
         } = self;
         pipelines.entry(key).or_insert_with(|| {
             let (vs, fs) = match key.evaluate {
+                Evaluate::Pixel if key.plain => ("vs_pixel_plain", "fs_pixel_plain"),
                 Evaluate::Pixel => ("vs_pixel", "fs_pixel"),
                 Evaluate::Vertex => ("vs_vertex", "fs_vertex"),
+            };
+            let attributes: &[wgpu::VertexAttribute] = if key.plain {
+                &VERTEX_ATTRIBUTES[..2]
+            } else {
+                &VERTEX_ATTRIBUTES
             };
             let constants = key.spec.constants();
             let compilation_options = wgpu::PipelineCompilationOptions {
@@ -713,7 +722,7 @@ impl Renderer {
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<Vertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &VERTEX_ATTRIBUTES,
+                        attributes,
                     })],
                 },
                 primitive: wgpu::PrimitiveState {
@@ -1048,11 +1057,12 @@ impl Renderer {
         let uniform = FrameUniform::new(camera, params);
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
-        let key = |textured| PipelineKey {
+        let key = |textured: bool| PipelineKey {
             samples,
             evaluate: params.evaluate,
             surface: opts.surface,
             cull: mesh.is_closed() && wholly_beyond_near(mesh, camera),
+            plain: !textured && !mesh.has_vertex_colors() && params.evaluate == Evaluate::Pixel,
             spec: ShaderSpec::new(&uniform, textured),
         };
         for textured in [false, true] {

@@ -364,6 +364,16 @@ fn lines_ui(ui: &mut egui::Ui, l: &mut LineStyle) -> bool {
             .on_hover_text("drop strokes shorter than this (cures flicker of tiny loops)")
             .changed();
         ch |= ui
+            .add(
+                egui::Slider::new(&mut l.facing_hysteresis_deg, 0.0..=45.0)
+                    .text("facing hysteresis °"),
+            )
+            .on_hover_text(
+                "faces this close to edge-on keep last frame's facing (steadier silhouettes \
+                 while orbiting; 0 = exact Eq. 6)",
+            )
+            .changed();
+        ch |= ui
             .checkbox(&mut l.stylized, "thicker toward dark (stylized)")
             .changed();
         ch |= combo(

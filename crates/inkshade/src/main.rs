@@ -6,6 +6,7 @@ mod bench;
 mod caption;
 mod compare;
 mod info;
+mod malloc;
 mod model;
 mod output;
 mod render;
@@ -53,6 +54,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    malloc::keep_freed_memory();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Info(args) => info::run(args),

@@ -223,6 +223,12 @@ pub struct RenderArgs {
     /// tiny silhouette loops in animations; see `inkshade turntable --stability`.
     #[arg(long, value_name = "PX", help_heading = "Lines")]
     pub min_stroke_length: Option<f32>,
+    /// Hysteresis on the facing test, in degrees (0-45, default 0 = off). In animations
+    /// (turntable, viewer), faces seen within this angle of edge-on keep the previous frame's
+    /// facing, so silhouettes on near-grazing faces stop flickering; 2-5 is a good start. A
+    /// single image is unaffected.
+    #[arg(long, value_name = "DEG", help_heading = "Lines")]
+    pub facing_hysteresis: Option<f32>,
 }
 
 impl RenderArgs {
@@ -358,6 +364,9 @@ impl RenderArgs {
         }
         if let Some(m) = self.min_stroke_length {
             li.min_length_px = m;
+        }
+        if let Some(h) = self.facing_hysteresis {
+            li.facing_hysteresis_deg = h;
         }
         if let Some(d) = self.line_darkness {
             li.darkness = match d {

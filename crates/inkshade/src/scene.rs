@@ -72,6 +72,23 @@ impl Scene {
         self.linework.stats()
     }
 
+    /// The model and the line pipeline (which keeps the previous frame's facing, for
+    /// hysteresis), borrowed together.
+    pub fn model_and_linework(&mut self) -> (&Model, &mut Linework) {
+        (&self.model, &mut self.linework)
+    }
+
+    /// Extracts (and chains) the lines of a frame without drawing it, so that a slice of an
+    /// animation starts with the facing history the frames before it would have left.
+    pub fn advance_lines(&mut self, style: &Style, view: &View) -> Result<()> {
+        let camera = self.camera(view);
+        let (mesh, topo) = (&self.model.prepared.mesh, &self.model.prepared.topology);
+        self.linework
+            .extract_and_chain(mesh, topo, &camera, &style.lines)
+            .with_context(|| format!("{}: line extraction", self.model.spec))?;
+        Ok(())
+    }
+
     /// Renders one frame: lines are recomputed for this camera (Eq. 6 every frame).
     pub fn frame(&mut self, renderer: &mut Renderer, style: &Style, view: &View) -> Result<Image> {
         let camera = self.camera(view);

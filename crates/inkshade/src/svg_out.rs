@@ -82,6 +82,28 @@ pub fn write(
     view: &View,
     args: &SvgArgs,
 ) -> Result<SvgRender> {
+    write_frame(
+        path,
+        model,
+        raster_png,
+        style,
+        view,
+        args,
+        &mut Linework::new(),
+    )
+}
+
+/// [`write`] as one frame of an animation: `linework` carries the previous frame's facing
+/// (for `facing_hysteresis_deg`) and its buffers.
+pub fn write_frame(
+    path: &std::path::Path,
+    model: &Model,
+    raster_png: Option<Vec<u8>>,
+    style: &Style,
+    view: &View,
+    args: &SvgArgs,
+    linework: &mut Linework,
+) -> Result<SvgRender> {
     let mut style = style.clone();
     style.lines.enabled = true;
     let mesh = &model.prepared.mesh;
@@ -90,7 +112,6 @@ pub fn write(
         .bounding_sphere()
         .with_context(|| format!("{}: the model has no triangles", model.spec))?;
     let camera = camera_for(sphere, view);
-    let mut linework = Linework::new();
     linework
         .frame(mesh, topo, &camera, &style.shading, &style.lines)
         .with_context(|| format!("{}: line extraction", model.spec))?;

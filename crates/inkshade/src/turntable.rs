@@ -180,6 +180,17 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
         v
     };
     let mut stability = args.stability.then(|| Stability::new(&style));
+    // With facing hysteresis, a frame's lines depend on the frames before it: a slice first
+    // runs the line extraction of the frames it skips (milliseconds each), so that it matches
+    // the same frames of a full run exactly.
+    if style.lines.facing_hysteresis_deg > 0.0 {
+        for k in 0..first {
+            if stop.load(Ordering::SeqCst) {
+                bail!("interrupted before the first frame");
+            }
+            scene.advance_lines(&style, &view_at(k))?;
+        }
+    }
     if let Sink::SvgFolder(dir) = &sink {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
@@ -200,7 +211,8 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
                 None
             };
             let path = dir.join(format!("frame_{k:04}.svg"));
-            svg_out::write(&path, &scene.model, raster, &style, &v, &args.svg)?;
+            let (model, linework) = scene.model_and_linework();
+            svg_out::write_frame(&path, model, raster, &style, &v, &args.svg, linework)?;
             if let Some(st) = stability.as_mut() {
                 st.add(k, &mut scene, &mut renderer, &v)?;
             }

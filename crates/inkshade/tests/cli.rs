@@ -437,6 +437,77 @@ fn turntable_writes_svg_frames() {
     assert!(stderr(&o).contains("folder"), "{}", stderr(&o));
 }
 
+/// With facing hysteresis a frame depends on the frames before it: a slice replays their
+/// line extraction, so its frames equal the same frames of a full run (and differ from frames
+/// rendered without hysteresis, or the check would prove nothing).
+#[test]
+fn turntable_slice_with_hysteresis_matches_the_full_run() {
+    let frames = |name: &str, spec: &str, extra: &[&str]| {
+        let dir = tmp(name);
+        let out = format!("{}/", dir.display());
+        let mut args = vec![
+            "turntable",
+            "knot",
+            "--frames",
+            spec,
+            "--total",
+            "120",
+            "--format",
+            "svg",
+            "--size",
+            "96x96",
+            "-q",
+            "-o",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        move |k: u32| std::fs::read_to_string(dir.join(format!("frame_{k:04}.svg"))).unwrap()
+    };
+    let full = frames("hyst-full/", "0..6", &["--facing-hysteresis", "10"]);
+    let slice = frames("hyst-slice/", "4..6", &["--facing-hysteresis", "10"]);
+    let plain = frames("hyst-plain/", "4..6", &[]);
+    let mut differs = false;
+    for k in 4..6 {
+        assert_eq!(
+            slice(k),
+            full(k),
+            "frame {k} of the slice equals the full run"
+        );
+        differs |= plain(k) != full(k);
+    }
+    assert!(differs, "10 degrees of hysteresis changed no frame");
+    assert_eq!(
+        full(0),
+        plain_first("knot"),
+        "the first frame is plain Eq. 6"
+    );
+}
+
+/// Frame 0 of a plain SVG turntable of `model` (120 frames).
+fn plain_first(model: &str) -> String {
+    let dir = tmp("hyst-first/");
+    let out = format!("{}/", dir.display());
+    let o = run(&[
+        "turntable",
+        model,
+        "--frames",
+        "0..1",
+        "--total",
+        "120",
+        "--format",
+        "svg",
+        "--size",
+        "96x96",
+        "-q",
+        "-o",
+        &out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::read_to_string(dir.join("frame_0000.svg")).unwrap()
+}
+
 /// `--stability` on a turning sphere: its outline hardly changes and nothing flickers; the
 /// CSV has one row per frame pair.
 #[test]

@@ -216,18 +216,13 @@ fn vs_pixel(in: VertexIn) -> PixelVaryings {
     return out;
 }
 
-@fragment
-fn fs_pixel(in: PixelVaryings, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    // Texture sampling and derivatives first, in uniform control flow (the constants are
-    // uniform).
-    var tex = vec4<f32>(1.0);
-    if TEXTURED {
-        tex = textureSample(base_texture, base_sampler, in.uv);
-    }
-    var n = safe_normalize(in.normal_view);
+// The per-pixel model at one fragment: `base` is the model's colour there. Called from the
+// fragment entry points in uniform control flow (it takes derivatives).
+fn shade_pixel(normal_view: vec3<f32>, pos_view: vec3<f32>, front: bool, base: vec3<f32>) -> vec4<f32> {
+    var n = safe_normalize(normal_view);
     // Seen from behind (open meshes), light the side that faces the viewer.
     n = select(-n, n, front);
-    let v = view_dir(in.pos_view);
+    let v = view_dir(pos_view);
     let d = dots(n, v);
     let aa = ANALYTIC_AA;
     // Half the change per pixel: the smoothstep then spans about one pixel.
@@ -236,8 +231,42 @@ fn fs_pixel(in: PixelVaryings, @builtin(front_facing) front: bool) -> @location(
         w = 0.5 * fwidth(d);
     }
     let lt = lighting(d, aa, w);
-    let base = material.color.rgb * tex.rgb * in.color.rgb;
     return vec4<f32>(lt.k0 + lt.k1 * base, 1.0);
+}
+
+@fragment
+fn fs_pixel(in: PixelVaryings, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    // Texture sampling and derivatives first, in uniform control flow (the constants are
+    // uniform).
+    var tex = vec4<f32>(1.0);
+    if TEXTURED {
+        tex = textureSample(base_texture, base_sampler, in.uv);
+    }
+    let base = material.color.rgb * tex.rgb * in.color.rgb;
+    return shade_pixel(in.normal_view, in.pos_view, front, base);
+}
+
+// The same model for draws without a texture or vertex colours: only the normal and the
+// position are interpolated. A software rasterizer sets up and interpolates every varying of
+// every triangle, so six floats instead of twelve make small-triangle meshes markedly cheaper.
+struct PlainVaryings {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal_view: vec3<f32>,
+    @location(1) pos_view: vec3<f32>,
+};
+
+@vertex
+fn vs_pixel_plain(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> PlainVaryings {
+    var out: PlainVaryings;
+    out.clip = frame.view_proj * vec4<f32>(position, 1.0);
+    out.normal_view = normal_to_view(normal);
+    out.pos_view = (frame.view * vec4<f32>(position, 1.0)).xyz;
+    return out;
+}
+
+@fragment
+fn fs_pixel_plain(in: PlainVaryings, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return shade_pixel(in.normal_view, in.pos_view, front, material.color.rgb);
 }
 
 @vertex
