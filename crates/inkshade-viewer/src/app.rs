@@ -6,6 +6,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use inkshade_core::camera::Camera;
+use inkshade_core::illum::AaMode;
 use inkshade_core::style::Style;
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -29,6 +30,18 @@ const MAX_IN_FLIGHT: u32 = 2;
 const SPIN_DEG: f32 = 2.0;
 /// Messages kept in the panel.
 const MAX_MESSAGES: usize = 6;
+/// How long after the last camera input the view still counts as moving.
+const MOTION_HOLD: Duration = Duration::from_millis(200);
+
+/// The anti-aliasing of a frame drawn while the camera moves: MSAA off, analytic band edges
+/// kept (MSAA roughly doubles a frame on a software GPU; moving edges hide the aliasing).
+fn motion_aa(aa: AaMode) -> AaMode {
+    match aa {
+        AaMode::All => AaMode::Analytic,
+        AaMode::Msaa => AaMode::None,
+        other => other,
+    }
+}
 
 /// Wakes the event loop when the pipeline has news.
 #[derive(Debug, Clone, Copy)]
@@ -141,6 +154,12 @@ struct Viewer {
     smoke: Option<Smoke>,
     smoke_done: bool,
     next_repaint: Option<Instant>,
+    /// The view spins (`--spin`): always moving.
+    spinning: bool,
+    /// When the camera was last moved by input.
+    moved: Option<Instant>,
+    /// The last view frame sent was drawn at motion quality (a full one is owed).
+    reduced_shown: bool,
 }
 
 impl ApplicationHandler<Wake> for App {
@@ -270,6 +289,9 @@ impl Viewer {
             smoke: opts.frames.map(|_| Smoke::Frames),
             smoke_done: false,
             next_repaint: None,
+            spinning: opts.spin,
+            moved: None,
+            reduced_shown: false,
         };
         v.info(format!("window: {}", v.gfx.adapter));
         window.request_redraw();
@@ -409,12 +431,19 @@ impl Viewer {
         let delay = viewport_output
             .get(&egui::ViewportId::ROOT)
             .map_or(Duration::MAX, |v| v.repaint_delay);
-        self.next_repaint = if delay.is_zero() {
+        let mut next = if delay.is_zero() {
             self.gfx.window.request_redraw();
             None
         } else {
             now.checked_add(delay.min(Duration::from_secs(3600)))
         };
+        // A motion-quality frame is on screen: wake up when the motion ends to replace it.
+        if self.reduced_shown
+            && let Some(end) = self.moved.and_then(|t| t.checked_add(MOTION_HOLD))
+        {
+            next = Some(next.map_or(end, |n| n.min(end)));
+        }
+        self.next_repaint = next;
         Ok(true)
     }
 
@@ -439,6 +468,10 @@ impl Viewer {
         let (w, h) = self.view_px;
         if w == 0 || h == 0 {
             return;
+        }
+        if self.reduced_shown && !self.moving(Instant::now()) {
+            // The camera stopped: redraw at full quality.
+            self.dirty = true;
         }
         let want = opts.frames.unwrap_or(0);
         let smoking = self.smoke == Some(Smoke::Frames);
@@ -473,12 +506,20 @@ impl Viewer {
 
     fn send_frame(&mut self, width: u32, height: u32, purpose: Purpose) {
         self.seq += 1;
+        let mut style = self.valid_style.clone();
+        if purpose == Purpose::View {
+            let fast = self.panel.fast_motion && self.moving(Instant::now());
+            if fast {
+                style.shading.aa = motion_aa(style.shading.aa);
+            }
+            self.reduced_shown = fast && style.shading.aa != self.valid_style.shading.aa;
+        }
         let req = FrameRequest {
             seq: self.seq,
             orbit: self.orbit,
             width,
             height,
-            style: self.valid_style.clone(),
+            style,
             background: self.background,
             purpose,
         };
@@ -487,6 +528,14 @@ impl Viewer {
         } else {
             self.error("the render pipeline has stopped".into());
         }
+    }
+
+    /// Whether the camera is moving: spinning, or moved in the last [`MOTION_HOLD`].
+    fn moving(&self, now: Instant) -> bool {
+        self.spinning
+            || self
+                .moved
+                .is_some_and(|t| now.duration_since(t) < MOTION_HOLD)
     }
 
     /// The size a screenshot is taken at.
@@ -663,11 +712,13 @@ impl Viewer {
                 if resp.dragged_by(egui::PointerButton::Primary) {
                     self.orbit.orbit(d.x, d.y);
                     *changed = true;
+                    self.moved = Some(Instant::now());
                 } else if resp.dragged_by(egui::PointerButton::Secondary)
                     || resp.dragged_by(egui::PointerButton::Middle)
                 {
                     self.orbit.pan_by(d.x, d.y, &cam);
                     *changed = true;
+                    self.moved = Some(Instant::now());
                 }
             }
             if resp.hovered() {
@@ -675,6 +726,7 @@ impl Viewer {
                 if scroll != 0.0 {
                     self.orbit.zoom(scroll / 50.0, &cam);
                     *changed = true;
+                    self.moved = Some(Instant::now());
                 }
             }
         }

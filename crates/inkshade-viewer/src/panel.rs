@@ -45,6 +45,9 @@ pub(crate) struct PanelState {
     pub command: String,
     /// Put the light behind the model (negative view-facing component) when dragged.
     pub light_behind: bool,
+    /// While the camera moves, draw without MSAA (analytic band edges stay), and redraw at
+    /// full quality once it stops.
+    pub fast_motion: bool,
 }
 
 impl PanelState {
@@ -60,6 +63,7 @@ impl PanelState {
             model_path: model.to_owned(),
             command: String::new(),
             light_behind: false,
+            fast_motion: true,
         }
     }
 }
@@ -231,6 +235,11 @@ fn shading_ui(ui: &mut egui::Ui, s: &mut ShadingParams, state: &mut PanelState) 
             (AaMode::All, "analytic + MSAA"),
         ],
     );
+    ui.checkbox(&mut state.fast_motion, "no MSAA while moving")
+        .on_hover_text(
+            "orbiting, panning, zooming and spinning draw without 4x MSAA (about half the \
+             frame time on a software GPU); the view is redrawn at full quality when it stops",
+        );
     ch |= bands_ui(ui, &mut s.bands);
     ch |= rim_ui(ui, &mut s.rim);
 

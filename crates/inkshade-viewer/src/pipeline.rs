@@ -246,6 +246,7 @@ fn frame_lines(
     let camera = req.orbit.camera(bounds, req.width, req.height);
     let mut info = FrameInfo {
         triangles: model.mesh.triangle_count(),
+        msaa: req.style.shading.aa.msaa(),
         ..FrameInfo::default()
     };
     let strokes = if req.style.lines.enabled {

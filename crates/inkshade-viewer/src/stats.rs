@@ -19,6 +19,8 @@ pub(crate) struct FrameInfo {
     pub render: Duration,
     /// The read-back part of `render`.
     pub readback: Duration,
+    /// Whether the frame was drawn with 4x MSAA (off at motion quality).
+    pub msaa: bool,
 }
 
 /// Averages over the last second, and the time of the last report.
@@ -145,7 +147,8 @@ impl Summary {
     pub fn line(&self) -> String {
         format!(
             "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms incl. read-back \
-             {:4.1} ms, ui {:5.1} ms at {:4.1} fps)  triangles {}  line edges {}  strokes {}  stroke triangles {}",
+             {:4.1} ms, ui {:5.1} ms at {:4.1} fps)  msaa {}  triangles {}  line edges {}  strokes {}  \
+             stroke triangles {}",
             self.fps,
             self.frame_ms,
             self.lines_ms,
@@ -153,6 +156,7 @@ impl Summary {
             self.readback_ms,
             self.ui_ms,
             self.ui_fps,
+            if self.last.msaa { "on" } else { "off" },
             self.last.triangles,
             self.last.line_edges,
             self.last.strokes,
