@@ -183,7 +183,12 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     if !failures.is_empty() {
         eprintln!("{} failed:", failures.len());
         for (spec, e) in &failures {
-            eprintln!("  {spec}: {e}");
+            // Load errors already start with the file's path.
+            if e.starts_with(spec.as_str()) {
+                eprintln!("  {e}");
+            } else {
+                eprintln!("  {spec}: {e}");
+            }
         }
         bail!("{} of {} models failed", failures.len(), specs.len());
     }
