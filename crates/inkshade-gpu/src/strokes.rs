@@ -6,7 +6,9 @@
 //!    where stroke pieces overlap (round joins, crossings) coverage counts once and a
 //!    transparent line colour never darkens at joins; visibility is tested per fragment at the
 //!    stroke's centre line against the scene depth (see `stroke.wgsl`);
-//! 2. the layer composited over the resolved colour image with premultiplied "over" blending.
+//! 2. the layer composited over the resolved colour image with premultiplied "over" blending,
+//!    drawn with the stroke triangles again (not a full-screen triangle) and a stencil test
+//!    that passes the first fragment of each pixel, so only stroke pixels are touched, once.
 
 use std::collections::HashMap;
 
@@ -18,6 +20,7 @@ use crate::renderer::COLOR_FORMAT;
 const STROKE_WGSL: &str = include_str!("shaders/stroke.wgsl");
 const COMPOSITE_WGSL: &str = include_str!("shaders/composite.wgsl");
 const LAYER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Stencil8;
 
 /// How strokes are tested against the surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,6 +59,14 @@ pub(crate) fn stroke_shader_source(samples: u32) -> String {
     }
 }
 
+/// The composite's stencil test: passes where the stencil is 0 and sets it to 1.
+const FIRST_ONLY: wgpu::StencilFaceState = wgpu::StencilFaceState {
+    compare: wgpu::CompareFunction::Equal,
+    fail_op: wgpu::StencilOperation::Keep,
+    depth_fail_op: wgpu::StencilOperation::Keep,
+    pass_op: wgpu::StencilOperation::IncrementClamp,
+};
+
 struct StrokePipeline {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::RenderPipeline,
@@ -69,23 +80,36 @@ pub(crate) struct StrokeLayer {
     uniform: wgpu::Buffer,
     vertices: Option<(wgpu::Buffer, u64)>,
     indices: Option<(wgpu::Buffer, u64)>,
-    layer: Option<(u32, u32, wgpu::TextureView)>,
+    /// The coverage layer and the composite's stencil, at one size.
+    layer: Option<(u32, u32, wgpu::TextureView, wgpu::TextureView)>,
 }
 
 impl StrokeLayer {
     pub(crate) fn new(device: &wgpu::Device) -> Self {
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("inkshade composite layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
                 },
-                count: None,
-            }],
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
         });
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("composite.wgsl"),
@@ -115,10 +139,26 @@ impl StrokeLayer {
                 module: &module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
-                buffers: &[],
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<StrokeVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+                })],
             },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            // First fragment per pixel only: stencil 0 passes and becomes 1.
+            depth_stencil: Some(wgpu::DepthStencilState::stencil(
+                STENCIL_FORMAT,
+                wgpu::StencilState {
+                    front: FIRST_ONLY,
+                    back: FIRST_ONLY,
+                    read_mask: 0xff,
+                    write_mask: 0xff,
+                },
+            )),
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
@@ -314,23 +354,36 @@ impl StrokeLayer {
             &strokes.indices,
             wgpu::BufferUsages::INDEX,
         );
-        if !matches!(&self.layer, Some((w, h, _)) if *w == width && *h == height) {
-            let tex = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("inkshade stroke layer"),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: LAYER_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            });
-            self.layer = Some((width, height, tex.create_view(&Default::default())));
+        if !matches!(&self.layer, Some((w, h, ..)) if *w == width && *h == height) {
+            let texture = |label, format, usage| {
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some(label),
+                        size: wgpu::Extent3d {
+                            width,
+                            height,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            };
+            let layer = texture(
+                "inkshade stroke layer",
+                LAYER_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            );
+            let stencil = texture(
+                "inkshade composite stencil",
+                STENCIL_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            );
+            self.layer = Some((width, height, layer, stencil));
         }
         // The pipeline first: it borrows `self` mutably (a cached entry may be created).
         self.pipeline(device, samples);
@@ -353,7 +406,7 @@ impl StrokeLayer {
             ],
         });
         let pipeline = sp.pipeline.clone();
-        let (Some((_, _, layer)), Some((vb, _)), Some((ib, _))) =
+        let (Some((_, _, layer, stencil)), Some((vb, _)), Some((ib, _))) =
             (&self.layer, &self.vertices, &self.indices)
         else {
             return;
@@ -384,10 +437,16 @@ impl StrokeLayer {
         let composite_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("inkshade composite bind group"),
             layout: &self.composite_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(layer),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(layer),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.uniform.as_entire_binding(),
+                },
+            ],
         });
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("inkshade composite pass"),
@@ -400,14 +459,24 @@ impl StrokeLayer {
                     store: wgpu::StoreOp::Store,
                 },
             })],
-            depth_stencil_attachment: None,
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: stencil,
+                depth_ops: None,
+                stencil_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+            }),
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,
         });
         pass.set_pipeline(&self.composite);
         pass.set_bind_group(0, &composite_bg, &[]);
-        pass.draw(0..3, 0..1);
+        pass.set_stencil_reference(0);
+        pass.set_vertex_buffer(0, vb.slice(..));
+        pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..strokes.indices.len() as u32, 0, 0..1);
     }
 }
 

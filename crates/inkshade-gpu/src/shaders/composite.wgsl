@@ -1,13 +1,28 @@
 // Composites the stroke layer (premultiplied linear RGBA) over the shaded image with
 // premultiplied "over" blending (the pipeline's blend state does the mixing).
+//
+// The composite draws the stroke triangles themselves, not a full-screen triangle, so only the
+// pixels strokes can cover are read and blended (a few percent of the image, where a
+// full-screen pass costs as much as a whole shaded frame on a software rasterizer). A stencil
+// test lets the first fragment of each pixel through and rejects the rest, so overlapping
+// stroke triangles still composite each pixel exactly once. Both passes rasterize the same
+// triangles at pixel centres from the same positions, so they cover the same pixels.
+
+// The stroke pass's uniform (only the viewport is used here).
+struct StrokeFrame {
+    viewport: vec2<f32>,
+    depth_eps: f32,
+    depth_test: f32,
+};
 
 @group(0) @binding(0) var layer: texture_2d<f32>;
+@group(0) @binding(1) var<uniform> frame: StrokeFrame;
 
 @vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    // One triangle that covers the viewport.
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+fn vs_main(@location(0) pos: vec2<f32>) -> @builtin(position) vec4<f32> {
+    // Exactly stroke.wgsl's transform, so both passes cover the same pixels.
+    let ndc = vec2<f32>(pos.x / frame.viewport.x * 2.0 - 1.0, 1.0 - pos.y / frame.viewport.y * 2.0);
+    return vec4<f32>(ndc, 0.0, 1.0);
 }
 
 @fragment
