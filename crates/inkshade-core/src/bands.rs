@@ -41,6 +41,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::bvh::Bvh;
+use crate::illum::{SpecularModel, specular_dot};
 use crate::lines::Viewpoint;
 use crate::mesh::Mesh;
 use crate::visibility::{RayCaster, VisibilityError, scene_diagonal};
@@ -49,27 +50,74 @@ use crate::visibility::{RayCaster, VisibilityError, scene_diagonal};
 pub const MAX_THRESHOLDS: usize = 8;
 /// Largest vertex count of a clipped piece (3 + one per cut, with room to spare).
 const MAX_POLY: usize = 16;
+/// Deepest field refinement [`BandOptions::max_refine_depth`] may ask for.
+const MAX_REFINE_DEPTH: u32 = 20;
+
+/// How the band scalars vary over a triangle: which shading the polygons reproduce.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BandField<'a> {
+    /// Per-vertex scalars, interpolated linearly across each triangle: what the raster's
+    /// per-vertex evaluation (`--evaluate vertex`, the paper's vertex colour `C_i`) shows.
+    Vertex {
+        /// Per mesh vertex, the diffuse scalar (typically `L·n` with the vertex normal).
+        diffuse: &'a [f32],
+        /// Optional highlight: per mesh vertex scalar (e.g. the Phong `R·v`) and its threshold.
+        /// Where the interpolated scalar is at least the threshold, the region belongs to the
+        /// highlight band, whatever its diffuse band.
+        highlight: Option<(&'a [f32], f32)>,
+    },
+    /// Per pixel, as the raster's default evaluation (`--evaluate pixel`) computes it: at each
+    /// point of a triangle the vertex normals are interpolated barycentrically and normalized
+    /// (`n`), `v` is the unit vector to the eye of the [`Viewpoint`] passed to
+    /// [`band_polygons`], the diffuse scalar is `L·n` and the highlight scalar
+    /// [`specular_dot`]. The highlight band is where that scalar is at least the threshold and,
+    /// except for [`SpecularModel::Paper`], `L·n > 0` (as the shader gates it).
+    Pixel {
+        /// Per mesh vertex, its normal (need not be unit length; the interpolated normal is
+        /// normalized at every point).
+        normals: &'a [Vec3],
+        /// Unit direction toward the light, in the mesh's space (normalized here).
+        light: Vec3,
+        /// Optional highlight: the specular dot product and its threshold.
+        highlight: Option<(SpecularModel, f32)>,
+    },
+}
+
+impl BandField<'_> {
+    /// Whether a highlight band is defined.
+    pub fn has_highlight(&self) -> bool {
+        match self {
+            BandField::Vertex { highlight, .. } => highlight.is_some(),
+            BandField::Pixel { highlight, .. } => highlight.is_some(),
+        }
+    }
+
+    /// The highlight threshold, if any.
+    pub fn highlight_threshold(&self) -> Option<f32> {
+        match *self {
+            BandField::Vertex { highlight, .. } => highlight.map(|(_, t)| t),
+            BandField::Pixel { highlight, .. } => highlight.map(|(_, t)| t),
+        }
+    }
+}
 
 /// The scalar fields and thresholds that define the bands.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BandSpec<'a> {
-    /// Per mesh vertex, the diffuse scalar (typically `L·n` with the vertex normal).
-    pub diffuse: &'a [f32],
-    /// Ascending thresholds on `diffuse` (at most [`MAX_THRESHOLDS`]). Band `i` is where
-    /// `thresholds[i-1] <= s < thresholds[i]` (with `-inf` and `+inf` at the ends), so there are
-    /// `thresholds.len() + 1` diffuse bands; with one threshold, band 0 is the shadow and band 1
-    /// the lit region.
+    /// The diffuse and highlight scalars and how they vary inside a triangle.
+    pub field: BandField<'a>,
+    /// Ascending thresholds on the diffuse scalar (at most [`MAX_THRESHOLDS`]). Band `i` is
+    /// where `thresholds[i-1] <= s < thresholds[i]` (with `-inf` and `+inf` at the ends), so
+    /// there are `thresholds.len() + 1` diffuse bands; with one threshold, band 0 is the shadow
+    /// and band 1 the lit region. The highlight, when [`BandSpec::field`] has one, is band
+    /// `thresholds.len() + 1`.
     pub thresholds: &'a [f32],
-    /// Optional highlight: per mesh vertex scalar (e.g. `N·H`) and its threshold. Where the
-    /// scalar is at least the threshold, the region belongs to band `thresholds.len() + 1`,
-    /// whatever its diffuse band.
-    pub highlight: Option<(&'a [f32], f32)>,
 }
 
 impl BandSpec<'_> {
     /// Number of bands: `thresholds.len() + 1`, plus one with a highlight.
     pub fn band_count(&self) -> usize {
-        self.thresholds.len() + 1 + usize::from(self.highlight.is_some())
+        self.thresholds.len() + 1 + usize::from(self.field.has_highlight())
     }
 }
 
@@ -79,11 +127,22 @@ pub struct BandOptions {
     /// Triangles whose visibility samples disagree are subdivided until a part projects smaller
     /// than this many pixels (its longest edge). Default: `2.0`.
     pub subdiv_px: f32,
-    /// Deepest subdivision (each level splits a part into 4). Default: `6`.
+    /// Deepest visibility subdivision (each level splits a part into 4). Default: `6`.
     pub max_depth: u32,
     /// Ray offset as a fraction of the scene diagonal (as
     /// [`crate::visibility::VisibilityOptions::ray_epsilon`]). Default: `1e-5`.
     pub ray_epsilon: f32,
+    /// [`BandField::Pixel`] only: an edge near an iso-line is halved while it projects longer
+    /// than this many pixels and the linear interpolation of the field along it is off by more
+    /// than [`BandOptions::refine_tolerance`] (see the module docs). Default: `1.0`.
+    pub refine_px: f32,
+    /// [`BandField::Pixel`] only: the largest deviation of the exact field from its linear
+    /// interpolation (in units of the dot products, at edge midpoints and triangle centroids)
+    /// that is left unrefined. Default: `1e-4`.
+    pub refine_tolerance: f32,
+    /// [`BandField::Pixel`] only: deepest field refinement of one (visible part of a)
+    /// triangle, at most 20. Default: `16`.
+    pub max_refine_depth: u32,
 }
 
 impl Default for BandOptions {
@@ -92,6 +151,9 @@ impl Default for BandOptions {
             subdiv_px: 2.0,
             max_depth: 6,
             ray_epsilon: 1e-5,
+            refine_px: 1.0,
+            refine_tolerance: 1e-4,
+            max_refine_depth: 16,
         }
     }
 }
@@ -99,10 +161,10 @@ impl Default for BandOptions {
 /// Why bands could not be computed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum BandError {
-    /// A per-vertex scalar slice does not have one value per mesh vertex.
+    /// A per-vertex slice does not have one value per mesh vertex.
     #[error("{name} has {len} values for {vertices} mesh vertices (pass one per vertex)")]
     ScalarCount {
-        /// Which field (`diffuse` or `highlight`).
+        /// Which slice (`diffuse`, `highlight` or `normals`).
         name: &'static str,
         /// Values given.
         len: usize,
@@ -114,6 +176,9 @@ pub enum BandError {
         "band thresholds {0} must be at most 8 finite values in ascending order (e.g. [0.2, 0.6])"
     )]
     Thresholds(String),
+    /// The light direction of [`BandField::Pixel`] is zero or not finite.
+    #[error("light direction {0} must be finite and non-zero (e.g. [0, 0, 1])")]
+    Light(String),
     /// The options or viewpoint are invalid.
     #[error(transparent)]
     View(#[from] VisibilityError),
@@ -122,7 +187,7 @@ pub enum BandError {
 /// The merged polygons of one band and material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BandGroup {
-    /// Band index (see [`BandSpec::thresholds`] and [`BandSpec::highlight`]).
+    /// Band index (see [`BandSpec::thresholds`]).
     pub band: u32,
     /// Material index of the triangles ([`Mesh::material_ids`]).
     pub material: u32,
@@ -150,11 +215,21 @@ pub fn signed_area(ring: &[Vec2]) -> f64 {
     0.5 * a
 }
 
-/// A polygon vertex during clipping: position and the two scalars.
+/// A polygon vertex during clipping: position, interpolated normal (not normalized; zero for
+/// [`BandField::Vertex`]) and the two scalars (diffuse, highlight).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct V {
     p: Vec3,
+    n: Vec3,
     s: [f32; 2],
+}
+
+impl V {
+    const ZERO: V = V {
+        p: Vec3::ZERO,
+        n: Vec3::ZERO,
+        s: [0.0; 2],
+    };
 }
 
 /// A small convex polygon.
@@ -166,10 +241,7 @@ struct Poly {
 
 impl Poly {
     const EMPTY: Poly = Poly {
-        v: [V {
-            p: Vec3::ZERO,
-            s: [0.0; 2],
-        }; MAX_POLY],
+        v: [V::ZERO; MAX_POLY],
         n: 0,
     };
     fn push(&mut self, v: V) {
@@ -183,11 +255,83 @@ impl Poly {
     }
 }
 
-/// A total order on vertices so that an edge's iso-point is computed the same way from both
-/// sides.
+/// The exact per-pixel field of [`BandField::Pixel`], as the shader evaluates it.
+#[derive(Clone, Copy, Debug)]
+struct PixelField {
+    /// Unit direction toward the light.
+    light: Vec3,
+    specular: Option<SpecularModel>,
+    view: Viewpoint,
+    /// Unit direction toward the eye (orthographic; the fallback for a point at the eye).
+    to_eye: Vec3,
+}
+
+impl PixelField {
+    /// The diffuse and highlight scalars at `p` with the interpolated normal `n`.
+    fn eval(&self, p: Vec3, n: Vec3) -> [f32; 2] {
+        let v = match self.view {
+            Viewpoint::Perspective { eye } => (eye - p).try_normalize().unwrap_or(self.to_eye),
+            Viewpoint::Orthographic { .. } => self.to_eye,
+        };
+        // A zero interpolated normal (opposite vertex normals) has no direction; the shader
+        // then uses the view axis, which `v` approximates.
+        let n = n.try_normalize().unwrap_or(v);
+        let h = self
+            .specular
+            .map_or(0.0, |m| specular_dot(m, n, self.light, v));
+        [self.light.dot(n), h]
+    }
+}
+
+/// How the field is evaluated between vertices.
+#[derive(Clone, Copy, Debug)]
+enum Eval {
+    /// Linear interpolation of the scalars ([`BandField::Vertex`]).
+    Linear,
+    /// Exact evaluation from the interpolated normal ([`BandField::Pixel`]).
+    Pixel(PixelField),
+}
+
+impl Eval {
+    /// The point at `t` from `a` toward `b`, with its field interpolated or evaluated.
+    fn lerp(&self, a: &V, b: &V, t: f32) -> V {
+        let p = a.p + (b.p - a.p) * t;
+        match self {
+            Eval::Linear => V {
+                p,
+                n: Vec3::ZERO,
+                s: [
+                    a.s[0] + (b.s[0] - a.s[0]) * t,
+                    a.s[1] + (b.s[1] - a.s[1]) * t,
+                ],
+            },
+            Eval::Pixel(f) => {
+                let n = a.n + (b.n - a.n) * t;
+                V {
+                    p,
+                    n,
+                    s: f.eval(p, n),
+                }
+            }
+        }
+    }
+
+    /// The midpoint of `a` and `b`, computed in a fixed vertex order so that both triangles
+    /// sharing the edge (and sibling parts) get a bit-identical point.
+    fn mid(&self, a: &V, b: &V) -> V {
+        if before(a, b) {
+            self.lerp(a, b, 0.5)
+        } else {
+            self.lerp(b, a, 0.5)
+        }
+    }
+}
+
+/// A total order on vertices so that an edge's iso-point (or midpoint) is computed the same
+/// way from both sides.
 fn before(a: &V, b: &V) -> bool {
-    let ka = [a.p.x, a.p.y, a.p.z, a.s[0], a.s[1]];
-    let kb = [b.p.x, b.p.y, b.p.z, b.s[0], b.s[1]];
+    let ka = [a.p.x, a.p.y, a.p.z, a.n.x, a.n.y, a.n.z, a.s[0], a.s[1]];
+    let kb = [b.p.x, b.p.y, b.p.z, b.n.x, b.n.y, b.n.z, b.s[0], b.s[1]];
     for (x, y) in ka.iter().zip(&kb) {
         match x.total_cmp(y) {
             std::cmp::Ordering::Less => return true,
@@ -198,7 +342,8 @@ fn before(a: &V, b: &V) -> bool {
     false
 }
 
-/// Splits `poly` at `s[k] = level` into the part below and the part at or above.
+/// Splits `poly` at `s[k] = level` into the part below and the part at or above, clipping the
+/// scalars linearly between the polygon's vertices.
 fn split(poly: &Poly, k: usize, level: f32) -> (Poly, Poly) {
     let (mut lo, mut hi) = (Poly::EMPTY, Poly::EMPTY);
     let vs = poly.verts();
@@ -214,18 +359,179 @@ fn split(poly: &Poly, k: usize, level: f32) -> (Poly, Poly) {
         if a_hi != (b.s[k] >= level) {
             let (p, q) = if before(&a, &b) { (a, b) } else { (b, a) };
             let t = ((level - p.s[k]) / (q.s[k] - p.s[k])).clamp(0.0, 1.0);
-            let x = V {
-                p: p.p + (q.p - p.p) * t,
-                s: [
-                    p.s[0] + (q.s[0] - p.s[0]) * t,
-                    p.s[1] + (q.s[1] - p.s[1]) * t,
-                ],
-            };
+            let x = Eval::Linear.lerp(&p, &q, t);
             lo.push(x);
             hi.push(x);
         }
     }
     (lo, hi)
+}
+
+/// The levels the band edges lie on, per field.
+#[derive(Clone, Copy, Debug)]
+struct Levels {
+    /// Diffuse thresholds.
+    diffuse: [f32; MAX_THRESHOLDS],
+    count: usize,
+    /// Highlight threshold and whether it is gated by `L·n > 0` (the diffuse level 0).
+    highlight: Option<(f32, bool)>,
+}
+
+impl Levels {
+    /// Whether a band edge may cross a part whose field samples are `samples`, given `exact`
+    /// (the field at a further point) and `linear` (its linear interpolation from the
+    /// samples), with `tol` the deviation left unrefined.
+    ///
+    /// The deviation `e = |exact - linear|` estimates how far the field strays from linear
+    /// inside the part (for a quadratic field at most `4/3 e` inside a triangle whose edge
+    /// midpoints deviate by `e`), so the samples' range widened by `2 e` bounds the field; a
+    /// level in that range may cross. Parts whose field is linear to `tol` are clipped as
+    /// they are.
+    fn may_cross(&self, samples: &[[f32; 2]], exact: [f32; 2], linear: [f32; 2], tol: f32) -> bool {
+        let window = |k: usize| {
+            let e = (exact[k] - linear[k]).abs();
+            let (lo, hi) = samples.iter().fold((exact[k], exact[k]), |(lo, hi), s| {
+                (lo.min(s[k]), hi.max(s[k]))
+            });
+            (e, lo - 2.0 * e - tol, hi + 2.0 * e + tol)
+        };
+        let (e0, lo0, hi0) = window(0);
+        let in0 = |t: f32| lo0 <= t && t <= hi0;
+        if e0 > tol && self.diffuse[..self.count].iter().any(|&t| in0(t)) {
+            return true;
+        }
+        let Some((level, gated)) = self.highlight else {
+            return false;
+        };
+        let (e1, lo1, hi1) = window(1);
+        if e1 > tol && lo1 <= level && level <= hi1 {
+            return true;
+        }
+        // The highlight's edge on the terminator `L·n = 0`, where a highlight may reach it.
+        gated && hi1 >= level && e0 > tol && in0(0.0)
+    }
+}
+
+/// Field refinement settings (see [`BandOptions`]).
+#[derive(Clone, Copy, Debug)]
+struct Refine {
+    px: f32,
+    tol: f32,
+    max_depth: u32,
+}
+
+/// A part during subdivision, with its depth.
+type Part = ([V; 3], u32);
+
+/// Splits the triangle `tri` where the exact field strays from linear near a band edge (see
+/// the module docs) and calls `out` with the final parts, whose corners carry exact values.
+///
+/// Whether an edge is halved depends only on its two end vertices (taken in a fixed order), so
+/// neighbouring triangles halve a shared edge alike and their parts meet without T-junctions:
+/// a part with one, two or three halved edges is split into two, three or four.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    tri: [V; 3],
+    eval: &Eval,
+    levels: &Levels,
+    project: &(impl Fn(Vec3) -> Option<Vec3> + Sync),
+    r: &Refine,
+    stack: &mut Vec<Part>,
+    out: &mut impl FnMut(&[V; 3]),
+) {
+    let avg2 = |a: &V, b: &V| [0.5 * (a.s[0] + b.s[0]), 0.5 * (a.s[1] + b.s[1])];
+    let long = |a: &V, b: &V| match (project(a.p), project(b.p)) {
+        (Some(p), Some(q)) => p.truncate().distance(q.truncate()) > r.px,
+        _ => false,
+    };
+    stack.clear();
+    stack.push((tri, 0));
+    while let Some((t, depth)) = stack.pop() {
+        if depth >= r.max_depth {
+            out(&t);
+            continue;
+        }
+        let mut mids = [V::ZERO; 3];
+        let mut halve = [false; 3];
+        for i in 0..3 {
+            let (a, b) = (&t[i], &t[(i + 1) % 3]);
+            // Decide from the ordered pair, so both sides of a shared edge agree bit for bit.
+            let (a, b) = if before(a, b) { (a, b) } else { (b, a) };
+            let m = eval.lerp(a, b, 0.5);
+            mids[i] = m;
+            halve[i] = levels.may_cross(&[a.s, b.s], m.s, avg2(a, b), r.tol) && long(a, b);
+        }
+        let d = depth + 1;
+        match halve {
+            [false, false, false] => {
+                // No edge is halved; a band edge may still bend inside (a small highlight in a
+                // big triangle): split at the centroid, which leaves the edges alone. Only the
+                // whole triangle is tested: its parts keep its long edges, so testing them again
+                // could split at centroids without end.
+                let [a, b, c] = t;
+                let g = match eval {
+                    Eval::Pixel(f) if depth == 0 => {
+                        let p = (a.p + b.p + c.p) / 3.0;
+                        let n = (a.n + b.n + c.n) / 3.0;
+                        V {
+                            p,
+                            n,
+                            s: f.eval(p, n),
+                        }
+                    }
+                    _ => {
+                        out(&t);
+                        continue;
+                    }
+                };
+                let lin = [
+                    (a.s[0] + b.s[0] + c.s[0]) / 3.0,
+                    (a.s[1] + b.s[1] + c.s[1]) / 3.0,
+                ];
+                if levels.may_cross(&[a.s, b.s, c.s], g.s, lin, r.tol)
+                    && (long(&a, &b) || long(&b, &c) || long(&c, &a))
+                {
+                    stack.push(([a, b, g], d));
+                    stack.push(([b, c, g], d));
+                    stack.push(([c, a, g], d));
+                } else {
+                    out(&t);
+                }
+            }
+            [true, true, true] => {
+                let [a, b, c] = t;
+                let [ab, bc, ca] = mids;
+                stack.push(([a, ab, ca], d));
+                stack.push(([ab, b, bc], d));
+                stack.push(([ca, bc, c], d));
+                stack.push(([ab, bc, ca], d));
+            }
+            _ => {
+                let count = halve.iter().filter(|&&h| h).count();
+                if count == 1 {
+                    // Edge i = (x, y) is halved at m; z is opposite.
+                    let i = halve.iter().position(|&h| h).unwrap_or(0);
+                    let (x, y, z, m) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3], mids[i]);
+                    stack.push(([x, m, z], d));
+                    stack.push(([m, y, z], d));
+                } else {
+                    // Edge i = (x, y) is kept; (y, z) and (z, x) are halved at m1 and m2.
+                    let i = halve.iter().position(|&h| !h).unwrap_or(0);
+                    let (x, y, z) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
+                    let (m1, m2) = (mids[(i + 1) % 3], mids[(i + 2) % 3]);
+                    stack.push(([m1, z, m2], d));
+                    // The quad x, y, m1, m2 along its shorter diagonal.
+                    if x.p.distance_squared(m1.p) <= y.p.distance_squared(m2.p) {
+                        stack.push(([x, y, m1], d));
+                        stack.push(([x, m1, m2], d));
+                    } else {
+                        stack.push(([x, y, m2], d));
+                        stack.push(([y, m1, m2], d));
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// A projected piece of one band.
@@ -236,16 +542,26 @@ struct Piece {
     pts: [Vec2; MAX_POLY],
 }
 
+/// Per-thread state of [`band_polygons`]: the pieces found and reusable stacks.
+#[derive(Default)]
+struct Acc {
+    pieces: Vec<Piece>,
+    visibility: Vec<Part>,
+    refine: Vec<Part>,
+}
+
 /// Computes the visible band polygons of `mesh` (see the module docs), grouped by band then
 /// material, in that order.
 ///
 /// `bvh` is [`Bvh::build`] of `mesh`; `project` maps a point to `(x px, y px, depth)` or `None`
 /// (pieces with a corner that does not project are dropped); `view` decides facing and the
-/// rays. Runs in parallel over triangles, then over groups.
+/// rays, and is the eye of [`BandField::Pixel`]. Runs in parallel over triangles, then over
+/// groups.
 ///
 /// # Errors
-/// [`BandError::ScalarCount`] when a scalar slice does not have one value per vertex,
-/// [`BandError::Thresholds`] for bad thresholds, [`BandError::View`] for an invalid viewpoint.
+/// [`BandError::ScalarCount`] when a per-vertex slice does not have one value per vertex,
+/// [`BandError::Thresholds`] for bad thresholds, [`BandError::Light`] for a bad light
+/// direction, [`BandError::View`] for an invalid viewpoint.
 pub fn band_polygons(
     mesh: &Mesh,
     bvh: &Bvh,
@@ -255,24 +571,19 @@ pub fn band_polygons(
     opts: &BandOptions,
 ) -> Result<Vec<BandGroup>, BandError> {
     let nv = mesh.positions.len();
-    if spec.diffuse.len() != nv {
-        return Err(BandError::ScalarCount {
-            name: "diffuse",
-            len: spec.diffuse.len(),
-            vertices: nv,
-        });
-    }
-    if let Some((h, _)) = spec.highlight
-        && h.len() != nv
-    {
-        return Err(BandError::ScalarCount {
-            name: "highlight",
-            len: h.len(),
-            vertices: nv,
-        });
-    }
+    let count = |name: &'static str, len: usize| {
+        if len == nv {
+            Ok(())
+        } else {
+            Err(BandError::ScalarCount {
+                name,
+                len,
+                vertices: nv,
+            })
+        }
+    };
     let th = spec.thresholds;
-    let hl_level = spec.highlight.map(|(_, t)| t);
+    let hl_level = spec.field.highlight_threshold();
     if th.len() > MAX_THRESHOLDS
         || th.iter().chain(hl_level.iter()).any(|t| !t.is_finite())
         || th.windows(2).any(|w| w[0] > w[1])
@@ -285,35 +596,102 @@ pub fn band_polygons(
         0.0
     } * scene_diagonal(&mesh.positions);
     let caster = RayCaster::new(bvh, view, eps, false)?;
+    // Per vertex: the normal carried into interpolation and the two scalars at the vertex.
+    let (eval, corner): (Eval, Vec<(Vec3, [f32; 2])>) = match spec.field {
+        BandField::Vertex { diffuse, highlight } => {
+            count("diffuse", diffuse.len())?;
+            if let Some((h, _)) = highlight {
+                count("highlight", h.len())?;
+            }
+            let h = highlight.map(|(h, _)| h);
+            let corner = (0..nv)
+                .into_par_iter()
+                .map(|i| {
+                    let hi = h.and_then(|h| h.get(i).copied()).unwrap_or(0.0);
+                    (Vec3::ZERO, [diffuse.get(i).copied().unwrap_or(0.0), hi])
+                })
+                .collect();
+            (Eval::Linear, corner)
+        }
+        BandField::Pixel {
+            normals,
+            light,
+            highlight,
+        } => {
+            count("normals", normals.len())?;
+            let light = light
+                .try_normalize()
+                .ok_or_else(|| BandError::Light(format!("{light:?}")))?;
+            let to_eye = match *view {
+                Viewpoint::Orthographic { dir_to_eye } => {
+                    dir_to_eye.try_normalize().unwrap_or(Vec3::Z)
+                }
+                Viewpoint::Perspective { .. } => Vec3::Z,
+            };
+            let f = PixelField {
+                light,
+                specular: highlight.map(|(m, _)| m),
+                view: *view,
+                to_eye,
+            };
+            let corner = mesh
+                .positions
+                .par_iter()
+                .zip(normals)
+                .map(|(&p, &n)| (n, f.eval(p, n)))
+                .collect();
+            (Eval::Pixel(f), corner)
+        }
+    };
+    let gated = matches!(
+        spec.field,
+        BandField::Pixel {
+            highlight: Some((m, _)),
+            ..
+        } if m != SpecularModel::Paper
+    );
+    let mut levels = Levels {
+        diffuse: [0.0; MAX_THRESHOLDS],
+        count: th.len(),
+        highlight: hl_level.map(|t| (t, gated)),
+    };
+    levels.diffuse[..th.len()].copy_from_slice(th);
+    let refine_opts = Refine {
+        px: if opts.refine_px > 0.0 {
+            opts.refine_px
+        } else {
+            1.0
+        },
+        tol: if opts.refine_tolerance >= 0.0 {
+            opts.refine_tolerance
+        } else {
+            1e-4
+        },
+        max_depth: opts.max_refine_depth.min(MAX_REFINE_DEPTH),
+    };
     let subdiv_px = if opts.subdiv_px > 0.0 {
         opts.subdiv_px
     } else {
         2.0
     };
     let max_depth = opts.max_depth.min(12);
-    let highlight_band = (th.len() + 1) as u64;
+    let highlight = hl_level.map(|t| (t, gated, (th.len() + 1) as u64));
     let project = &project;
+    let corner = &corner;
 
     let pieces: Vec<Piece> = mesh
         .indices
         .par_iter()
         .enumerate()
         .with_min_len(256)
-        .fold(Vec::new, |mut acc, (t, tri)| {
-            let mut corners = [V {
-                p: Vec3::ZERO,
-                s: [0.0; 2],
-            }; 3];
+        .fold(Acc::default, |mut acc, (t, tri)| {
+            let mut corners = [V::ZERO; 3];
             for (c, &i) in corners.iter_mut().zip(tri) {
                 let i = i as usize;
-                let (Some(&p), Some(&d)) = (mesh.positions.get(i), spec.diffuse.get(i)) else {
+                let (Some(&p), Some(&(n, s))) = (mesh.positions.get(i), corner.get(i)) else {
                     return acc;
                 };
-                let h = spec.highlight.and_then(|(h, _)| h.get(i).copied());
-                *c = V {
-                    p,
-                    s: [d, h.unwrap_or(0.0)],
-                };
+                *c = V { p, n, s };
             }
             let [a, b, c] = corners.map(|v| v.p);
             let n = (b - a).cross(c - a);
@@ -327,40 +705,43 @@ pub fn band_polygons(
             }
             let material = mesh.material_ids.get(t).copied().unwrap_or(0);
             let skip = [t as u32];
-            let mut emit = |tri: [V; 3]| {
+            let Acc {
+                pieces,
+                visibility,
+                refine: refine_stack,
+            } = &mut acc;
+            let mut clip = |tri: &[V; 3]| {
                 let mut poly = Poly::EMPTY;
                 for v in tri {
-                    poly.push(v);
+                    poly.push(*v);
                 }
                 let mut rest = poly;
                 for (bi, &level) in th.iter().enumerate() {
                     let (lo, hi) = split(&rest, 0, level);
-                    band_piece(
-                        &lo,
-                        bi as u64,
-                        hl_level,
-                        highlight_band,
-                        material,
-                        project,
-                        &mut acc,
-                    );
+                    band_piece(&lo, bi as u64, highlight, material, project, pieces);
                     rest = hi;
                 }
-                band_piece(
-                    &rest,
-                    th.len() as u64,
-                    hl_level,
-                    highlight_band,
-                    material,
+                band_piece(&rest, th.len() as u64, highlight, material, project, pieces);
+            };
+            let mut emit = |tri: [V; 3]| match eval {
+                Eval::Linear => clip(&tri),
+                Eval::Pixel(_) => refine(
+                    tri,
+                    &eval,
+                    &levels,
                     project,
-                    &mut acc,
-                );
+                    &refine_opts,
+                    refine_stack,
+                    &mut clip,
+                ),
             };
             visible_parts(
-                &caster, &skip, corners, project, subdiv_px, max_depth, &mut emit,
+                &caster, &skip, corners, &eval, project, subdiv_px, max_depth, visibility,
+                &mut emit,
             );
             acc
         })
+        .map(|acc| acc.pieces)
         .reduce(Vec::new, |mut a, mut b| {
             a.append(&mut b);
             a
@@ -393,12 +774,12 @@ pub fn band_polygons(
         .collect())
 }
 
-/// Splits a diffuse-band piece at the highlight level and records the parts.
+/// Splits a diffuse-band piece at the highlight level and records the parts. `highlight` is
+/// the level, whether it is gated by `L·n > 0` and the highlight band.
 fn band_piece(
     poly: &Poly,
     band: u64,
-    hl_level: Option<f32>,
-    highlight_band: u64,
+    highlight: Option<(f32, bool, u64)>,
     material: u32,
     project: &(impl Fn(Vec3) -> Option<Vec3> + Sync),
     out: &mut Vec<Piece>,
@@ -406,14 +787,25 @@ fn band_piece(
     if poly.n < 3 {
         return;
     }
-    match hl_level {
-        Some(level) => {
-            let (lo, hi) = split(poly, 1, level);
-            record(&lo, band, material, project, out);
-            record(&hi, highlight_band, material, project, out);
-        }
-        None => record(poly, band, material, project, out),
+    let Some((level, gated, hl_band)) = highlight else {
+        record(poly, band, material, project, out);
+        return;
+    };
+    let vs = poly.verts();
+    if !vs.iter().any(|v| v.s[1] >= level) {
+        record(poly, band, material, project, out);
+        return;
     }
+    let mut on = *poly;
+    if gated && vs.iter().any(|v| v.s[0] <= 0.0) {
+        // No highlight where the light is behind the surface (`L·n <= 0`).
+        let (off, lit) = split(poly, 0, 0.0);
+        record(&off, band, material, project, out);
+        on = lit;
+    }
+    let (lo, hi) = split(&on, 1, level);
+    record(&lo, band, material, project, out);
+    record(&hi, hl_band, material, project, out);
 }
 
 /// Projects a piece, orients it counter-clockwise and appends it (dropping degenerate ones).
@@ -461,31 +853,19 @@ fn record(
 }
 
 /// Calls `emit` with the visible parts of the triangle `corners` (see the module docs).
+#[allow(clippy::too_many_arguments)]
 fn visible_parts(
     caster: &RayCaster<'_>,
     skip: &[u32],
     corners: [V; 3],
+    eval: &Eval,
     project: &(impl Fn(Vec3) -> Option<Vec3> + Sync),
     subdiv_px: f32,
     max_depth: u32,
+    stack: &mut Vec<Part>,
     emit: &mut impl FnMut([V; 3]),
 ) {
-    let lerp = |a: &V, b: &V, t: f32| V {
-        p: a.p + (b.p - a.p) * t,
-        s: [
-            a.s[0] + (b.s[0] - a.s[0]) * t,
-            a.s[1] + (b.s[1] - a.s[1]) * t,
-        ],
-    };
-    // Midpoints computed in a fixed vertex order, so siblings share bit-identical points.
-    let mid = |a: &V, b: &V| {
-        if before(a, b) {
-            lerp(a, b, 0.5)
-        } else {
-            lerp(b, a, 0.5)
-        }
-    };
-    let mut stack: Vec<([V; 3], u32)> = Vec::new();
+    stack.clear();
     let mut cur = Some((corners, 0u32));
     while let Some((tri, depth)) = cur.take().or_else(|| stack.pop()) {
         let c = (tri[0].p + tri[1].p + tri[2].p) / 3.0;
@@ -512,7 +892,7 @@ fn visible_parts(
             continue;
         }
         let [a, b, cc] = tri;
-        let (ab, bc, ca) = (mid(&a, &b), mid(&b, &cc), mid(&cc, &a));
+        let (ab, bc, ca) = (eval.mid(&a, &b), eval.mid(&b, &cc), eval.mid(&cc, &a));
         stack.push(([a, ab, ca], depth + 1));
         stack.push(([ab, b, bc], depth + 1));
         stack.push(([ca, bc, cc], depth + 1));

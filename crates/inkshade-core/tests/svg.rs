@@ -1,9 +1,10 @@
 //! Exact hidden-line removal, band polygons and SVG output, checked against analytic answers.
 
 use glam::{Vec2, Vec3, Vec4};
-use inkshade_core::bands::{BandOptions, BandSpec, band_polygons, signed_area};
+use inkshade_core::bands::{BandField, BandOptions, BandSpec, band_polygons, signed_area};
 use inkshade_core::bvh::Bvh;
 use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::illum::SpecularModel;
 use inkshade_core::lines::{
     Chainer, LineExtractor, LineKinds, LineOptions, StrokeRange, StrokeSet, Viewpoint,
 };
@@ -461,9 +462,11 @@ fn svg_output_is_well_formed() {
                 title: Some(&title),
                 bands: Some(BandLayer {
                     spec: BandSpec {
-                        diffuse: &diffuse,
+                        field: BandField::Vertex {
+                            diffuse: &diffuse,
+                            highlight: None,
+                        },
                         thresholds: &[0.4],
-                        highlight: None,
                     },
                     colors: &colors,
                     options: BandOptions::default(),
@@ -555,57 +558,75 @@ fn plotter_order_cuts_travel_and_merges_chains() {
 #[test]
 fn lit_band_area_matches_the_projected_cap() {
     // Unit sphere, orthographic view and light both along +Z: the lit region L·n >= t is a cap
-    // whose projection is a disc of radius sqrt(1 - t²).
+    // whose projection is a disc of radius sqrt(1 - t²); so is the Blinn highlight n·H >= h
+    // (H = Z). Per-vertex scalars (interpolated linearly) and the exact per-pixel field must
+    // both find it, the latter closer.
     let mesh = procedural::uv_sphere(128, 256);
     let normals = mesh.normals.clone().unwrap();
     let diffuse: Vec<f32> = normals.iter().map(|n| n.z).collect();
     let highlight: Vec<f32> = normals.iter().map(|n| n.z).collect();
     let bvh = Bvh::build(&mesh);
-    for t in [0.2f32, 0.5, 0.8] {
-        let spec = BandSpec {
-            diffuse: &diffuse,
-            thresholds: &[t],
-            highlight: Some((&highlight, 0.95)),
-        };
-        let groups = band_polygons(
-            &mesh,
-            &bvh,
-            &spec,
-            ortho_z,
-            &VIEW_Z,
-            &BandOptions::default(),
-        )
-        .expect("bands");
-        let area = |band: u32| -> f64 {
-            groups
-                .iter()
-                .filter(|g| g.band == band)
-                .map(|g| g.area().abs())
-                .sum::<f64>()
-                / f64::from(SCALE * SCALE)
-        };
-        let pi = std::f64::consts::PI;
-        let lit = area(1) + area(2);
-        let expect_lit = pi * (1.0 - f64::from(t * t));
-        assert!(
-            (lit - expect_lit).abs() < 0.02 * expect_lit,
-            "t {t}: lit area {lit}, expected {expect_lit}"
-        );
-        let hl = area(2);
-        let expect_hl = pi * (1.0 - 0.95f64 * 0.95);
-        assert!(
-            (hl - expect_hl).abs() < 0.03 * expect_hl,
-            "highlight area {hl}, expected {expect_hl}"
-        );
-        let total = area(0) + lit;
-        assert!((total - pi).abs() < 0.01 * pi, "total {total}");
-        // Every ring is closed and at least a triangle; shared edges were merged (far fewer
-        // rings than triangles).
-        let rings: usize = groups.iter().map(|g| g.rings.len()).sum();
-        assert!(rings < 200, "{rings} rings: shared edges did not cancel");
-        for g in &groups {
-            for r in &g.rings {
-                assert!(r.len() >= 3 && signed_area(r).is_finite());
+    for pixel in [false, true] {
+        for t in [0.2f32, 0.5, 0.8] {
+            let field = if pixel {
+                BandField::Pixel {
+                    normals: &normals,
+                    light: Vec3::Z,
+                    highlight: Some((SpecularModel::Blinn, 0.95)),
+                }
+            } else {
+                BandField::Vertex {
+                    diffuse: &diffuse,
+                    highlight: Some((&highlight, 0.95)),
+                }
+            };
+            let spec = BandSpec {
+                field,
+                thresholds: &[t],
+            };
+            let groups = band_polygons(
+                &mesh,
+                &bvh,
+                &spec,
+                ortho_z,
+                &VIEW_Z,
+                &BandOptions::default(),
+            )
+            .expect("bands");
+            let area = |band: u32| -> f64 {
+                groups
+                    .iter()
+                    .filter(|g| g.band == band)
+                    .map(|g| g.area().abs())
+                    .sum::<f64>()
+                    / f64::from(SCALE * SCALE)
+            };
+            let pi = std::f64::consts::PI;
+            // Per pixel, the only error left is the polygonal outline of the sphere and of
+            // the iso-lines (sub-pixel chords).
+            let tol = if pixel { 0.005 } else { 0.02 };
+            let lit = area(1) + area(2);
+            let expect_lit = pi * (1.0 - f64::from(t * t));
+            assert!(
+                (lit - expect_lit).abs() < tol * expect_lit,
+                "pixel {pixel} t {t}: lit area {lit}, expected {expect_lit}"
+            );
+            let hl = area(2);
+            let expect_hl = pi * (1.0 - 0.95f64 * 0.95);
+            assert!(
+                (hl - expect_hl).abs() < 1.5 * tol * expect_hl,
+                "pixel {pixel}: highlight area {hl}, expected {expect_hl}"
+            );
+            let total = area(0) + lit;
+            assert!((total - pi).abs() < 0.01 * pi, "total {total}");
+            // Every ring is closed and at least a triangle; shared edges were merged (far fewer
+            // rings than triangles).
+            let rings: usize = groups.iter().map(|g| g.rings.len()).sum();
+            assert!(rings < 200, "{rings} rings: shared edges did not cancel");
+            for g in &groups {
+                for r in &g.rings {
+                    assert!(r.len() >= 3 && signed_area(r).is_finite());
+                }
             }
         }
     }
@@ -628,9 +649,11 @@ fn occluded_bands_are_dropped() {
             .collect();
         let bvh = Bvh::build(&mesh);
         let spec = BandSpec {
-            diffuse: &s,
+            field: BandField::Vertex {
+                diffuse: &s,
+                highlight: None,
+            },
             thresholds: &[0.5],
-            highlight: None,
         };
         let groups = band_polygons(
             &mesh,
