@@ -54,7 +54,11 @@ struct Case {
 
 fn cases() -> Vec<Case> {
     let mut meshes = vec![("noisy-torus-1.38M".to_owned(), noisy_torus())];
-    for name in ["stanford-bunny.obj", "Armadillo.ply", "armadillo-loop1.ply"] {
+    for name in [
+        "stanford-bunny.obj",
+        "Armadillo.ply",
+        "armadillo-loop1.ply",
+    ] {
         let path = models_dir().join(name);
         match inkshade_core::io::load(&path) {
             Ok(l) => meshes.push((name.to_owned(), l.mesh)),
@@ -147,10 +151,7 @@ fn bench_lines(c: &mut Criterion) {
         let close = Viewpoint::Perspective {
             eye: case.center + Vec3::new(0.3, 0.2, 0.9).normalize() * case.radius * 0.8,
         };
-        for (what, view) in [
-            ("orbit", Viewpoint::Perspective { eye: eye(&case, 5) }),
-            ("close-up", close),
-        ] {
+        for (what, view) in [("orbit", Viewpoint::Perspective { eye: eye(&case, 5) }), ("close-up", close)] {
             ex.extract(&case.mesh, &case.topo, &view, &opts).unwrap();
             let s = ex.stats();
             eprintln!(
@@ -184,11 +185,7 @@ fn bench_lines(c: &mut Criterion) {
             })
         });
         group.bench_function("extract close-up", |b| {
-            b.iter(|| {
-                ex.extract(&case.mesh, &case.topo, &close, &opts)
-                    .unwrap()
-                    .len()
-            })
+            b.iter(|| ex.extract(&case.mesh, &case.topo, &close, &opts).unwrap().len())
         });
         group.bench_function("extract", |b| {
             b.iter(|| {

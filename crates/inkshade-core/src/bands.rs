@@ -342,9 +342,13 @@ fn before(a: &V, b: &V) -> bool {
     false
 }
 
-/// Splits `poly` at `s[k] = level` into the part below and the part at or above, clipping the
-/// scalars linearly between the polygon's vertices.
-fn split(poly: &Poly, k: usize, level: f32) -> (Poly, Poly) {
+/// Splits `poly` at `s[k] = level` into the part below and the part at or above.
+///
+/// An edge's crossing is found from its end vertices in a fixed order: by linear
+/// interpolation of the scalars ([`Eval::Linear`]) or as the root of the exact field along the
+/// edge ([`Eval::Pixel`]; the field is evaluated at interpolated positions and normals, which
+/// is exact anywhere inside the triangle, including along earlier cuts).
+fn split(poly: &Poly, eval: &Eval, k: usize, level: f32) -> (Poly, Poly) {
     let (mut lo, mut hi) = (Poly::EMPTY, Poly::EMPTY);
     let vs = poly.verts();
     let n = vs.len();
@@ -358,13 +362,57 @@ fn split(poly: &Poly, k: usize, level: f32) -> (Poly, Poly) {
         }
         if a_hi != (b.s[k] >= level) {
             let (p, q) = if before(&a, &b) { (a, b) } else { (b, a) };
-            let t = ((level - p.s[k]) / (q.s[k] - p.s[k])).clamp(0.0, 1.0);
-            let x = Eval::Linear.lerp(&p, &q, t);
+            let x = crossing(&p, &q, eval, k, level);
             lo.push(x);
             hi.push(x);
         }
     }
     (lo, hi)
+}
+
+/// The point where `s[k]` crosses `level` between `p` and `q` (on opposite sides of it).
+fn crossing(p: &V, q: &V, eval: &Eval, k: usize, level: f32) -> V {
+    let (mut t0, mut f0, mut t1, mut f1) = (0.0f32, p.s[k] - level, 1.0f32, q.s[k] - level);
+    let mut t = x_t(t0, t1, f0, f1);
+    let mut x = eval.lerp(p, q, t);
+    if let Eval::Linear = eval {
+        return x;
+    }
+    // Regula falsi with the Illinois modification: the field is smooth and nearly linear
+    // along an edge, so a few steps reach f32 precision.
+    let mut side = 0i8;
+    for _ in 0..8 {
+        let g = x.s[k] - level;
+        if g.abs() <= 1e-7 {
+            break;
+        }
+        if (g < 0.0) == (f0 < 0.0) {
+            (t0, f0) = (t, g);
+            if side == -1 {
+                f1 *= 0.5;
+            }
+            side = -1;
+        } else {
+            (t1, f1) = (t, g);
+            if side == 1 {
+                f0 *= 0.5;
+            }
+            side = 1;
+        }
+        if t1 - t0 <= 1e-6 {
+            break;
+        }
+        t = x_t(t0, t1, f0, f1);
+        x = eval.lerp(p, q, t);
+    }
+    x
+}
+
+/// The secant estimate of the root of a function that is `f0` at `t0` and `f1` at `t1`.
+fn x_t(t0: f32, t1: f32, f0: f32, f1: f32) -> f32 {
+    let d = f1 - f0;
+    let u = if d != 0.0 { -f0 / d } else { 0.5 };
+    t0 + (t1 - t0) * u.clamp(0.0, 1.0)
 }
 
 /// The levels the band edges lie on, per field.
@@ -717,11 +765,19 @@ pub fn band_polygons(
                 }
                 let mut rest = poly;
                 for (bi, &level) in th.iter().enumerate() {
-                    let (lo, hi) = split(&rest, 0, level);
-                    band_piece(&lo, bi as u64, highlight, material, project, pieces);
+                    let (lo, hi) = split(&rest, &eval, 0, level);
+                    band_piece(&lo, &eval, bi as u64, highlight, material, project, pieces);
                     rest = hi;
                 }
-                band_piece(&rest, th.len() as u64, highlight, material, project, pieces);
+                band_piece(
+                    &rest,
+                    &eval,
+                    th.len() as u64,
+                    highlight,
+                    material,
+                    project,
+                    pieces,
+                );
             };
             let mut emit = |tri: [V; 3]| match eval {
                 Eval::Linear => clip(&tri),
@@ -778,6 +834,7 @@ pub fn band_polygons(
 /// the level, whether it is gated by `L·n > 0` and the highlight band.
 fn band_piece(
     poly: &Poly,
+    eval: &Eval,
     band: u64,
     highlight: Option<(f32, bool, u64)>,
     material: u32,
@@ -799,11 +856,11 @@ fn band_piece(
     let mut on = *poly;
     if gated && vs.iter().any(|v| v.s[0] <= 0.0) {
         // No highlight where the light is behind the surface (`L·n <= 0`).
-        let (off, lit) = split(poly, 0, 0.0);
+        let (off, lit) = split(poly, eval, 0, 0.0);
         record(&off, band, material, project, out);
         on = lit;
     }
-    let (lo, hi) = split(&on, 1, level);
+    let (lo, hi) = split(&on, eval, 1, level);
     record(&lo, band, material, project, out);
     record(&hi, hl_band, material, project, out);
 }

@@ -228,6 +228,7 @@ pub enum LinesError {
 const FRONT: u64 = 1;
 const BACK: u64 = 2;
 
+
 /// Identity of a buffer: its address and length.
 fn buffer_id<T>(v: &[T]) -> (usize, usize) {
     (v.as_ptr() as usize, v.len())
@@ -430,7 +431,8 @@ impl LineExtractor {
         if self.geometry != Some(GeometryKey::new(mesh, topo)) {
             self.prepare_clusters(mesh, topo);
         }
-        self.clusters.silhouettes(view, &mut self.silhouettes);
+        self.clusters
+            .silhouettes(view, &mut self.silhouettes);
         let work = self.clusters.work();
         self.stats = ExtractStats {
             clusters: work.front + work.back + work.mixed,

@@ -8,7 +8,11 @@
 //! Pixel counting quantizes every band edge: a pixel is counted whole by its centre, so a band's
 //! count differs from its exact area by a sum of sub-pixel terms along its boundary, at most
 //! about `perimeter / 2` square pixels and typically far less (the terms cancel along smooth
-//! curves). The bounds are a relative part plus a small fraction of the perimeter.
+//! curves). The bound is 0.2% of the count plus 0.015 px² per pixel of the band's perimeter;
+//! measured at 512×512: at most 0.13% (sphere) and 0.32% (bunny) off, 0.33 and 0.40 of the
+//! bound. The linear mode (per-vertex scalars, what `--svg-fill bands` clipped before) is off
+//! by up to 34% (sphere highlight) and 19% (bunny highlight), 137 and 23 times the bound; the
+//! test asserts that it fails, so the bound can tell the two apart.
 
 use std::path::PathBuf;
 
@@ -175,13 +179,13 @@ fn vertex_scalars(mesh: &Mesh, cam: &Camera, s: &Shade) -> (Vec<f32>, Vec<f32>) 
 
 /// Compares every band of `mesh` in each view and shading with the reference; asserts the
 /// per-pixel polygons within `rel` of the count plus `per` times the band's perimeter, and
-/// prints the linear mode's differences for comparison. Returns the largest relative
-/// difference of the per-pixel polygons.
+/// that the same bound rejects the linear mode (per-vertex scalars) somewhere, so the
+/// comparison can tell the two apart.
 fn compare(name: &str, mesh: &Mesh, views: &[CameraParams], shades: &[Shade], rel: f64, per: f64) {
     let bvh = Bvh::build(mesh);
     let normals = mesh.normals.as_ref().expect("normals");
     let (c, r) = mesh.bounding_sphere().expect("triangles");
-    let mut worst = 0.0f64;
+    let (mut worst, mut worst_bound, mut linear_worst) = (0.0f64, 0.0f64, 0.0f64);
     for cp in views {
         let cam = Camera::frame_sphere(c, r, cp, SIZE, SIZE);
         for s in shades {
@@ -232,10 +236,20 @@ fn compare(name: &str, mesh: &Mesh, views: &[CameraParams], shades: &[Shade], re
                     exact[k]
                 );
                 worst = worst.max((exact[k] - px).abs() / px);
+                worst_bound = worst_bound.max((exact[k] - px).abs() / bound);
+                linear_worst = linear_worst.max((linear[k] - px).abs() / bound);
             }
         }
     }
-    eprintln!("{name}: largest per-pixel difference {:.2}%", 100.0 * worst);
+    eprintln!(
+        "{name}: largest per-pixel difference {:.2}% ({worst_bound:.2} of the bound); linear \
+         mode: up to {linear_worst:.1} times the bound",
+        100.0 * worst
+    );
+    assert!(
+        linear_worst > 1.0,
+        "{name}: the linear mode passes the bound too ({linear_worst:.2}): the test cannot tell"
+    );
 }
 
 const SHADES: [Shade; 2] = [
@@ -268,7 +282,7 @@ fn per_pixel_bands_match_the_reference_on_a_coarse_sphere() {
     let mesh = prepare(procedural::uv_sphere(16, 32), &PrepareOptions::default())
         .expect("prepare")
         .mesh;
-    compare("sphere", &mesh, &views(), &SHADES, 0.003, 0.05);
+    compare("sphere", &mesh, &views(), &SHADES, 0.002, 0.015);
 }
 
 #[test]
@@ -284,5 +298,5 @@ fn per_pixel_bands_match_the_reference_on_the_bunny() {
     let mesh = prepare(mesh, &PrepareOptions::default())
         .expect("prepare")
         .mesh;
-    compare("bunny", &mesh, &views(), &SHADES, 0.003, 0.05);
+    compare("bunny", &mesh, &views(), &SHADES, 0.002, 0.015);
 }

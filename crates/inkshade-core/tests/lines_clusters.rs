@@ -8,7 +8,8 @@ use std::path::PathBuf;
 
 use glam::Vec3;
 use inkshade_core::lines::{
-    LineEdge, LineExtractor, LineKinds, LineOptions, LineTypes, Viewpoint, brute_force_silhouettes,
+    LineEdge, LineExtractor, LineKinds, LineOptions, LineTypes, Viewpoint,
+    brute_force_silhouettes,
 };
 use inkshade_core::mesh::Mesh;
 use inkshade_core::procedural::{blob, torus, torus_knot, uv_sphere};
@@ -211,11 +212,7 @@ fn check(name: &str, mesh: &Mesh, topo: &Topology, views: &[Viewpoint]) -> usize
     for view in views.iter().step_by(5) {
         let sil = brute_force_silhouettes(mesh, topo, view).unwrap();
         let got = ex.extract(mesh, topo, view, &all).unwrap();
-        assert_eq!(
-            got,
-            expected(&static_lines, &sil).as_slice(),
-            "{name}: {view:?}"
-        );
+        assert_eq!(got, expected(&static_lines, &sil).as_slice(), "{name}: {view:?}");
     }
     with_lines
 }
@@ -364,12 +361,7 @@ fn malformed_topologies_match_the_brute_force() {
         add(&mut topo, &[0, 1]);
         add(&mut topo, &[3, nf - 2]);
     }
-    for faces in [
-        &[5, 5][..],
-        &[],
-        &[7, 8, nf / 2, nf - 1],
-        &[nf / 3, 2 * nf / 3],
-    ] {
+    for faces in [&[5, 5][..], &[], &[7, 8, nf / 2, nf - 1], &[nf / 3, 2 * nf / 3]] {
         add(&mut topo, faces);
     }
     let views = views(&mesh, &topo, 23, 60);
@@ -484,10 +476,6 @@ fn tiny_meshes_match_the_brute_force() {
     let view = Viewpoint::Orthographic {
         dir_to_eye: Vec3::Z,
     };
-    assert!(
-        ex.extract(&empty, &topo, &view, &sil_only())
-            .unwrap()
-            .is_empty()
-    );
+    assert!(ex.extract(&empty, &topo, &view, &sil_only()).unwrap().is_empty());
     assert_eq!(ex.stats().clusters, 0);
 }

@@ -316,10 +316,7 @@ fn cluster_edges(c: usize, edges: &[(u32, [u32; 2])]) -> ClusterEdges {
         if cluster(t) == c {
             let p = pair_index(word(s).min(word(t)), word(s).max(word(t)));
             let (a, b) = if word(s) <= word(t) { (s, t) } else { (t, s) };
-            interior.push((
-                (p as u64) << 32 | u64::from(e),
-                edge_record(e, local(a), local(b)),
-            ));
+            interior.push(((p as u64) << 32 | u64::from(e), edge_record(e, local(a), local(b))));
         } else {
             let k = (cluster(t) as u64) << 6 | (word(s) as u64) << 3 | word(t) as u64;
             cross.push((k << 32 | u64::from(e), edge_record(e, local(s), local(t))));
@@ -552,10 +549,8 @@ impl Clusters {
             }
         }
         self.int_edges.clear();
-        self.int_edges.par_extend(
-            per.par_iter()
-                .flat_map_iter(|ce| ce.interior.iter().copied()),
-        );
+        self.int_edges
+            .par_extend(per.par_iter().flat_map_iter(|ce| ce.interior.iter().copied()));
         self.cross_edges.clear();
         self.cross_edges
             .par_extend(per.par_iter().flat_map_iter(|ce| ce.cross.iter().copied()));
@@ -563,15 +558,14 @@ impl Clusters {
         self.runs
             .par_extend(per.par_iter().flat_map_iter(|ce| ce.runs.iter().copied()));
         self.group_b.clear();
-        self.group_b.par_extend(
-            per.par_iter()
-                .flat_map_iter(|ce| ce.group_b.iter().copied()),
-        );
+        self.group_b
+            .par_extend(per.par_iter().flat_map_iter(|ce| ce.group_b.iter().copied()));
         self.group_at.clear();
-        self.group_at
-            .par_extend(per.par_iter().zip(&offsets).flat_map_iter(|(ce, &(r, e))| {
-                ce.group_at.iter().map(move |&[r0, e0]| [r + r0, e + e0])
-            }));
+        self.group_at.par_extend(
+            per.par_iter()
+                .zip(&offsets)
+                .flat_map_iter(|(ce, &(r, e))| ce.group_at.iter().map(move |&[r0, e0]| [r + r0, e + e0])),
+        );
         self.group_at.push([nr, nx]);
         self.group_start.clear();
         let mut g = 0u32;
@@ -839,7 +833,10 @@ impl Frame<'_> {
         let view = &self.view;
         // Each word: decided whole by its own bounds, or face by face.
         let n = b.count as usize;
-        let planes = self.planes.get(c * CLUSTER..c * CLUSTER + n).unwrap_or(&[]);
+        let planes = self
+            .planes
+            .get(c * CLUSTER..c * CLUSTER + n)
+            .unwrap_or(&[]);
         let Some(mixed) = self.mixed.get(c) else {
             return;
         };
@@ -853,14 +850,8 @@ impl Frame<'_> {
         {
             let wb = &mixed.words[i % WORDS];
             match classify(wb, view) {
-                HAS_FRONT => codes
-                    .iter_mut()
-                    .take(planes.len())
-                    .for_each(|c| *c = HAS_FRONT),
-                HAS_BACK => codes
-                    .iter_mut()
-                    .take(planes.len())
-                    .for_each(|c| *c = HAS_BACK),
+                HAS_FRONT => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_FRONT),
+                HAS_BACK => codes.iter_mut().take(planes.len()).for_each(|c| *c = HAS_BACK),
                 _ => {
                     work.faces += planes.len();
                     work.exact += match mixed.quantized.get(i) {
@@ -1031,7 +1022,8 @@ fn classify(b: &Bounds, view: &View) -> u8 {
     let lo = x.min(y) - across + view.s * f64::from(b.height[0]);
     let hi = x.max(y) + across + view.s * f64::from(b.height[1]);
     let hmax = f64::from(b.height[0].abs().max(b.height[1].abs()));
-    let margin = r + MARGIN * (f64::from(b.nmax) * u.abs().element_sum() + view.s * hmax) + TINY;
+    let margin =
+        r + MARGIN * (f64::from(b.nmax) * u.abs().element_sum() + view.s * hmax) + TINY;
     if lo > margin {
         HAS_FRONT
     } else if hi < -margin {
@@ -1071,9 +1063,11 @@ fn face_codes(
     // |N|max |u|₁, Hhalf or |Hmid|, plus the rounding of U, Hs, Hm), and the exact test's own
     // rounding r; with slack.
     let big = sn * u.abs().element_sum() + hhalf;
-    let bound =
-        (big * (0.5 / Q + 1.0 / (1u64 << 18) as f64) + hmid.abs() / (1u64 << 18) as f64 + r + TINY)
-            * 1.01;
+    let bound = (big * (0.5 / Q + 1.0 / (1u64 << 18) as f64)
+        + hmid.abs() / (1u64 << 18) as f64
+        + r
+        + TINY)
+        * 1.01;
     if !(bound.is_finite() && big < SCALE_LIMIT) {
         return exact_all(codes);
     }
@@ -1223,10 +1217,7 @@ fn bucket(mesh: &Mesh) -> (Vec<u32>, Vec<Vec3>, Vec<usize>) {
             || (Vec3::INFINITY, Vec3::NEG_INFINITY),
             |a, b| (a.0.min(b.0), a.1.max(b.1)),
         );
-    let cf: f64 = std::env::var("TMP_CF")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(CELL_FACES);
+    let cf: f64 = std::env::var("TMP_CF").ok().and_then(|s| s.parse().ok()).unwrap_or(CELL_FACES);
     let g = ((nf as f64 / cf).sqrt().ceil() as usize).clamp(1, MAX_GRID);
     let ext = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
     let scale = Vec3::splat(g as f32) / ext;
@@ -1288,12 +1279,7 @@ fn split(items: &mut [Item], k: usize) {
         }
     }
     let ext: [f32; 6] = std::array::from_fn(|i| unsortable(hi[i]) - unsortable(lo[i]));
-    let nw = *TMPNW.get_or_init(|| {
-        std::env::var("TMP_NW")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(NORMAL_WEIGHT)
-    });
+    let nw = *TMPNW.get_or_init(|| std::env::var("TMP_NW").ok().and_then(|s| s.parse().ok()).unwrap_or(NORMAL_WEIGHT));
     let diag = Vec3::new(ext[0], ext[1], ext[2]).length();
     let mut axis = 0;
     let mut best = f32::NEG_INFINITY;
@@ -1322,13 +1308,7 @@ mod tests {
 
     #[test]
     fn pack8_gathers_bit_zero_of_each_byte() {
-        for x in [
-            0u64,
-            1,
-            0x0100,
-            0x0101_0101_0101_0101,
-            0x0302_0100_0302_0100,
-        ] {
+        for x in [0u64, 1, 0x0100, 0x0101_0101_0101_0101, 0x0302_0100_0302_0100] {
             let want = (0..8).fold(0, |m, k| m | (((x >> (8 * k)) & 1) << k));
             assert_eq!(pack8(x), want, "{x:#x}");
         }
@@ -1354,10 +1334,7 @@ mod tests {
         cl.build(&mesh, &topo);
         let ungrouped = cl.bounds.iter().filter(|b| !b.grouped).count();
         let full_runs = cl.runs.iter().filter(|&&r| r & RUN_MAX == RUN_MAX).count();
-        assert!(
-            ungrouped + full_runs >= 2,
-            "{ungrouped} ungrouped, {full_runs} full runs"
-        );
+        assert!(ungrouped + full_runs >= 2, "{ungrouped} ungrouped, {full_runs} full runs");
         // Every repeated edge is still somewhere: in an interior list or a cross run.
         let listed = cl.int_edges.len() + cl.cross_edges.len();
         let manifold = (0..topo.edges.len())
