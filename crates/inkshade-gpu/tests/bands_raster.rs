@@ -3,10 +3,12 @@
 //! and cut into band polygons on the CPU must cover the same area per band, pixel for pixel
 //! counted, on the built-in sphere and on the Stanford bunny.
 //!
-//! The two differ only in how the band field is evaluated inside a triangle: the raster
-//! thresholds `L·n` per pixel with the interpolated (renormalized) normal and view vector, the
-//! polygons clip the linear interpolation of the per-vertex values; plus pixel sampling along
-//! every band edge and, for the polygons, occlusion resolved to `subdiv_px` (2 px) by ray casts.
+//! The polygons evaluate the band field as the raster does (`BandField::Pixel`: interpolated,
+//! renormalized normal and view vector, refined near band edges to about 1 px), so the two
+//! differ only by pixel sampling along every band edge and, for the polygons, occlusion
+//! resolved to `subdiv_px` (2 px) by ray casts. The per-vertex mode (`BandField::Vertex`,
+//! linear interpolation of per-vertex values, what `--evaluate vertex` shows) is checked to
+//! converge to the same areas as the mesh is refined.
 
 mod common;
 
@@ -14,10 +16,10 @@ use std::path::PathBuf;
 
 use common::{pixels, renderer, srgb8};
 use glam::Vec3;
-use inkshade_core::bands::{BandGroup, BandOptions, BandSpec, band_polygons};
+use inkshade_core::bands::{BandField, BandGroup, BandOptions, BandSpec, band_polygons};
 use inkshade_core::bvh::Bvh;
 use inkshade_core::camera::{Camera, CameraParams};
-use inkshade_core::illum::{AaMode, ShadingModel, ShadingParams, specular_dot};
+use inkshade_core::illum::{AaMode, Evaluate, ShadingModel, ShadingParams, specular_dot};
 use inkshade_core::linework::viewpoint;
 use inkshade_core::mesh::Mesh;
 use inkshade_core::{Builtin, PrepareOptions, prepare};
@@ -120,9 +122,10 @@ fn raster_counts(
     (counts, inexact)
 }
 
-/// Area in square pixels per band of the band polygons for the same view, with the band
-/// scalars the CLI computes (`--svg-fill bands`): `L·n` and the highlight dot per vertex.
-fn vector_areas(mesh: &Mesh, cam: &Camera, p: &ShadingParams) -> Vec<f64> {
+/// Area in square pixels per band of the band polygons for the same view, with the band field
+/// the CLI uses (`--svg-fill bands`) for `evaluate`: per pixel from the vertex normals, or the
+/// per-vertex `L·n` and highlight dot interpolated linearly.
+fn vector_areas(mesh: &Mesh, cam: &Camera, p: &ShadingParams, evaluate: Evaluate) -> Vec<f64> {
     let normals = mesh.normals.as_ref().expect("prepared meshes have normals");
     let l = cam.light_world(p);
     let diffuse: Vec<f32> = normals.iter().map(|n| l.dot(*n)).collect();
@@ -133,12 +136,24 @@ fn vector_areas(mesh: &Mesh, cam: &Camera, p: &ShadingParams) -> Vec<f64> {
         .map(|(q, n)| specular_dot(p.specular, *n, l, cam.view_dir_at(*q)))
         .collect();
     let thresholds: Vec<f32> = p.effective_bands().iter().map(|b| b.threshold).collect();
+    let field = match evaluate {
+        Evaluate::Pixel => BandField::Pixel {
+            normals,
+            light: l,
+            highlight: p
+                .specular_enabled
+                .then_some((p.specular, p.specular_threshold)),
+        },
+        Evaluate::Vertex => BandField::Vertex {
+            diffuse: &diffuse,
+            highlight: p
+                .specular_enabled
+                .then_some((spec.as_slice(), p.specular_threshold)),
+        },
+    };
     let spec = BandSpec {
-        diffuse: &diffuse,
+        field,
         thresholds: &thresholds,
-        highlight: p
-            .specular_enabled
-            .then_some((spec.as_slice(), p.specular_threshold)),
     };
     let project = |q: Vec3| {
         let s = cam.project(q);
@@ -181,7 +196,7 @@ fn compare(name: &str, r: &mut Renderer, mesh: &Mesh, cams: &[CameraParams]) -> 
         for specular in [false, true] {
             let p = toon(specular);
             let (raster, inexact) = raster_counts(r, mesh, &cam, &p);
-            let vector = vector_areas(mesh, &cam, &p);
+            let vector = vector_areas(mesh, &cam, &p, Evaluate::Pixel);
             assert_eq!(raster.len(), vector.len());
             let total: f64 = raster.iter().sum();
             // Without anti-aliasing every pixel is one of the tones (up to sRGB rounding).
@@ -216,13 +231,21 @@ fn compare(name: &str, r: &mut Renderer, mesh: &Mesh, cams: &[CameraParams]) -> 
     worst
 }
 
-/// Bound on the relative area difference of the shadow band and of the lit region. Measured:
-/// at most 0.04% (shadow) and 0.02% (lit) on the sphere, 0.59% and 0.24% on the bunny: pixel
-/// sampling along the band edges, the polygons' 2 px occlusion resolution along the bunny's
-/// occlusion boundaries, and per-vertex against per-pixel `L·n`. 1% leaves room for other
+/// Bound on the relative area difference of the shadow band and of the lit region. Measured
+/// with the per-vertex field (before the per-pixel one): at most 0.04% (shadow) and 0.02%
+/// (lit) on the sphere, 0.59% and 0.24% on the bunny. The CPU per-pixel reference of
+/// `inkshade-core/tests/bands_pixel.rs` (512 px) puts the per-pixel polygons within 0.15% on
+/// every band of a coarse sphere and 0.35% on the bunny: what is left is pixel sampling along
+/// the band edges and the polygons' 2 px occlusion resolution. 1% leaves room for other
 /// adapters' rasterizers and stays far below a real error (a missed occluder or a shifted
 /// threshold moves a band by several percent).
 const DIFFUSE_BOUND: f64 = 0.01;
+
+/// Bound on the relative area difference of the highlight band. The per-pixel field makes it
+/// as exact as the other bands (within 0.4% on the bunny's highlight against the CPU reference
+/// at 512 px, 0.1% on a coarse sphere), but it is small (2-3% of the object), so its edge
+/// pixels weigh more. Before, with per-vertex values, the bunny's highlight was 14-22% off.
+const HIGHLIGHT_BOUND: f64 = 0.03;
 
 fn views() -> Vec<CameraParams> {
     [(0.0, 0.0), (40.0, 20.0), (-120.0, -10.0)]
@@ -243,18 +266,15 @@ fn sphere_band_areas_match_the_raster() {
         shadow < DIFFUSE_BOUND && lit < DIFFUSE_BOUND,
         "{shadow} {lit}"
     );
-    // The highlight is small (2.3% of the disc) and its field (R·v) curved, so thresholding
-    // the per-vertex values interpolated linearly (the polygons) loses a rim of it that the
-    // per-pixel evaluation keeps: measured 2.2-4.2% at the built-in 64 x 128 resolution,
-    // falling fourfold per doubling (`highlight_difference_is_the_interpolation_error`).
-    assert!(highlight < 0.06, "highlight {highlight}");
+    assert!(highlight < HIGHLIGHT_BOUND, "highlight {highlight}");
 }
 
 #[test]
-fn highlight_difference_is_the_interpolation_error() {
-    // The highlight's area difference is the error of interpolating R·v linearly between
-    // vertices: it falls about fourfold each time the sphere's resolution doubles (measured
-    // 9.3%, 2.2%, 0.5%, 0.09% at 32, 64, 128, 256 stacks).
+fn vertex_highlight_difference_is_the_interpolation_error() {
+    // With per-vertex values (`--evaluate vertex`) the highlight's area difference is the error
+    // of interpolating R·v linearly between vertices: it falls about fourfold each time the
+    // sphere's resolution doubles (measured 9.3%, 2.2%, 0.5%, 0.09% at 32, 64, 128, 256
+    // stacks). The per-pixel polygons match at every resolution.
     let Some(mut r) = renderer() else { return };
     let mut last = f64::INFINITY;
     for res in [32u32, 64, 128, 256] {
@@ -262,14 +282,20 @@ fn highlight_difference_is_the_interpolation_error() {
         let cam = camera(&mesh, &CameraParams::default());
         let p = toon(true);
         let (raster, _) = raster_counts(&mut r, &mesh, &cam, &p);
-        let vector = vector_areas(&mesh, &cam, &p);
+        let vector = vector_areas(&mesh, &cam, &p, Evaluate::Vertex);
         let err = rel(vector[2], raster[2]);
+        let pixel = vector_areas(&mesh, &cam, &p, Evaluate::Pixel);
+        let pixel_err = rel(pixel[2], raster[2]);
         eprintln!(
-            "sphere {res}: highlight raster {} px, polygons {:.0} px², {:.2}% off",
+            "sphere {res}: highlight raster {} px, per-vertex polygons {:.0} px², {:.2}% off, \
+             per-pixel polygons {:.0} px², {:.2}% off",
             raster[2],
             vector[2],
-            100.0 * err
+            100.0 * err,
+            pixel[2],
+            100.0 * pixel_err
         );
+        assert!(pixel_err < HIGHLIGHT_BOUND, "resolution {res}: {pixel_err}");
         assert!(err < last / 2.5, "resolution {res}: {err} after {last}");
         last = err;
     }
@@ -291,8 +317,7 @@ fn bunny_band_areas_match_the_raster() {
         "{shadow} {lit}"
     );
     // On the scanned bunny the vertex normals vary fast, so the highlight is mostly small
-    // speckles whose peaks lie inside triangles: the per-vertex values the polygons
-    // interpolate miss 14-22% of what the per-pixel raster lights (measured). A known limit
-    // of per-vertex band scalars, bounded here so that it cannot grow unnoticed.
-    assert!(highlight < 0.3, "highlight {highlight}");
+    // speckles whose peaks lie inside triangles: per-vertex values interpolated linearly
+    // missed 14-22% of it (measured); the per-pixel field refined near its edges keeps it.
+    assert!(highlight < HIGHLIGHT_BOUND, "highlight {highlight}");
 }

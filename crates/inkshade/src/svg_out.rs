@@ -4,8 +4,8 @@
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use glam::{Vec3, Vec4};
-use inkshade_core::bands::{BandOptions, BandSpec};
-use inkshade_core::illum::specular_dot;
+use inkshade_core::bands::{BandField, BandOptions, BandSpec};
+use inkshade_core::illum::{Evaluate, specular_dot};
 use inkshade_core::linework::{Linework, stroke_style, viewpoint};
 use inkshade_core::style::Style;
 use inkshade_core::svg::{BandLayer, HiddenLines, LineMode, SvgOptions, SvgRender, render_svg};
@@ -96,25 +96,44 @@ pub fn write(
         .with_context(|| format!("{}: line extraction", model.spec))?;
     let sh = &style.shading;
 
-    // Band scalars per mesh vertex, from the same light and normals as the shading.
+    // The band field, from the same light and normals as the shading: per pixel (the
+    // interpolated, renormalized normal, as the raster's default evaluation) or per vertex
+    // (`--evaluate vertex`: the vertex values, interpolated linearly).
     let l = camera.light_world(sh);
     let normals: Vec<Vec3> = match &mesh.normals {
         Some(n) => n.clone(),
         None => vec![Vec3::Z; mesh.vertex_count()],
     };
-    let diffuse: Vec<f32> = normals.iter().map(|n| l.dot(*n)).collect();
-    let spec: Vec<f32> = mesh
-        .positions
-        .iter()
-        .zip(&normals)
-        .map(|(p, n)| specular_dot(sh.specular, *n, l, camera.view_dir_at(*p)))
-        .collect();
     let bands = sh.effective_bands();
     let thresholds: Vec<f32> = bands.iter().map(|b| b.threshold).collect();
-    let highlight = sh
-        .specular_enabled
-        .then_some((spec.as_slice(), sh.specular_threshold));
-    let band_count = thresholds.len() + 1 + usize::from(highlight.is_some());
+    let (diffuse, spec): (Vec<f32>, Vec<f32>) = match sh.evaluate {
+        Evaluate::Pixel => (Vec::new(), Vec::new()),
+        Evaluate::Vertex => (
+            normals.iter().map(|n| l.dot(*n)).collect(),
+            mesh.positions
+                .iter()
+                .zip(&normals)
+                .map(|(p, n)| specular_dot(sh.specular, *n, l, camera.view_dir_at(*p)))
+                .collect(),
+        ),
+    };
+    let field = match sh.evaluate {
+        Evaluate::Pixel => BandField::Pixel {
+            normals: &normals,
+            light: l,
+            highlight: sh
+                .specular_enabled
+                .then_some((sh.specular, sh.specular_threshold)),
+        },
+        Evaluate::Vertex => BandField::Vertex {
+            diffuse: &diffuse,
+            highlight: sh
+                .specular_enabled
+                .then_some((spec.as_slice(), sh.specular_threshold)),
+        },
+    };
+    let has_highlight = field.has_highlight();
+    let band_count = thresholds.len() + 1 + usize::from(has_highlight);
     let mut colors = Vec::with_capacity(mesh.materials.len() * band_count);
     for m in &mesh.materials {
         let base = m.base_color.truncate();
@@ -124,7 +143,7 @@ pub fn write(
         for b in &bands {
             colors.push((a + b.color * d).extend(1.0));
         }
-        if highlight.is_some() {
+        if has_highlight {
             let lit = a + bands.last().map_or(Vec3::ONE, |b| b.color) * d;
             colors.push((lit + sh.specular_light * sh.specular_material).extend(1.0));
         }
@@ -154,9 +173,8 @@ pub fn write(
         raster_png: raster_png.as_deref(),
         bands: (args.svg_fill == SvgFill::Bands).then(|| BandLayer {
             spec: BandSpec {
-                diffuse: &diffuse,
+                field,
                 thresholds: &thresholds,
-                highlight,
             },
             colors: &colors,
             options: BandOptions::default(),
