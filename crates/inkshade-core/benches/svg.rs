@@ -4,16 +4,21 @@
 //! (that is the `lines` bench); the BVH is built inside `full`. `bvh` times the build alone,
 //! `cast` and `cast-qi` the ray casts of hidden-line removal alone (any-hit tests, as plain SVG
 //! output makes, and exact layer counts, as `--hidden-lines dashed` makes) on a built BVH.
+//! `bands-vertex` and `bands-pixel` time the toon band polygons of `--svg-fill bands` alone
+//! (`band_polygons` on a built BVH, default toon thresholds and Phong highlight) with the
+//! per-vertex and the per-pixel field.
 //!
-//! Run: `cargo bench -p inkshade-core --bench svg`.
+//! Run: `cargo bench -p inkshade-core --bench svg` (`-- bands` for the band polygons only).
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
+use inkshade_core::bands::{BandField, BandOptions, BandSpec, band_polygons};
 use inkshade_core::bvh::Bvh;
 use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::illum::{ShadingParams, specular_dot};
 use inkshade_core::lines::{Chainer, LineExtractor, LineOptions, StrokeSet, Viewpoint};
 use inkshade_core::mesh::Mesh;
 use inkshade_core::procedural;
@@ -101,6 +106,62 @@ fn render(s: &Scene) -> usize {
         .unwrap_or(0)
 }
 
+/// The band polygons of the default toon shading, per pixel or per vertex; returns the
+/// number of ring points.
+fn bands(s: &Scene, bvh: &Bvh, pixel: bool) -> usize {
+    let cam = s.cam;
+    let project = move |p: Vec3| {
+        let q = cam.project(p);
+        (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q)
+    };
+    let sh = ShadingParams::default();
+    let l = cam.light_world(&sh);
+    let Some(normals) = s.mesh.normals.as_deref() else {
+        return 0;
+    };
+    let thresholds = [sh.diffuse_threshold];
+    let highlight = (sh.specular, sh.specular_threshold);
+    let (diffuse, spec): (Vec<f32>, Vec<f32>) = if pixel {
+        (Vec::new(), Vec::new())
+    } else {
+        (
+            normals.iter().map(|n| l.dot(*n)).collect(),
+            s.mesh
+                .positions
+                .iter()
+                .zip(normals)
+                .map(|(p, n)| specular_dot(sh.specular, *n, l, cam.view_dir_at(*p)))
+                .collect(),
+        )
+    };
+    let field = if pixel {
+        BandField::Pixel {
+            normals,
+            light: l,
+            highlight: Some(highlight),
+        }
+    } else {
+        BandField::Vertex {
+            diffuse: &diffuse,
+            highlight: Some((&spec, highlight.1)),
+        }
+    };
+    let spec = BandSpec {
+        field,
+        thresholds: &thresholds,
+    };
+    band_polygons(
+        &s.mesh,
+        bvh,
+        &spec,
+        project,
+        &s.view,
+        &BandOptions::default(),
+    )
+    .map(|g| g.iter().flat_map(|g| &g.rings).map(Vec::len).sum())
+    .unwrap_or(0)
+}
+
 fn bench(c: &mut Criterion) {
     let mut scenes = Vec::new();
     // blob(r) is a lumpy UV sphere with 4 r² triangles.
@@ -109,7 +170,7 @@ fn bench(c: &mut Criterion) {
     let dir = std::env::var("INKSHADE_MODELS").unwrap_or_else(|_| {
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models").to_owned()
     });
-    for file in ["stanford-bunny.obj", "armadillo-loop1.ply"] {
+    for file in ["stanford-bunny.obj", "Armadillo.ply", "armadillo-loop1.ply"] {
         let path = std::path::Path::new(&dir).join(file);
         match inkshade_core::load(&path) {
             Ok(l) => scenes.extend(scene(file, l.mesh)),
@@ -134,6 +195,18 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function(format!("{}/cast-qi", s.name), |b| {
             b.iter(|| black_box(cast(s, &bvh, true)))
+        });
+        eprintln!(
+            "{}: band ring points: per vertex {}, per pixel {}",
+            s.name,
+            bands(s, &bvh, false),
+            bands(s, &bvh, true)
+        );
+        g.bench_function(format!("{}/bands-vertex", s.name), |b| {
+            b.iter(|| black_box(bands(s, &bvh, false)))
+        });
+        g.bench_function(format!("{}/bands-pixel", s.name), |b| {
+            b.iter(|| black_box(bands(s, &bvh, true)))
         });
         g.bench_function(format!("{}/full", s.name), |b| {
             b.iter(|| black_box(render(s)))

@@ -10,30 +10,61 @@
 //!    at its edge midpoints and each part is tested again, until a part projects smaller than
 //!    [`BandOptions::subdiv_px`] or [`BandOptions::max_depth`] is reached; such a part is kept
 //!    when its centroid is visible.
-//! 2. **Banding.** Each kept (part of a) triangle is clipped at the iso-lines of the scalar
-//!    field (`L·n`, interpolated linearly from the per-vertex values the caller passes) at every
-//!    threshold, giving at most one convex piece per band; each piece is then clipped at the
-//!    highlight field's threshold, the part above going to the highlight band.
-//! 3. **Merging.** Pieces are projected, oriented counter-clockwise on screen and grouped by
+//! 2. **Field.** With [`BandField::Vertex`] the scalars are the caller's per-vertex values,
+//!    interpolated linearly (what the raster's per-vertex evaluation shows). With
+//!    [`BandField::Pixel`] they are evaluated as the shader does at every point: the vertex
+//!    normals interpolated barycentrically (in 3D, i.e. perspective-correct) and normalized,
+//!    `v` toward the eye, `L·n` and the specular dot. That field is not linear over a
+//!    triangle (on a scanned mesh the highlight is mostly small speckles whose peaks lie inside
+//!    triangles), so each visible part is refined first: an edge is halved where a band edge
+//!    may cross it (a threshold lies within the field's range at its ends and midpoint,
+//!    widened by twice the midpoint's deviation from linear), that deviation exceeds
+//!    [`BandOptions::refine_tolerance`], and it projects longer than
+//!    [`BandOptions::refine_px`]. A part with one, two or three halved edges is split into
+//!    two, three or four; a whole triangle with no halved edge whose centroid shows such a
+//!    deviation is split at its centroid (a highlight inside one big triangle). The decision
+//!    for an edge depends only on its two end vertices, so neighbours halve shared edges alike
+//!    and the refined parts stay conforming.
+//! 3. **Banding.** Each (refined) part is clipped at every threshold of the diffuse field,
+//!    giving at most one convex piece per band; each piece is then clipped at the highlight
+//!    threshold, the part above going to the highlight band (per pixel, only where `L·n > 0`
+//!    unless the specular model is [`SpecularModel::Paper`], as the shader gates it). A cut
+//!    crosses a polygon edge where the interpolated scalars reach the threshold
+//!    ([`BandField::Vertex`]) or where the exact field does ([`BandField::Pixel`], found by
+//!    regula falsi along the edge, to about `1e-6` of its length).
+//! 4. **Merging.** Pieces are projected, oriented counter-clockwise on screen and grouped by
 //!    (band, material). Within a group, pairs of opposite directed edges (the edge two
 //!    neighbouring pieces share) cancel; the remaining edges form closed rings, walked into
 //!    polygons. Fill them with `fill-rule="nonzero"`: the winding number of the rings is the
 //!    number of pieces covering a point, so the fill is exactly the union of the pieces (holes
 //!    come out as rings of opposite orientation).
 //!
-//! Iso-points on an edge are computed from its end vertices in a fixed order, so neighbouring
-//! triangles produce bit-identical shared points and their edges cancel. Where they do not
-//! (a vertex split by a seam, a subdivided triangle next to an undivided one), both edges stay:
-//! the rings are still closed and the nonzero fill is still the union, only with more rings.
+//! Midpoints, refinement decisions and iso-points on an edge are computed from its end
+//! vertices in a fixed order, so neighbouring triangles produce bit-identical shared points
+//! and their edges cancel. Where they do not (a vertex split by a seam, a triangle subdivided
+//! for visibility next to an undivided one), both edges stay: the rings are still closed and
+//! the nonzero fill is still the union, only with more rings.
 //!
 //! # Error of the approximation
 //!
-//! Clipping is exact for the interpolated field. Occlusion is exact except along occlusion
-//! boundaries, where the error is confined to parts smaller than `subdiv_px` (default 2 px)
-//! straddling the boundary: at most about `subdiv_px` times the length of the occlusion
-//! boundary, in square pixels. An occluder or hole smaller than a triangle that none of the four
-//! rays sees is missed. Triangles never overlap in the output except where the mesh overlaps
-//! itself in projection at equal visibility (e.g. coplanar duplicates).
+//! Clipping is exact for [`BandField::Vertex`]'s interpolated field. For
+//! [`BandField::Pixel`], band edges cross every polygon edge at the exact field's root; between
+//! crossings they are straight chords across parts that the refinement keeps below
+//! `refine_px` (1 px) near band edges wherever the field strays from linear by more than
+//! `refine_tolerance`, so the error is the chords' sagitta plus, for a part whose field is
+//! within the tolerance of linear, a shift of the band edge of at most about
+//! `refine_tolerance / |∇field|`. Against a CPU per-pixel reference of the shader at 512 px
+//! (`tests/bands_pixel.rs`) every band, the highlight included, is within 0.15% on a coarse
+//! sphere and 0.35% on the Stanford bunny, the size of pixel quantization along the band
+//! edges; the per-vertex field was off by up to 34% and 19% (highlight).
+//!
+//! Occlusion is exact except along occlusion boundaries, where the error is confined to parts
+//! smaller than `subdiv_px` (default 2 px) straddling the boundary: at most about `subdiv_px`
+//! times the length of the occlusion boundary, in square pixels. An occluder or hole smaller
+//! than a triangle that none of the four rays sees is missed. Triangles never overlap in the
+//! output except where the mesh overlaps itself in projection at equal visibility (e.g.
+//! coplanar duplicates). A highlight or band that no edge midpoint or centroid sample shows
+//! (a peak narrower than the sampling inside a triangle) can be missed.
 
 use std::collections::HashMap;
 
