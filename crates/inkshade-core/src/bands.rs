@@ -66,8 +66,6 @@
 //! coplanar duplicates). A highlight or band that no edge midpoint or centroid sample shows
 //! (a peak narrower than the sampling inside a triangle) can be missed.
 
-use std::collections::HashMap;
-
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -1005,31 +1003,38 @@ fn projected_size(tri: &[V; 3], project: &impl Fn(Vec3) -> Option<Vec3>) -> Opti
 /// Cancels shared edges of a group's pieces and walks the rest into closed rings.
 fn merge(pieces: &[Piece]) -> Vec<Vec<Vec2>> {
     let key = |p: Vec2| (u64::from(p.x.to_bits()) << 32) | u64::from(p.y.to_bits());
-    // Directed edge -> multiplicity (positive: a→b remains; opposite edges cancel).
-    let mut edges: HashMap<(u64, u64), i32> = HashMap::new();
+    // Opposite directed edges cancel: sort the edges by their unordered end points and keep,
+    // per edge, the net count in its dominant direction (a sort rather than a hash map: it
+    // runs in parallel and streams through memory).
+    let total: usize = pieces.iter().map(|p| p.n).sum();
+    let mut undirected: Vec<(u64, u64, i32)> = Vec::with_capacity(total);
     for piece in pieces {
         let pts = &piece.pts[..piece.n];
         for i in 0..pts.len() {
             let (a, b) = (key(pts[i]), key(pts[(i + 1) % pts.len()]));
-            if a == b {
-                continue;
+            match a.cmp(&b) {
+                std::cmp::Ordering::Less => undirected.push((a, b, 1)),
+                std::cmp::Ordering::Greater => undirected.push((b, a, -1)),
+                std::cmp::Ordering::Equal => {}
             }
-            if let Some(c) = edges.get_mut(&(b, a))
-                && *c > 0
-            {
-                *c -= 1;
-                continue;
-            }
-            *edges.entry((a, b)).or_insert(0) += 1;
         }
     }
+    undirected.par_sort_unstable_by_key(|&(a, b, _)| (a, b));
     let mut list: Vec<(u64, u64)> = Vec::new();
-    for (&(a, b), &c) in &edges {
-        for _ in 0..c.max(0) {
-            list.push((a, b));
+    let mut i = 0;
+    while i < undirected.len() {
+        let (a, b, _) = undirected[i];
+        let mut net = 0i32;
+        while i < undirected.len() && (undirected[i].0, undirected[i].1) == (a, b) {
+            net += undirected[i].2;
+            i += 1;
+        }
+        let e = if net > 0 { (a, b) } else { (b, a) };
+        for _ in 0..net.unsigned_abs() {
+            list.push(e);
         }
     }
-    list.sort_unstable();
+    list.par_sort_unstable();
     let mut used = vec![false; list.len()];
     // Cursor per start vertex: the first unused edge from it (edges are sorted by start).
     let first_from = |list: &[(u64, u64)], v: u64| list.partition_point(|e| e.0 < v);
