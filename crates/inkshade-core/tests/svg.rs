@@ -1,10 +1,12 @@
 //! Exact hidden-line removal, band polygons and SVG output, checked against analytic answers.
 
 use glam::{Vec2, Vec3, Vec4};
-use inkshade_core::bands::{BandField, BandOptions, BandSpec, band_polygons, signed_area};
+use inkshade_core::bands::{
+    BandError, BandField, BandOptions, BandSpec, band_polygons, signed_area,
+};
 use inkshade_core::bvh::Bvh;
 use inkshade_core::camera::{Camera, CameraParams};
-use inkshade_core::illum::SpecularModel;
+use inkshade_core::illum::{SpecularModel, specular_dot};
 use inkshade_core::lines::{
     Chainer, LineExtractor, LineKinds, LineOptions, StrokeRange, StrokeSet, Viewpoint,
 };
@@ -630,6 +632,108 @@ fn lit_band_area_matches_the_projected_cap() {
             }
         }
     }
+}
+
+#[test]
+fn per_pixel_highlight_is_gated_by_the_light() {
+    // Light straight behind the sphere (L = -Z), view along +Z: the Phong dot
+    // R·v = 1 - 2 n.z² passes 0.9 in a rim near the silhouette, but there L·n < 0, so the
+    // shader (and the per-pixel polygons) show no highlight; the ungated per-vertex field does.
+    let mesh = procedural::uv_sphere(64, 128);
+    let normals = mesh.normals.clone().unwrap();
+    let bvh = Bvh::build(&mesh);
+    let light = -Vec3::Z;
+    let spec: Vec<f32> = normals
+        .iter()
+        .map(|n| specular_dot(SpecularModel::Phong, *n, light, Vec3::Z))
+        .collect();
+    let diffuse: Vec<f32> = normals.iter().map(|n| n.dot(light)).collect();
+    let highlight_area = |field| {
+        let spec = BandSpec {
+            field,
+            thresholds: &[0.5],
+        };
+        band_polygons(
+            &mesh,
+            &bvh,
+            &spec,
+            ortho_z,
+            &VIEW_Z,
+            &BandOptions::default(),
+        )
+        .expect("bands")
+        .iter()
+        .filter(|g| g.band == 2)
+        .map(|g| g.area().abs())
+        .sum::<f64>()
+    };
+    let gated = highlight_area(BandField::Pixel {
+        normals: &normals,
+        light,
+        highlight: Some((SpecularModel::Phong, 0.9)),
+    });
+    let ungated = highlight_area(BandField::Vertex {
+        diffuse: &diffuse,
+        highlight: Some((&spec, 0.9)),
+    });
+    // Only slivers where rounding puts L·n a hair above 0 on the silhouette (n.z ≈ -4e-8).
+    assert!(gated < 0.01, "gated highlight {gated} px²");
+    assert!(ungated > 100.0, "ungated rim {ungated} px²");
+}
+
+#[test]
+fn band_inputs_are_checked() {
+    let mesh = procedural::uv_sphere(8, 16);
+    let bvh = Bvh::build(&mesh);
+    let normals = mesh.normals.clone().unwrap();
+    let run = |field| {
+        band_polygons(
+            &mesh,
+            &bvh,
+            &BandSpec {
+                field,
+                thresholds: &[0.5],
+            },
+            ortho_z,
+            &VIEW_Z,
+            &BandOptions::default(),
+        )
+    };
+    let short = run(BandField::Pixel {
+        normals: &normals[1..],
+        light: Vec3::Z,
+        highlight: None,
+    });
+    assert!(
+        matches!(
+            short,
+            Err(BandError::ScalarCount {
+                name: "normals",
+                ..
+            })
+        ),
+        "{short:?}"
+    );
+    for light in [Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 1.0)] {
+        let bad = run(BandField::Pixel {
+            normals: &normals,
+            light,
+            highlight: None,
+        });
+        assert!(matches!(bad, Err(BandError::Light(_))), "{bad:?}");
+    }
+    // Any light length: it is normalized.
+    let long = run(BandField::Pixel {
+        normals: &normals,
+        light: Vec3::Z * 4.0,
+        highlight: Some((SpecularModel::Blinn, 0.9)),
+    });
+    let unit = run(BandField::Pixel {
+        normals: &normals,
+        light: Vec3::Z,
+        highlight: Some((SpecularModel::Blinn, 0.9)),
+    });
+    assert_eq!(long, unit);
 }
 
 #[test]
