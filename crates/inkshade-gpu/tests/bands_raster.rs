@@ -232,20 +232,19 @@ fn compare(name: &str, r: &mut Renderer, mesh: &Mesh, cams: &[CameraParams]) -> 
 }
 
 /// Bound on the relative area difference of the shadow band and of the lit region. Measured
-/// with the per-vertex field (before the per-pixel one): at most 0.04% (shadow) and 0.02%
-/// (lit) on the sphere, 0.59% and 0.24% on the bunny. The CPU per-pixel reference of
-/// `inkshade-core/tests/bands_pixel.rs` (512 px) puts the per-pixel polygons within 0.15% on
-/// every band of a coarse sphere and 0.35% on the bunny: what is left is pixel sampling along
-/// the band edges and the polygons' 2 px occlusion resolution. 1% leaves room for other
+/// on lavapipe with the per-pixel field: at most 0.01% (shadow) and 0.00% (lit) on the sphere,
+/// 0.25% and 0.02% on the bunny (with the per-vertex field before: 0.04% and 0.02%, 0.59% and
+/// 0.24%). What is left is pixel sampling along the band edges and the polygons' 2 px
+/// occlusion resolution along the bunny's occlusion boundaries. 1% leaves room for other
 /// adapters' rasterizers and stays far below a real error (a missed occluder or a shifted
 /// threshold moves a band by several percent).
 const DIFFUSE_BOUND: f64 = 0.01;
 
-/// Bound on the relative area difference of the highlight band. The per-pixel field makes it
-/// as exact as the other bands (within 0.4% on the bunny's highlight against the CPU reference
-/// at 512 px, 0.1% on a coarse sphere), but it is small (2-3% of the object), so its edge
-/// pixels weigh more. Before, with per-vertex values, the bunny's highlight was 14-22% off.
-const HIGHLIGHT_BOUND: f64 = 0.03;
+/// Bound on the relative area difference of the highlight band. Measured on lavapipe with the
+/// per-pixel field: at most 0.04% on the sphere (at 32 to 256 stacks) and 0.24% on the bunny;
+/// with per-vertex values it was 2.2-4.2% and 14-22%. The highlight is small (2-3% of the
+/// object), so its edge pixels weigh more than the other bands'.
+const HIGHLIGHT_BOUND: f64 = 0.01;
 
 fn views() -> Vec<CameraParams> {
     [(0.0, 0.0), (40.0, 20.0), (-120.0, -10.0)]
