@@ -1,9 +1,12 @@
 //! Exact hidden-line removal, band polygons and SVG output, checked against analytic answers.
 
 use glam::{Vec2, Vec3, Vec4};
-use inkshade_core::bands::{BandOptions, BandSpec, band_polygons, signed_area};
+use inkshade_core::bands::{
+    BandError, BandField, BandOptions, BandSpec, band_polygons, signed_area,
+};
 use inkshade_core::bvh::Bvh;
 use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::illum::{SpecularModel, specular_dot};
 use inkshade_core::lines::{
     Chainer, LineExtractor, LineKinds, LineOptions, StrokeRange, StrokeSet, Viewpoint,
 };
@@ -461,9 +464,11 @@ fn svg_output_is_well_formed() {
                 title: Some(&title),
                 bands: Some(BandLayer {
                     spec: BandSpec {
-                        diffuse: &diffuse,
+                        field: BandField::Vertex {
+                            diffuse: &diffuse,
+                            highlight: None,
+                        },
                         thresholds: &[0.4],
-                        highlight: None,
                     },
                     colors: &colors,
                     options: BandOptions::default(),
@@ -555,19 +560,100 @@ fn plotter_order_cuts_travel_and_merges_chains() {
 #[test]
 fn lit_band_area_matches_the_projected_cap() {
     // Unit sphere, orthographic view and light both along +Z: the lit region L·n >= t is a cap
-    // whose projection is a disc of radius sqrt(1 - t²).
+    // whose projection is a disc of radius sqrt(1 - t²); so is the Blinn highlight n·H >= h
+    // (H = Z). Per-vertex scalars (interpolated linearly) and the exact per-pixel field must
+    // both find it, the latter closer.
     let mesh = procedural::uv_sphere(128, 256);
     let normals = mesh.normals.clone().unwrap();
     let diffuse: Vec<f32> = normals.iter().map(|n| n.z).collect();
     let highlight: Vec<f32> = normals.iter().map(|n| n.z).collect();
     let bvh = Bvh::build(&mesh);
-    for t in [0.2f32, 0.5, 0.8] {
+    for pixel in [false, true] {
+        for t in [0.2f32, 0.5, 0.8] {
+            let field = if pixel {
+                BandField::Pixel {
+                    normals: &normals,
+                    light: Vec3::Z,
+                    highlight: Some((SpecularModel::Blinn, 0.95)),
+                }
+            } else {
+                BandField::Vertex {
+                    diffuse: &diffuse,
+                    highlight: Some((&highlight, 0.95)),
+                }
+            };
+            let spec = BandSpec {
+                field,
+                thresholds: &[t],
+            };
+            let groups = band_polygons(
+                &mesh,
+                &bvh,
+                &spec,
+                ortho_z,
+                &VIEW_Z,
+                &BandOptions::default(),
+            )
+            .expect("bands");
+            let area = |band: u32| -> f64 {
+                groups
+                    .iter()
+                    .filter(|g| g.band == band)
+                    .map(|g| g.area().abs())
+                    .sum::<f64>()
+                    / f64::from(SCALE * SCALE)
+            };
+            let pi = std::f64::consts::PI;
+            // Per pixel, the only error left is the polygonal outline of the sphere and of
+            // the iso-lines (sub-pixel chords).
+            let tol = if pixel { 0.005 } else { 0.02 };
+            let lit = area(1) + area(2);
+            let expect_lit = pi * (1.0 - f64::from(t * t));
+            assert!(
+                (lit - expect_lit).abs() < tol * expect_lit,
+                "pixel {pixel} t {t}: lit area {lit}, expected {expect_lit}"
+            );
+            let hl = area(2);
+            let expect_hl = pi * (1.0 - 0.95f64 * 0.95);
+            assert!(
+                (hl - expect_hl).abs() < 1.5 * tol * expect_hl,
+                "pixel {pixel}: highlight area {hl}, expected {expect_hl}"
+            );
+            let total = area(0) + lit;
+            assert!((total - pi).abs() < 0.01 * pi, "total {total}");
+            // Every ring is closed and at least a triangle; shared edges were merged (far fewer
+            // rings than triangles).
+            let rings: usize = groups.iter().map(|g| g.rings.len()).sum();
+            assert!(rings < 200, "{rings} rings: shared edges did not cancel");
+            for g in &groups {
+                for r in &g.rings {
+                    assert!(r.len() >= 3 && signed_area(r).is_finite());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn per_pixel_highlight_is_gated_by_the_light() {
+    // Light straight behind the sphere (L = -Z), view along +Z: the Phong dot
+    // R·v = 1 - 2 n.z² passes 0.9 in a rim near the silhouette, but there L·n < 0, so the
+    // shader (and the per-pixel polygons) show no highlight; the ungated per-vertex field does.
+    let mesh = procedural::uv_sphere(64, 128);
+    let normals = mesh.normals.clone().unwrap();
+    let bvh = Bvh::build(&mesh);
+    let light = -Vec3::Z;
+    let spec: Vec<f32> = normals
+        .iter()
+        .map(|n| specular_dot(SpecularModel::Phong, *n, light, Vec3::Z))
+        .collect();
+    let diffuse: Vec<f32> = normals.iter().map(|n| n.dot(light)).collect();
+    let highlight_area = |field| {
         let spec = BandSpec {
-            diffuse: &diffuse,
-            thresholds: &[t],
-            highlight: Some((&highlight, 0.95)),
+            field,
+            thresholds: &[0.5],
         };
-        let groups = band_polygons(
+        band_polygons(
             &mesh,
             &bvh,
             &spec,
@@ -575,40 +661,79 @@ fn lit_band_area_matches_the_projected_cap() {
             &VIEW_Z,
             &BandOptions::default(),
         )
-        .expect("bands");
-        let area = |band: u32| -> f64 {
-            groups
-                .iter()
-                .filter(|g| g.band == band)
-                .map(|g| g.area().abs())
-                .sum::<f64>()
-                / f64::from(SCALE * SCALE)
-        };
-        let pi = std::f64::consts::PI;
-        let lit = area(1) + area(2);
-        let expect_lit = pi * (1.0 - f64::from(t * t));
-        assert!(
-            (lit - expect_lit).abs() < 0.02 * expect_lit,
-            "t {t}: lit area {lit}, expected {expect_lit}"
-        );
-        let hl = area(2);
-        let expect_hl = pi * (1.0 - 0.95f64 * 0.95);
-        assert!(
-            (hl - expect_hl).abs() < 0.03 * expect_hl,
-            "highlight area {hl}, expected {expect_hl}"
-        );
-        let total = area(0) + lit;
-        assert!((total - pi).abs() < 0.01 * pi, "total {total}");
-        // Every ring is closed and at least a triangle; shared edges were merged (far fewer
-        // rings than triangles).
-        let rings: usize = groups.iter().map(|g| g.rings.len()).sum();
-        assert!(rings < 200, "{rings} rings: shared edges did not cancel");
-        for g in &groups {
-            for r in &g.rings {
-                assert!(r.len() >= 3 && signed_area(r).is_finite());
-            }
-        }
+        .expect("bands")
+        .iter()
+        .filter(|g| g.band == 2)
+        .map(|g| g.area().abs())
+        .sum::<f64>()
+    };
+    let gated = highlight_area(BandField::Pixel {
+        normals: &normals,
+        light,
+        highlight: Some((SpecularModel::Phong, 0.9)),
+    });
+    let ungated = highlight_area(BandField::Vertex {
+        diffuse: &diffuse,
+        highlight: Some((&spec, 0.9)),
+    });
+    // Only slivers where rounding puts L·n a hair above 0 on the silhouette (n.z ≈ -4e-8).
+    assert!(gated < 0.01, "gated highlight {gated} px²");
+    assert!(ungated > 100.0, "ungated rim {ungated} px²");
+}
+
+#[test]
+fn band_inputs_are_checked() {
+    let mesh = procedural::uv_sphere(8, 16);
+    let bvh = Bvh::build(&mesh);
+    let normals = mesh.normals.clone().unwrap();
+    let run = |field| {
+        band_polygons(
+            &mesh,
+            &bvh,
+            &BandSpec {
+                field,
+                thresholds: &[0.5],
+            },
+            ortho_z,
+            &VIEW_Z,
+            &BandOptions::default(),
+        )
+    };
+    let short = run(BandField::Pixel {
+        normals: &normals[1..],
+        light: Vec3::Z,
+        highlight: None,
+    });
+    assert!(
+        matches!(
+            short,
+            Err(BandError::ScalarCount {
+                name: "normals",
+                ..
+            })
+        ),
+        "{short:?}"
+    );
+    for light in [Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 1.0)] {
+        let bad = run(BandField::Pixel {
+            normals: &normals,
+            light,
+            highlight: None,
+        });
+        assert!(matches!(bad, Err(BandError::Light(_))), "{bad:?}");
     }
+    // Any light length: it is normalized.
+    let long = run(BandField::Pixel {
+        normals: &normals,
+        light: Vec3::Z * 4.0,
+        highlight: Some((SpecularModel::Blinn, 0.9)),
+    });
+    let unit = run(BandField::Pixel {
+        normals: &normals,
+        light: Vec3::Z,
+        highlight: Some((SpecularModel::Blinn, 0.9)),
+    });
+    assert_eq!(long, unit);
 }
 
 #[test]
@@ -628,9 +753,11 @@ fn occluded_bands_are_dropped() {
             .collect();
         let bvh = Bvh::build(&mesh);
         let spec = BandSpec {
-            diffuse: &s,
+            field: BandField::Vertex {
+                diffuse: &s,
+                highlight: None,
+            },
             thresholds: &[0.5],
-            highlight: None,
         };
         let groups = band_polygons(
             &mesh,
