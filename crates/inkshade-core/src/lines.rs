@@ -348,6 +348,12 @@ pub struct ExtractStats {
 /// tested face by face, with exactly the per-face rule of the module docs. The result is
 /// therefore identical to testing every face and every edge ([`brute_force_silhouettes`]).
 ///
+/// # The first frame
+///
+/// The first frame on a mesh (without hysteresis) is extracted by one plain parallel pass over
+/// all faces and edges, and the clusters are built at the second: a single image (a still, an
+/// SVG) never pays for them. [`LineExtractor::prepare_static`] builds them at once.
+///
 /// # Caching
 ///
 /// The clusters and the view-independent data (boundaries, creases, material borders) are
@@ -360,6 +366,10 @@ pub struct LineExtractor {
     key: Option<StaticKey>,
     /// What `clusters` was built from.
     geometry: Option<GeometryKey>,
+    /// The geometry whose first frame was extracted without clusters (see the type's docs).
+    plain_for: Option<GeometryKey>,
+    /// Facing codes of that plain frame.
+    plain_codes: Vec<u64>,
     clusters: clusters::Clusters,
     /// View-independent lines, sorted by edge id.
     static_lines: Vec<LineEdge>,
@@ -460,21 +470,44 @@ impl LineExtractor {
             self.out.extend_from_slice(&self.static_lines);
             return Ok(&self.out);
         }
-        if self.geometry != Some(GeometryKey::new(mesh, topo)) {
-            self.prepare_clusters(mesh, topo);
+        let geometry = GeometryKey::new(mesh, topo);
+        if self.geometry != Some(geometry)
+            && opts.hysteresis_sin() == 0.0
+            && self.plain_for != Some(geometry)
+        {
+            // The first frame on a mesh: one plain parallel pass costs a fraction of building
+            // the clusters, which a single image never pays back.
+            self.plain_for = Some(geometry);
+            plain_silhouettes(
+                mesh,
+                topo,
+                view,
+                &mut self.plain_codes,
+                &mut self.silhouettes,
+            );
+            self.stats = ExtractStats {
+                faces_tested: mesh.indices.len(),
+                faces_exact: mesh.indices.len(),
+                edges_tested: topo.edges.len(),
+                ..ExtractStats::default()
+            };
+        } else {
+            if self.geometry != Some(geometry) {
+                self.prepare_clusters(mesh, topo);
+            }
+            self.clusters
+                .silhouettes(view, opts.hysteresis_sin(), &mut self.silhouettes);
+            let work = self.clusters.work();
+            self.stats = ExtractStats {
+                clusters: work.front + work.back + work.mixed,
+                front_clusters: work.front,
+                back_clusters: work.back,
+                mixed_clusters: work.mixed,
+                faces_tested: work.faces,
+                faces_exact: work.exact,
+                edges_tested: work.edges,
+            };
         }
-        self.clusters
-            .silhouettes(view, opts.hysteresis_sin(), &mut self.silhouettes);
-        let work = self.clusters.work();
-        self.stats = ExtractStats {
-            clusters: work.front + work.back + work.mixed,
-            front_clusters: work.front,
-            back_clusters: work.back,
-            mixed_clusters: work.mixed,
-            faces_tested: work.faces,
-            faces_exact: work.exact,
-            edges_tested: work.edges,
-        };
 
         // Merge the sorted silhouettes with the sorted static lines.
         let mut st = self.static_lines.iter().peekable();
@@ -668,6 +701,36 @@ pub(crate) fn face_centroid(mesh: &Mesh, f: usize) -> Vec3 {
     }
 }
 
+/// The silhouettes for `view` by the plain rule, in parallel, into `out` (sorted); `codes`
+/// is scratch space for the facing codes.
+fn plain_silhouettes(
+    mesh: &Mesh,
+    topo: &Topology,
+    view: &Viewpoint,
+    codes: &mut Vec<u64>,
+    out: &mut Vec<u32>,
+) {
+    let q = match *view {
+        Viewpoint::Perspective { eye } => eye.extend(1.0),
+        Viewpoint::Orthographic { dir_to_eye } => dir_to_eye.extend(0.0),
+    };
+    codes.clear();
+    codes.par_extend(
+        (0..mesh.indices.len())
+            .into_par_iter()
+            .map(|f| facing_code(face_plane(mesh, topo, f), q)),
+    );
+    let codes = &*codes;
+    out.clear();
+    out.par_extend((0..topo.edges.len()).into_par_iter().filter_map(|e| {
+        let faces = faces_of(topo, e);
+        let m = faces
+            .iter()
+            .fold(0, |m, &f| m | codes.get(f as usize).copied().unwrap_or(0));
+        (faces.len() >= 2 && m == FRONT | BACK).then_some(e as u32)
+    }));
+}
+
 /// The faces of edge `e`, empty when the CSR offsets are out of range (never panics).
 fn faces_of(topo: &Topology, e: usize) -> &[u32] {
     let s = topo.edge_face_start.get(e).copied().unwrap_or(0) as usize;
@@ -742,27 +805,52 @@ fn static_kinds(mesh: &Mesh, topo: &Topology, e: usize, cos_crease: f32) -> Line
 /// `out` is resized to `topo.welded_positions.len()`. Vertices that `topo.weld` or the mesh
 /// index out of range are skipped.
 pub fn welded_vertex_normals(mesh: &Mesh, topo: &Topology, out: &mut Vec<Vec3>) {
-    out.clear();
-    out.resize(topo.welded_positions.len(), Vec3::ZERO);
-    for (t, tri) in mesh.indices.iter().enumerate() {
-        let Some(&n) = topo.face_normals.get(t) else {
-            continue;
-        };
-        let w = tri.map(|i| topo.weld.get(i as usize).copied());
-        let p = tri.map(|i| mesh.positions.get(i as usize).copied());
-        let (Some(a), Some(b), Some(c)) = (p[0], p[1], p[2]) else {
-            continue;
-        };
-        let area = (b - a).cross(c - a).length();
-        for id in w.into_iter().flatten() {
-            if let Some(o) = out.get_mut(id as usize) {
-                *o += n * area;
+    let nv = topo.welded_positions.len();
+    // Faces in a fixed number of chunks (not one per thread, so the sums, and the result, do
+    // not depend on the thread count), each summed into its own array, then added in order.
+    const CHUNKS: usize = 4;
+    let chunk = mesh.indices.len().div_ceil(CHUNKS).max(1);
+    let accumulate = |(k, tris): (usize, &[[u32; 3]])| {
+        let mut acc = vec![Vec3::ZERO; nv];
+        for (j, tri) in tris.iter().enumerate() {
+            let Some(&n) = topo.face_normals.get(k * chunk + j) else {
+                continue;
+            };
+            let w = tri.map(|i| topo.weld.get(i as usize).copied());
+            let p = tri.map(|i| mesh.positions.get(i as usize).copied());
+            let (Some(a), Some(b), Some(c)) = (p[0], p[1], p[2]) else {
+                continue;
+            };
+            let area = (b - a).cross(c - a).length();
+            for id in w.into_iter().flatten() {
+                if let Some(o) = acc.get_mut(id as usize) {
+                    *o += n * area;
+                }
             }
         }
-    }
-    for n in out.iter_mut() {
-        *n = n.normalize_or_zero();
-    }
+        acc
+    };
+    let partial: Vec<Vec<Vec3>> = if mesh.indices.len() < 1 << 16 {
+        mesh.indices
+            .chunks(chunk)
+            .enumerate()
+            .map(accumulate)
+            .collect()
+    } else {
+        mesh.indices
+            .par_chunks(chunk)
+            .enumerate()
+            .map(accumulate)
+            .collect()
+    };
+    out.clear();
+    out.resize(nv, Vec3::ZERO);
+    out.par_iter_mut().enumerate().for_each(|(v, o)| {
+        let sum = partial.iter().fold(Vec3::ZERO, |s, p| {
+            s + p.get(v).copied().unwrap_or(Vec3::ZERO)
+        });
+        *o = sum.normalize_or_zero();
+    });
 }
 
 /// One stroke of a [`StrokeSet`]: a run of welded vertex ids and of the edges between them.

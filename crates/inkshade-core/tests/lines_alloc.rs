@@ -63,7 +63,9 @@ fn extraction_allocates_nothing_after_warm_up() {
         .unwrap();
     let (count, sizes) = pool.install(|| {
         let mut ex = LineExtractor::new();
-        for v in &views {
+        // Warm-up: every view once through the clusters (the very first frame on a mesh is
+        // extracted without them, so it warms nothing).
+        for v in views.iter().chain(&views[..1]) {
             ex.extract(&mesh, &topo, v, &opts).unwrap();
         }
         let mut sizes = Vec::with_capacity(3 * views.len());

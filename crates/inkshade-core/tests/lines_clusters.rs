@@ -386,6 +386,8 @@ fn clusters_skip_most_faces_of_a_smooth_mesh() {
     let mesh = uv_sphere(300, 600);
     let topo = real_topology(&mesh);
     let mut ex = LineExtractor::new();
+    // Clusters now (a first frame would be extracted without them).
+    ex.prepare_static(&mesh, &topo, &sil_only()).unwrap();
     for view in [
         Viewpoint::Orthographic {
             dir_to_eye: Vec3::new(0.3, 0.5, 0.8),
