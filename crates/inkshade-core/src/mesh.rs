@@ -1,6 +1,11 @@
 //! The indexed triangle mesh every loader produces and every later stage consumes.
 
 use glam::{Vec2, Vec3, Vec4};
+use rayon::prelude::*;
+
+/// Meshes with at least this many triangles take their bounds in parallel, in chunks of this
+/// many triangles.
+const PAR_TRIANGLES: usize = 1 << 16;
 
 /// An RGBA8 texture image, decoded from a model's texture file.
 ///
@@ -104,14 +109,23 @@ impl Mesh {
     /// Bounding box of the positions that triangles reference, or `None` for a mesh without
     /// triangles.
     pub fn bounds(&self) -> Option<Aabb> {
-        let mut it = self.indices.iter().flatten();
-        let first = self.positions[*it.next()? as usize];
-        let (mut min, mut max) = (first, first);
-        for &i in it {
-            let p = self.positions[i as usize];
-            min = min.min(p);
-            max = max.max(p);
-        }
+        let first = self.positions[*self.indices.first()?.first()? as usize];
+        // In parallel over chunks of triangles for big meshes (minima and maxima do not
+        // depend on the order they are taken in).
+        let chunk = |tris: &[[u32; 3]]| {
+            tris.iter().flatten().fold((first, first), |(lo, hi), &i| {
+                let p = self.positions[i as usize];
+                (lo.min(p), hi.max(p))
+            })
+        };
+        let (min, max) = if self.indices.len() < PAR_TRIANGLES {
+            chunk(&self.indices)
+        } else {
+            self.indices
+                .par_chunks(PAR_TRIANGLES)
+                .map(chunk)
+                .reduce(|| (first, first), |a, b| (a.0.min(b.0), a.1.max(b.1)))
+        };
         Some(Aabb { min, max })
     }
 
@@ -120,12 +134,20 @@ impl Mesh {
     /// √3 times larger for a sphere). `None` for a mesh without triangles.
     pub fn bounding_sphere(&self) -> Option<(Vec3, f32)> {
         let c = self.bounds()?.center();
-        let r2 = self
-            .indices
-            .iter()
-            .flatten()
-            .map(|&i| self.positions[i as usize].distance_squared(c))
-            .fold(0.0f32, f32::max);
+        let chunk = |tris: &[[u32; 3]]| {
+            tris.iter()
+                .flatten()
+                .map(|&i| self.positions[i as usize].distance_squared(c))
+                .fold(0.0f32, f32::max)
+        };
+        let r2 = if self.indices.len() < PAR_TRIANGLES {
+            chunk(&self.indices)
+        } else {
+            self.indices
+                .par_chunks(PAR_TRIANGLES)
+                .map(chunk)
+                .reduce(|| 0.0, f32::max)
+        };
         Some((c, r2.sqrt()))
     }
 

@@ -173,15 +173,16 @@ fn build_geometry(mesh: &Mesh) -> Geometry {
     // deterministic.
     let keys = morton_keys(mesh);
     let mut rest = order.as_mut_slice();
-    let mut packed: Vec<u64> = Vec::new();
+    let (mut packed, mut scratch): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
     for &c in &counts {
         let (group, tail) = rest.split_at_mut((c as usize).min(rest.len()));
-        // Sort (key, triangle) packed in one integer: no lookups during the sort.
+        // (key, triangle) packed in one integer, sorted by key with a stable radix sort (the
+        // group is in triangle order, so ties stay in triangle order).
         packed.clear();
         packed.par_extend(group.par_iter().map(|&t| {
             u64::from(keys.get(t as usize).copied().unwrap_or(u32::MAX)) << 32 | u64::from(t)
         }));
-        packed.par_sort_unstable();
+        radix_sort_high(&mut packed, &mut scratch);
         group
             .par_iter_mut()
             .zip(packed.par_iter())
@@ -233,6 +234,34 @@ fn build_geometry(mesh: &Mesh) -> Geometry {
     }
 }
 
+/// Sorts `v` stably by its high 32 bits (least significant digit first, 11 bits a pass, so
+/// three passes), using `scratch` as the second buffer.
+fn radix_sort_high(v: &mut Vec<u64>, scratch: &mut Vec<u64>) {
+    const BITS: u32 = 11;
+    const BUCKETS: usize = 1 << BITS;
+    scratch.clear();
+    scratch.resize(v.len(), 0);
+    for pass in 0..3 {
+        let shift = 32 + pass * BITS;
+        let digit = |x: u64| ((x >> shift) as usize) & (BUCKETS - 1);
+        let mut count = vec![0usize; BUCKETS + 1];
+        for &x in v.iter() {
+            count[digit(x) + 1] += 1;
+        }
+        for d in 0..BUCKETS {
+            count[d + 1] += count[d];
+        }
+        for &x in v.iter() {
+            let d = digit(x);
+            if let Some(slot) = scratch.get_mut(count[d]) {
+                *slot = x;
+            }
+            count[d] += 1;
+        }
+        std::mem::swap(v, scratch);
+    }
+}
+
 /// A 30-bit Morton code of each triangle's centroid in the mesh's bounding box (`u32::MAX`
 /// for a triangle with a missing or non-finite corner).
 fn morton_keys(mesh: &Mesh) -> Vec<u32> {
@@ -243,9 +272,23 @@ fn morton_keys(mesh: &Mesh) -> Vec<u32> {
         x = (x | (x << 4)) & 0x030c_30c3;
         (x | (x << 2)) & 0x0924_9249
     }
-    let Some(bounds) = mesh.bounds() else {
+    // The box of all finite positions (referenced or not: this only scales the codes).
+    let (lo, hi) = mesh
+        .positions
+        .par_iter()
+        .filter(|p| p.is_finite())
+        .fold(
+            || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        )
+        .reduce(
+            || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        );
+    if !(lo.is_finite() && hi.is_finite()) {
         return vec![u32::MAX; mesh.indices.len()];
-    };
+    }
+    let bounds = Aabb { min: lo, max: hi };
     let extent = (bounds.max - bounds.min).max(Vec3::splat(f32::MIN_POSITIVE));
     let scale = Vec3::splat(1023.0) / extent;
     mesh.indices
@@ -571,6 +614,19 @@ mod tests {
             }
         }
         misses as f64 / (indices.len() / 3) as f64
+    }
+
+    #[test]
+    fn radix_sort_orders_by_the_high_word_and_keeps_ties() {
+        let mut v: Vec<u64> = (0..5000u64)
+            .map(|i| ((i * 7919) % 613) << 32 | (u64::MAX >> 40) ^ i)
+            .chain([u64::MAX, 0, u64::from(u32::MAX) << 32])
+            .collect();
+        let mut want = v.clone();
+        want.sort_by_key(|x| x >> 32); // stable
+        let mut scratch = Vec::new();
+        radix_sort_high(&mut v, &mut scratch);
+        assert_eq!(v, want);
     }
 
     #[test]
