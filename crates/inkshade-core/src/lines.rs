@@ -610,22 +610,12 @@ pub fn brute_force_silhouettes(
     view: &Viewpoint,
 ) -> Result<Vec<u32>, LinesError> {
     check_topology(mesh, topo)?;
-    let q = match *view {
-        Viewpoint::Perspective { eye } => eye.extend(1.0),
-        Viewpoint::Orthographic { dir_to_eye } => dir_to_eye.extend(0.0),
-    };
+    let q = view_vector(view);
     let codes: Vec<u64> = (0..mesh.indices.len())
         .map(|f| facing_code(face_plane(mesh, topo, f), q))
         .collect();
     Ok((0..topo.edges.len())
-        .filter(|&e| {
-            let faces = faces_of(topo, e);
-            faces.len() >= 2
-                && faces
-                    .iter()
-                    .fold(0, |m, &f| m | codes.get(f as usize).copied().unwrap_or(0))
-                    == FRONT | BACK
-        })
+        .filter(|&e| is_silhouette(topo, &codes, e))
         .map(|e| e as u32)
         .collect())
 }
@@ -651,10 +641,7 @@ pub fn brute_force_silhouettes_with_history(
     history: &mut Vec<u8>,
 ) -> Result<Vec<u32>, LinesError> {
     check_topology(mesh, topo)?;
-    let q = match *view {
-        Viewpoint::Perspective { eye } => eye.extend(1.0),
-        Viewpoint::Orthographic { dir_to_eye } => dir_to_eye.extend(0.0),
-    };
+    let q = view_vector(view);
     let nf = mesh.indices.len();
     let had = history.len() == nf && sin_h > 0.0;
     let codes: Vec<u64> = (0..nf)
@@ -677,16 +664,28 @@ pub fn brute_force_silhouettes_with_history(
     history.clear();
     history.extend(codes.iter().map(|&c| c as u8));
     Ok((0..topo.edges.len())
-        .filter(|&e| {
-            let faces = faces_of(topo, e);
-            faces.len() >= 2
-                && faces
-                    .iter()
-                    .fold(0, |m, &f| m | codes.get(f as usize).copied().unwrap_or(0))
-                    == FRONT | BACK
-        })
+        .filter(|&e| is_silhouette(topo, &codes, e))
         .map(|e| e as u32)
         .collect())
+}
+
+/// The view as the 4-vector of the facing test: `(eye, 1)` or `(dir_to_eye, 0)`.
+fn view_vector(view: &Viewpoint) -> Vec4 {
+    match *view {
+        Viewpoint::Perspective { eye } => eye.extend(1.0),
+        Viewpoint::Orthographic { dir_to_eye } => dir_to_eye.extend(0.0),
+    }
+}
+
+/// Whether edge `e` is a silhouette under the per-face facing `codes`: it has two or more
+/// faces, and they include a front and a back one.
+fn is_silhouette(topo: &Topology, codes: &[u64], e: usize) -> bool {
+    let faces = faces_of(topo, e);
+    faces.len() >= 2
+        && faces
+            .iter()
+            .fold(0, |m, &f| m | codes.get(f as usize).copied().unwrap_or(0))
+            == FRONT | BACK
 }
 
 /// The centroid of face `f`, `(a + b + c) / 3` in `f32` (NaN when a corner is missing).
@@ -710,10 +709,7 @@ fn plain_silhouettes(
     codes: &mut Vec<u64>,
     out: &mut Vec<u32>,
 ) {
-    let q = match *view {
-        Viewpoint::Perspective { eye } => eye.extend(1.0),
-        Viewpoint::Orthographic { dir_to_eye } => dir_to_eye.extend(0.0),
-    };
+    let q = view_vector(view);
     codes.clear();
     codes.par_extend(
         (0..mesh.indices.len())
@@ -722,13 +718,12 @@ fn plain_silhouettes(
     );
     let codes = &*codes;
     out.clear();
-    out.par_extend((0..topo.edges.len()).into_par_iter().filter_map(|e| {
-        let faces = faces_of(topo, e);
-        let m = faces
-            .iter()
-            .fold(0, |m, &f| m | codes.get(f as usize).copied().unwrap_or(0));
-        (faces.len() >= 2 && m == FRONT | BACK).then_some(e as u32)
-    }));
+    out.par_extend(
+        (0..topo.edges.len())
+            .into_par_iter()
+            .filter(|&e| is_silhouette(topo, codes, e))
+            .map(|e| e as u32),
+    );
 }
 
 /// The faces of edge `e`, empty when the CSR offsets are out of range (never panics).
