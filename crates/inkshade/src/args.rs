@@ -2,11 +2,17 @@
 
 use glam::{Vec3, Vec4};
 
-/// Parses `WxH` (e.g. `1024x768`), each side 1..=16384.
+/// Parses `WxH` (e.g. `1024x768`), or one number `N` for a square `NxN`; each side 1..=16384.
 pub fn size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("`{s}` is not a size; write WIDTHxHEIGHT, e.g. 1024x1024"))?;
+    let (w, h) = match s.split_once(['x', 'X']) {
+        Some(wh) => wh,
+        None if !s.trim().is_empty() && s.trim().bytes().all(|b| b.is_ascii_digit()) => (s, s),
+        None => {
+            return Err(format!(
+                "`{s}` is not a size; write WIDTHxHEIGHT, e.g. 1024x768, or one number for a square"
+            ));
+        }
+    };
     let side = |v: &str| -> Result<u32, String> {
         match v.trim().parse::<u32>() {
             Ok(n) if (1..=16384).contains(&n) => Ok(n),
@@ -159,7 +165,10 @@ mod tests {
     fn sizes() {
         assert_eq!(size("1024x768"), Ok((1024, 768)));
         assert!(size("0x10").is_err());
-        assert!(size("10").is_err());
+        assert_eq!(size("512"), Ok((512, 512)));
+        assert!(size("0").is_err());
+        assert!(size("ten").is_err());
+        assert!(size("").is_err());
         assert!(size("20000x10").is_err());
     }
 

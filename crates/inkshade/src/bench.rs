@@ -24,7 +24,7 @@ pub struct BenchArgs {
     /// $INKSHADE_MODELS (default ../shared/models), or built-ins when those are missing.
     #[arg(value_name = "MODEL")]
     pub models: Vec<String>,
-    /// Frame size.
+    /// Frame size: `WxH`, or one number for a square.
     #[arg(long, value_name = "WxH", default_value = "1024x1024", value_parser = crate::args::size)]
     pub size: (u32, u32),
     /// Steady frames to time per model (the median is reported).

@@ -92,7 +92,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "PRESET|FILE.toml", help_heading = "Style")]
     pub style: Option<String>,
 
-    /// Output size in pixels.
+    /// Output size in pixels: `WxH`, or one number for a square.
     #[arg(long, value_name = "WxH", default_value = "1024x1024", value_parser = args::size, help_heading = "Output")]
     pub size: (u32, u32),
     /// Background colour: R,G,B[,A] (linear, 0-1), #RRGGBB, or `transparent`.

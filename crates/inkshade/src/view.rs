@@ -14,7 +14,7 @@ pub struct ViewCmd {
     /// A model file or built-in. Default: knot. Drop another file on the window to load it.
     #[arg(value_name = "MODEL")]
     pub model: Option<String>,
-    /// Window size in pixels.
+    /// Window size in pixels: `WxH`, or one number for a square.
     #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = crate::args::size)]
     pub window: (u32, u32),
     /// Start without lines (the viewer shows silhouettes and boundaries by default).
