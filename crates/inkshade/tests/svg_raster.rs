@@ -8,7 +8,20 @@ mod common;
 use common::{bin, models, tmp};
 use std::path::{Path, PathBuf};
 
-/// Line pixels (darker than mid grey) of an RGBA8 image over white.
+/// The linear value of an sRGB-encoded byte.
+fn srgb_to_linear(v: u8) -> f32 {
+    let c = f32::from(v) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Line pixels (line coverage over 50%) of an RGBA8 image of black lines over white.
+///
+/// The renderer blends coverage in linear light and encodes sRGB, so 50% coverage is a linear
+/// 0.5 (sRGB byte 188), not the byte 128 that resvg's sRGB-space blending gives it.
 fn mask_png(path: &Path) -> (u32, u32, Vec<bool>) {
     let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
     let mut r = dec.read_info().unwrap();
@@ -16,11 +29,13 @@ fn mask_png(path: &Path) -> (u32, u32, Vec<bool>) {
     let info = r.next_frame(&mut buf).unwrap();
     let m = buf[..info.buffer_size()]
         .chunks_exact(4)
-        .map(|p| p[0] < 128)
+        .map(|p| srgb_to_linear(p[0]) < 0.5)
         .collect();
     (info.width, info.height, m)
 }
 
+/// Line pixels (line coverage over 50%) of an SVG rasterized by resvg over white (resvg blends
+/// in sRGB space, so 50% coverage is the byte 128).
 fn mask_svg(path: &Path, w: u32, h: u32) -> Vec<bool> {
     let text = std::fs::read_to_string(path).unwrap();
     let tree = resvg::usvg::Tree::from_str(&text, &resvg::usvg::Options::default())
@@ -61,6 +76,26 @@ fn iou(a: &[bool], b: &[bool], w: u32, h: u32) -> f64 {
     }
     // Each mask's pixels that the other (dilated) covers, over all pixels of both.
     inter as f64 / total as f64
+}
+
+/// Writes the two masks as one picture: black where both have a line pixel, red where only
+/// the raster has one, blue where only the vector has one.
+fn write_mask_diff(path: &Path, raster: &[bool], vector: &[bool], w: u32, h: u32) {
+    let rgba: Vec<u8> = raster
+        .iter()
+        .zip(vector)
+        .flat_map(|(&r, &v)| match (r, v) {
+            (true, true) => [0, 0, 0, 255],
+            (true, false) => [230, 30, 30, 255],
+            (false, true) => [30, 60, 230, 255],
+            (false, false) => [255, 255, 255, 255],
+        })
+        .collect();
+    let file = std::fs::File::create(path).unwrap();
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+    enc.set_color(png::ColorType::Rgba);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.write_header().unwrap().write_image_data(&rgba).unwrap();
 }
 
 #[test]
@@ -128,9 +163,18 @@ fn raster_and_vector_lines_agree() {
             raster.iter().filter(|x| **x).count(),
             vector.iter().filter(|x| **x).count()
         );
+        let diff = tmp(&format!("{file}-lines-diff.png"));
+        write_mask_diff(&diff, &raster, &vector, w, h);
+        eprintln!("{file}: mask comparison in {}", diff.display());
         assert!(
             score > 0.8,
-            "{file}: raster and vector lines agree only {score:.3}"
+            "{file}: raster and vector lines agree only {score:.3} (see {})",
+            diff.display()
+        );
+        assert!(
+            strict > 0.85,
+            "{file}: strict IoU of raster and vector line pixels only {strict:.3} (see {})",
+            diff.display()
         );
     }
 }
