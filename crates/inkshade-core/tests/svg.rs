@@ -164,6 +164,74 @@ fn segment_behind_sphere_splits_at_the_outline() {
 }
 
 #[test]
+fn sphere_in_front_of_a_cube_edge_splits_it_at_the_outline() {
+    // The scene, with the real line extractor: a sphere (r = 1, at the origin) in front
+    // of a cube whose front face is the plane z = -2 and whose top front edge runs along
+    // y = 0.3 from x = -3 to 3. Seen along -Z, the cube's side faces are exactly edge-on, so
+    // the front face's outline is a silhouette, and the ray from the top edge toward the eye
+    // grazes the top face: the self-occlusion case the ray epsilon must not misjudge. The edge
+    // is hidden exactly where |x| < sqrt(1 - 0.3²).
+    let cube = translate(
+        procedural::cube(),
+        Vec3::new(0.0, 0.3 - 3.0, -2.0 - 3.0),
+        3.0,
+    );
+    let mesh = combine(&[procedural::uv_sphere(64, 128), cube]);
+    let topo = Topology::build(&mesh, 1e-6);
+    let set = strokes_for(&mesh, &topo, &VIEW_Z, &LineOptions::default());
+    let pieces = split_with(
+        &mesh,
+        &topo,
+        &set,
+        ortho_z,
+        &VIEW_Z,
+        &VisibilityOptions::default(),
+    );
+    let on_edge = |p: Vec3| (p.y - 0.3).abs() < 1e-4 && (p.z + 2.0).abs() < 1e-4;
+    let px = |x: f32| W / 2.0 + SCALE * x;
+    // Split points: piece ends on the edge, away from the cube's corners.
+    let mut splits = Vec::new();
+    // The qi of the piece that runs over each probe x along the edge.
+    let probes = [-2.5f32, -1.2, -0.5, 0.0, 0.5, 1.2, 2.5];
+    let mut qi_at = vec![None; probes.len()];
+    for i in 0..pieces.pieces.len() {
+        let pts = pieces.piece_points(i);
+        for end in [pts[0], pts[pts.len() - 1]] {
+            if on_edge(end) && end.x.abs() < 2.9 {
+                splits.push(px(end.x));
+            }
+        }
+        for w in pts.windows(2) {
+            if !(on_edge(w[0]) && on_edge(w[1])) {
+                continue;
+            }
+            let (lo, hi) = (w[0].x.min(w[1].x), w[0].x.max(w[1].x));
+            for (k, &x) in probes.iter().enumerate() {
+                if lo <= x && x <= hi {
+                    qi_at[k] = Some(pieces.pieces[i].qi);
+                }
+            }
+        }
+    }
+    splits.sort_by(f32::total_cmp);
+    splits.dedup_by(|a, b| (*a - *b).abs() < 1e-3);
+    let x0 = (1.0f32 - 0.09).sqrt();
+    eprintln!(
+        "cube edge behind the sphere: split at {splits:?} px, expected {:?} px",
+        [px(-x0), px(x0)]
+    );
+    assert_eq!(splits.len(), 2, "split points {splits:?}");
+    for (got, want) in splits.iter().zip([px(-x0), px(x0)]) {
+        assert!(
+            (got - want).abs() < 0.5,
+            "split at {got} px, expected {want} px within 0.5 px"
+        );
+    }
+    let want = [0, 0, 1, 1, 1, 0, 0].map(Some);
+    assert_eq!(qi_at, want, "qi along the edge at x = {probes:?}");
+}
+
+#[test]
 fn qi_counts_two_spheres() {
     // Sphere A (r = 1) at z = 0 and sphere B (r = 1.5) at z = 3, both in front of the segment:
     // qi 2 where both cover it, 1 where only B does.
