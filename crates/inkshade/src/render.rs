@@ -112,8 +112,21 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
 
 /// A renderer being started on its own thread, so that adapter and device creation and the
 /// shader compilation of the first frame overlap with loading the model.
+///
+/// Dropping it waits for the thread: a command that fails while the device is still being
+/// created (a broken model, a bad texture) must not exit while the driver is mid-start, which
+/// crashes Mesa's exit handlers (a segfault after the error message).
 pub struct GpuStart {
-    handle: std::thread::JoinHandle<Result<(Renderer, std::time::Duration)>>,
+    handle: Option<std::thread::JoinHandle<Result<(Renderer, std::time::Duration)>>>,
+}
+
+impl Drop for GpuStart {
+    fn drop(&mut self) {
+        if let Some(h) = self.handle.take() {
+            // The renderer (or its error) is not wanted: only its thread's end is.
+            let _ = h.join();
+        }
+    }
 }
 
 impl GpuStart {
@@ -136,17 +149,19 @@ impl GpuStart {
             let _ = renderer.warm_up(&params, &kind);
             Ok((renderer, init))
         });
-        GpuStart { handle }
+        GpuStart {
+            handle: Some(handle),
+        }
     }
 
     /// Waits for the renderer; also returns how long instance, adapter and device took.
     ///
     /// # Errors
     /// When no adapter opens a device (the message says what to install).
-    pub fn join(self) -> Result<(Renderer, std::time::Duration)> {
-        match self.handle.join() {
-            Ok(r) => r,
-            Err(_) => {
+    pub fn join(mut self) -> Result<(Renderer, std::time::Duration)> {
+        match self.handle.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(r)) => r,
+            _ => {
                 bail!("the renderer thread stopped unexpectedly; run again with --backend gl")
             }
         }

@@ -96,6 +96,57 @@ fn bad_input_is_an_error_not_a_panic() {
     }
 }
 
+/// Runs `args` and waits at most `limit` for the exit; a run still going then is killed and
+/// reported as `None`.
+fn run_with_limit(args: &[&str], limit: std::time::Duration) -> Option<Output> {
+    let mut child = bin()
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run inkshade");
+    let start = std::time::Instant::now();
+    while start.elapsed() < limit {
+        if child.try_wait().expect("wait for inkshade").is_some() {
+            return Some(child.wait_with_output().expect("collect output"));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+#[test]
+fn an_error_while_the_gpu_starts_exits_cleanly() {
+    // The renderer starts on a thread while the model loads. An error found meanwhile used to
+    // end the process while the driver was still starting: Mesa then hung in its exit
+    // handlers, or aborted, or segfaulted, after printing the error (on lavapipe, in about a
+    // third of runs whose error came 40-120 ms after the start). Models of growing size whose
+    // last line is broken put the error at different moments of the start; each run must
+    // exit with code 1, promptly, and name the file and line.
+    let out = tmp("never-written.png");
+    for n in [50_000usize, 100_000, 150_000, 200_000, 300_000] {
+        let mut obj = String::with_capacity(n * 24);
+        for i in 0..n {
+            let t = i as f32 * 0.001;
+            obj.push_str(&format!("v {} {} {}\n", t.cos(), t.sin(), t * 0.01));
+        }
+        obj.push_str("f 1 2 3\nf 1 2 not-a-number\n");
+        let model = tmp(&format!("late-error-{n}.obj"));
+        std::fs::write(&model, obj).unwrap();
+        for cmd in ["render", "compare", "turntable", "render"] {
+            let args = [cmd, model.to_str().unwrap(), "-o", out.to_str().unwrap()];
+            let o = run_with_limit(&args, std::time::Duration::from_secs(60))
+                .unwrap_or_else(|| panic!("{args:?} did not exit within 60 s"));
+            assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+            let e = stderr(&o);
+            assert!(e.contains(&format!("late-error-{n}.obj:{}:", n + 2)), "{e}");
+            assert!(!out.exists(), "{args:?} wrote an output");
+        }
+    }
+}
+
 #[test]
 fn info_json_of_unwelded_cube() {
     let o = run(&["info", "cube-unwelded", "--json"]);
