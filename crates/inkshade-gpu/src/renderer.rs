@@ -384,6 +384,8 @@ pub struct Renderer {
     stroke_layer: Option<StrokeLayer>,
     init_time: Duration,
     last_timings: FrameTimings,
+    /// Samples per pixel of the last frame (1 or `MSAA_SAMPLES`).
+    last_samples: u32,
 }
 
 /// The wgpu backends a [`BackendChoice`] allows (`Auto`: `WGPU_BACKEND` if set, else all).
@@ -620,6 +622,7 @@ impl Renderer {
             stroke_layer: None,
             init_time: start.elapsed(),
             last_timings: FrameTimings::default(),
+            last_samples: 1,
         }
     }
 
@@ -645,6 +648,30 @@ impl Renderer {
     /// The stage timings of the last successful frame.
     pub fn last_timings(&self) -> FrameTimings {
         self.last_timings
+    }
+
+    /// Whether the device runs on the GL backend (where frames with an overlay are drawn
+    /// single-sampled, see [`Renderer::last_sample_count`]).
+    pub fn is_gl(&self) -> bool {
+        self.gl
+    }
+
+    /// Samples per pixel a frame with anti-aliasing `aa` gets, with or without an overlay
+    /// (strokes): 4 where `aa` asks for MSAA and the adapter and backend allow it, else 1.
+    pub fn sample_count_for(&self, aa: AaMode, overlay: bool) -> u32 {
+        if aa.msaa() && self.msaa_supported && !(self.gl && overlay) {
+            MSAA_SAMPLES
+        } else {
+            1
+        }
+    }
+
+    /// Samples per pixel the last frame used: 4 when it was multisampled, 1
+    /// when not. A frame asks for MSAA through its [`AaMode`], but gets one sample where the
+    /// adapter lacks 4x MSAA, and on the GL backend for frames with an overlay (see the
+    /// README: a sampleable multisampled depth buffer breaks there).
+    pub fn last_sample_count(&self) -> u32 {
+        self.last_samples
     }
 
     /// The wgpu device (for overlays and tools).
@@ -1046,12 +1073,7 @@ impl Renderer {
         t0: Instant,
     ) -> Result<Image, GpuError> {
         let (width, height) = (opts.width, opts.height);
-        let samples = if params.aa.msaa() && self.msaa_supported && !(self.gl && overlay.is_some())
-        {
-            MSAA_SAMPLES
-        } else {
-            1
-        };
+        let samples = self.sample_count_for(params.aa, overlay.is_some());
         debug_assert!(samples == 1 || params.aa != AaMode::None);
         self.ensure_targets(width, height, samples);
         let uniform = FrameUniform::new(camera, params);
@@ -1170,6 +1192,7 @@ impl Renderer {
             render,
             readback: t2.elapsed(),
         };
+        self.last_samples = samples;
         Ok(image)
     }
 

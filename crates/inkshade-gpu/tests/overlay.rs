@@ -93,6 +93,23 @@ fn overlay_runs_after_the_mesh_pass() {
         // lavapipe and llvmpipe both support 4x; a GPU without it renders single-sampled.
         assert!(overlay.samples == samples || overlay.samples == 1);
         assert!(img.rgba8.chunks_exact(4).all(|p| p == [255, 0, 0, 255]));
+        // What the renderer reports and predicts is what the overlay was given.
+        assert_eq!(r.last_sample_count(), overlay.samples, "{aa:?}");
+        assert_eq!(r.sample_count_for(aa, true), overlay.samples, "{aa:?}");
+        // On GL only frames with an overlay give up MSAA.
+        if aa.msaa() && r.is_gl() {
+            assert_eq!(overlay.samples, 1);
+        }
+        // Without an overlay the same request gets what the adapter can do.
+        r.render(&mesh, &cam, &params, &opts).expect("render");
+        assert_eq!(
+            r.last_sample_count(),
+            r.sample_count_for(aa, false),
+            "{aa:?}"
+        );
+        if aa == AaMode::None {
+            assert_eq!(r.last_sample_count(), 1);
+        }
     }
 }
 

@@ -356,6 +356,7 @@ fn render_thread(
                         let r = render_frame(&mut renderer, m, &camera, &req, strokes.as_ref());
                         info.render = t0.elapsed();
                         info.readback = renderer.last_timings().readback;
+                        info.msaa = renderer.last_sample_count() > 1;
                         r
                     }
                 };

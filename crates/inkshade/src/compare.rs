@@ -161,6 +161,12 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     }
     output::write_png(&args.output, fig_w, fig_h, &fig)?;
     if !args.quiet {
+        if let Some(why) = panels
+            .iter()
+            .find_map(|p| crate::render::msaa_dropped(&renderer, &p.style(&base)))
+        {
+            eprintln!("note: {why}");
+        }
         eprintln!(
             "wrote {} ({} panels of {pw}x{ph})",
             args.output.display(),

@@ -168,6 +168,24 @@ impl GpuStart {
     }
 }
 
+/// Why frames of `style` get no MSAA on `renderer` although the style asks for it, or `None`
+/// when they get what they ask for.
+pub fn msaa_dropped(renderer: &Renderer, style: &Style) -> Option<String> {
+    let aa = style.shading.aa;
+    let lines = style.lines.enabled;
+    if !aa.msaa() || renderer.sample_count_for(aa, lines) > 1 {
+        return None;
+    }
+    Some(if renderer.is_gl() && lines {
+        "the GL backend draws frames with lines without MSAA (a driver limit, see the README); \
+         use --backend vulkan for 4x MSAA"
+            .to_owned()
+    } else {
+        "this adapter has no 4x MSAA for the colour format; frames are drawn single-sampled"
+            .to_owned()
+    })
+}
+
 /// Whether a MODEL argument is a glob pattern rather than a path.
 pub fn is_glob(s: &str) -> bool {
     s.contains(['*', '?', '[']) && !Path::new(s).exists()
@@ -270,12 +288,22 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
                 ms(l.tessellate)
             );
         }
-        eprintln!("render:     {:8.1} ms", ms(t.render));
+        eprintln!(
+            "render:     {:8.1} ms ({})",
+            ms(t.render),
+            match renderer.last_sample_count() {
+                1 => "1 sample per pixel".to_owned(),
+                n => format!("{n}x MSAA"),
+            }
+        );
         eprintln!("readback:   {:8.1} ms", ms(t.readback));
         eprintln!("png:        {:8.1} ms", ms(png));
         eprintln!("total:      {:8.1} ms", ms(start.elapsed()));
     }
     if !cmd.quiet {
+        if let Some(why) = msaa_dropped(&renderer, &style) {
+            eprintln!("note: {why}");
+        }
         eprintln!(
             "wrote {} ({}x{}, {triangles} triangles) in {:.0} ms",
             cmd.output.display(),

@@ -270,6 +270,9 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     if !args.quiet {
+        if let Some(why) = crate::render::msaa_dropped(&renderer, &style) {
+            eprintln!("note: {why}");
+        }
         let secs = start.elapsed().as_secs_f64();
         eprintln!(
             "wrote {} ({count} frames of {w}x{h}) in {secs:.2} s ({:.1} frames/s)",

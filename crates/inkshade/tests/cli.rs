@@ -598,3 +598,45 @@ fn turntable_stability_of_a_sphere() {
         assert_eq!(flicker, 0.0, "{row}");
     }
 }
+
+#[test]
+fn gl_frames_with_lines_say_they_have_no_msaa() {
+    // The GL backend cannot read a multisampled depth buffer in the stroke pass, so frames with
+    // lines are single-sampled there: the user is told, and `--timings` shows it.
+    let out = tmp("gl-lines.png");
+    let o = run(&[
+        "render",
+        "--backend",
+        "gl",
+        "--lines",
+        "--size",
+        "64x64",
+        "--timings",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    if !o.status.success() {
+        eprintln!("SKIP: no GL adapter: {}", stderr(&o));
+        return;
+    }
+    let e = stderr(&o);
+    assert!(
+        e.contains("render:") && e.contains("1 sample per pixel"),
+        "{e}"
+    );
+    assert!(
+        e.contains("note: the GL backend draws frames with lines without MSAA"),
+        "{e}"
+    );
+    // Without lines, or with MSAA not asked for, there is nothing to say.
+    for extra in [&["--aa", "analytic", "--lines"][..], &[][..]] {
+        let o = bin()
+            .args(["render", "--backend", "gl", "--size", "64x64", "-o"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("note:"), "{extra:?}: {}", stderr(&o));
+    }
+}
