@@ -1,23 +1,33 @@
-//! Every WGSL file in `src/shaders/` parses and validates with naga (no GPU needed). The folder
-//! is listed at run time, so a new shader is covered without touching this test.
+//! Every WGSL file of the workspace (this crate's `src/shaders/` and the viewer's) parses and
+//! validates with naga (no GPU needed). The folders are listed at run time, so a new shader is
+//! covered without touching this test.
 
 use std::path::Path;
 
 #[test]
 fn every_shader_validates() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/shaders");
-    let mut entries: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("cannot list {}: {e}", dir.display()))
-        .filter_map(Result::ok)
-        .map(|e| e.path())
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dirs = [
+        root.join("src/shaders"),
+        root.join("../inkshade-viewer/src/shaders"),
+    ];
+    let mut entries: Vec<_> = dirs
+        .iter()
+        .flat_map(|dir| {
+            std::fs::read_dir(dir)
+                .unwrap_or_else(|e| panic!("cannot list {}: {e}", dir.display()))
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+        })
         .filter(|p| p.extension().is_some_and(|x| x == "wgsl"))
         .collect();
     entries.sort();
-    assert!(
-        entries.iter().any(|p| p.ends_with("mesh.wgsl")),
-        "mesh.wgsl not found in {}",
-        dir.display()
-    );
+    for name in ["mesh.wgsl", "view_blit.wgsl"] {
+        assert!(
+            entries.iter().any(|p| p.ends_with(name)),
+            "{name} not found in {dirs:?}"
+        );
+    }
     let mut failures = Vec::new();
     for path in &entries {
         let source = std::fs::read_to_string(path)

@@ -142,7 +142,8 @@ struct Viewer {
     loading: Option<String>,
     /// Why the edited style is not valid (frames keep the last valid one).
     style_error: Option<String>,
-    texture: Option<(egui::TextureId, [u32; 2])>,
+    /// Size of the 3D frame on show, once there is one.
+    texture: Option<[u32; 2]>,
     /// 3D view size in physical pixels, from the last layout.
     view_px: (u32, u32),
     seq: u64,
@@ -364,8 +365,8 @@ impl Viewer {
                             self.stats.frame(done.info);
                             if let Some(image) = &done.image {
                                 self.frames_done += 1;
-                                if let Some(id) = self.gfx.upload_view(image) {
-                                    self.texture = Some((id, [image.width, image.height]));
+                                if self.gfx.upload_view(image) {
+                                    self.texture = Some([image.width, image.height]);
                                 }
                             }
                             if let Some(path) = &done.saved {
@@ -655,7 +656,11 @@ impl Viewer {
         }
         let hovering = ctx.input(|i| !i.raw.hovered_files.is_empty());
         if self.show_panel {
+            // The panel's fill is the surface's clear colour (see `Gfx::paint`), not a
+            // rectangle: egui's shader is costly per pixel on a software rasterizer.
+            let frame = egui::Frame::side_top_panel(ui.style()).fill(egui::Color32::TRANSPARENT);
             egui::Panel::left("inkshade-panel")
+                .frame(frame)
                 .resizable(true)
                 .default_size(330.0)
                 .show(ui, |ui| {
@@ -691,13 +696,11 @@ impl Viewer {
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
         match self.texture {
-            Some((id, _)) => {
-                painter.image(
-                    id,
+            Some(_) => {
+                painter.add(egui_wgpu::Callback::new_paint_callback(
                     rect,
-                    egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                    egui::Color32::WHITE,
-                );
+                    crate::gfx::ViewCallback,
+                ));
             }
             None => {
                 painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));

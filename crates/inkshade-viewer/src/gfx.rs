@@ -2,12 +2,15 @@
 //! 3D view.
 //!
 //! The 3D view comes from [`inkshade_gpu::Renderer`] on the render thread, with its own device,
-//! as a read-back sRGB image, and is uploaded here into an `Rgba8Unorm` texture registered with
-//! egui (egui samples textures as gamma-encoded bytes). Two devices keep the renderer untouched
-//! and let the render thread work while this thread draws the UI; on the software adapters
-//! (lavapipe, llvmpipe) "GPU memory" is host memory, so the read-back is a memory copy. The same
-//! path works on Vulkan and GL (whose surfaces cannot be copied from, so nothing here reads the
-//! swapchain).
+//! as a read-back sRGB image, and is uploaded here into an `Rgba8Unorm` texture. Two devices
+//! keep the renderer untouched and let the render thread work while this thread draws the UI;
+//! on the software adapters (lavapipe, llvmpipe) "GPU memory" is host memory, so the read-back
+//! is a memory copy. The same path works on Vulkan and GL (whose surfaces cannot be copied
+//! from, so nothing here reads the swapchain).
+//!
+//! The texture is drawn inside egui's pass by a paint callback ([`ViewCallback`]) with its own
+//! branch-free pipeline (`shaders/view_blit.wgsl`), not as an egui image: egui's shader costs
+//! a software rasterizer several times more per pixel (see the shader's header).
 
 use std::sync::Arc;
 
@@ -20,9 +23,115 @@ use crate::error::ViewerError;
 /// The texture holding the latest 3D frame.
 struct ViewTexture {
     texture: wgpu::Texture,
-    id: egui::TextureId,
     width: u32,
     height: u32,
+}
+
+/// The blit pipeline and the bind group of the current view texture, kept in egui's
+/// callback resources so that [`ViewCallback`] can draw with them.
+struct ViewBlit {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    bind_group: Option<wgpu::BindGroup>,
+}
+
+impl ViewBlit {
+    fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> ViewBlit {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("inkshade view blit"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/view_blit.wgsl").into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("inkshade view blit"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("inkshade view blit"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let constants = [("DECODE_SRGB", if format.is_srgb() { 1.0 } else { 0.0 })];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("inkshade view blit"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        ViewBlit {
+            pipeline,
+            layout,
+            bind_group: None,
+        }
+    }
+}
+
+/// The clear value that shows as `fill` on a target of this kind: sRGB targets take linear
+/// values (the hardware encodes them), the others take the bytes' gamma values as they are.
+fn clear_color(fill: egui::Color32, srgb_target: bool) -> wgpu::Color {
+    let [r, g, b, a] = if srgb_target {
+        egui::Rgba::from(fill).to_array()
+    } else {
+        fill.to_normalized_gamma_f32()
+    };
+    wgpu::Color {
+        r: f64::from(r),
+        g: f64::from(g),
+        b: f64::from(b),
+        a: f64::from(a),
+    }
+}
+
+/// Draws the latest 3D frame over the callback's rectangle (egui sets the viewport to it).
+pub(crate) struct ViewCallback;
+
+impl egui_wgpu::CallbackTrait for ViewCallback {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        let Some(blit) = resources.get::<ViewBlit>() else {
+            return;
+        };
+        let Some(bind_group) = &blit.bind_group else {
+            return;
+        };
+        pass.set_pipeline(&blit.pipeline);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
 }
 
 /// Surface, device and egui renderer of the window.
@@ -113,8 +222,10 @@ impl Gfx {
                 color_space: wgpu::SurfaceColorSpace::Auto,
             };
             surface.configure(&device, &config);
-            let egui =
+            let mut egui =
                 egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
+            egui.callback_resources
+                .insert(ViewBlit::new(&device, format));
             return Ok(Gfx {
                 window,
                 surface,
@@ -153,12 +264,12 @@ impl Gfx {
         self.surface.configure(&self.device, &self.config);
     }
 
-    /// Uploads a 3D frame, (re)creating the texture when the size changed, and returns its egui
-    /// id.
-    pub fn upload_view(&mut self, image: &Image) -> Option<egui::TextureId> {
+    /// Uploads a 3D frame, (re)creating the texture when the size changed. Returns whether
+    /// there is a frame to show ([`ViewCallback`] draws it).
+    pub fn upload_view(&mut self, image: &Image) -> bool {
         let (w, h) = (image.width, image.height);
         if w == 0 || h == 0 || image.rgba8.len() != w as usize * h as usize * 4 {
-            return None;
+            return false;
         }
         let same = self
             .view
@@ -180,32 +291,25 @@ impl Gfx {
                 view_formats: &[],
             });
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-            // Nearest: the texture is the view's size, so this is a 1:1 copy (and the cheapest
-            // sampling on a software rasterizer); only a resize in progress stretches it.
-            let id = match self.view.take() {
-                Some(old) => {
-                    self.egui.update_egui_texture_from_wgpu_texture(
-                        &self.device,
-                        &view,
-                        wgpu::FilterMode::Nearest,
-                        old.id,
-                    );
-                    old.id
-                }
-                None => self.egui.register_native_texture(
-                    &self.device,
-                    &view,
-                    wgpu::FilterMode::Nearest,
-                ),
-            };
+            if let Some(blit) = self.egui.callback_resources.get_mut::<ViewBlit>() {
+                blit.bind_group = Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("inkshade 3D view"),
+                    layout: &blit.layout,
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&view),
+                    }],
+                }));
+            }
             self.view = Some(ViewTexture {
                 texture,
-                id,
                 width: w,
                 height: h,
             });
         }
-        let v = self.view.as_ref()?;
+        let Some(v) = self.view.as_ref() else {
+            return false;
+        };
         self.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &v.texture,
@@ -225,7 +329,7 @@ impl Gfx {
                 depth_or_array_layers: 1,
             },
         );
-        Some(v.id)
+        true
     }
 
     /// Draws egui's output and presents it.
@@ -290,12 +394,10 @@ impl Gfx {
                             depth_slice: None,
                             resolve_target: None,
                             ops: wgpu::Operations {
-                                load: wgpu::LoadOp::Clear(wgpu::Color {
-                                    r: 0.12,
-                                    g: 0.12,
-                                    b: 0.12,
-                                    a: 1.0,
-                                }),
+                                load: wgpu::LoadOp::Clear(clear_color(
+                                    ctx.global_style().visuals.panel_fill,
+                                    self.config.format.is_srgb(),
+                                )),
                                 store: wgpu::StoreOp::Store,
                             },
                         })],
