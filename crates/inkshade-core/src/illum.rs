@@ -61,7 +61,7 @@ pub enum SpecularModel {
     /// for fidelity to the text. It is not gated by `L·n > 0`.
     Paper,
     /// `R·v` with `R = reflect(-L, n) = 2(n·L)n - L`: the classic Phong specular term of the
-    /// paper's reference [24]. Default, because it gives the localized highlight the paper's
+    /// paper's reference \[24\]. Default, because it gives the localized highlight the paper's
     /// figures show, which the literal `L·v` cannot.
     #[default]
     Phong,
@@ -255,7 +255,7 @@ impl Default for ShadingParams {
 /// ramp, no rim.
 ///
 /// The highlight uses the Phong `R·v` term ([`SpecularModel::Phong`]) rather than the literal
-/// `L·v`: the paper cites Phong [24] and its figures show a localized highlight, which `L·v`
+/// `L·v`: the paper cites Phong \[24\] and its figures show a localized highlight, which `L·v`
 /// (independent of the normal) cannot produce. Select [`SpecularModel::Paper`] for the literal
 /// text. Thresholds: `t_h = 0.5`, `t_s = 0.95`.
 pub fn paper_preset() -> ShadingParams {

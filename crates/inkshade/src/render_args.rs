@@ -95,7 +95,7 @@ pub struct RenderArgs {
     /// Output size in pixels: `WxH`, or one number for a square.
     #[arg(long, value_name = "WxH", default_value = "1024x1024", value_parser = args::size, help_heading = "Output")]
     pub size: (u32, u32),
-    /// Background colour: R,G,B[,A] (linear, 0-1), #RRGGBB, or `transparent`.
+    /// Background colour: `R,G,B[,A]` (linear, 0-1), #RRGGBB, or `transparent`.
     #[arg(long, value_name = "COLOUR", default_value = "1,1,1", value_parser = args::background, help_heading = "Output")]
     pub background: Vec4,
     /// Which wgpu backend to use.
@@ -207,7 +207,7 @@ pub struct RenderArgs {
     /// Line width in pixels: MIN (lit) and MAX (darkest), e.g. 1.5,4.
     #[arg(long, value_name = "MIN[,MAX]", value_parser = args::widths, help_heading = "Lines")]
     pub line_width: Option<(f32, Option<f32>)>,
-    /// Line colour (R,G,B[,A] linear or #RRGGBB[AA]).
+    /// Line colour (`R,G,B[,A]` linear, or `#RRGGBB[AA]`).
     #[arg(long, value_name = "COLOUR", value_parser = args::color, help_heading = "Lines")]
     pub line_color: Option<Vec4>,
     /// Constant line width (no thickening toward dark regions).

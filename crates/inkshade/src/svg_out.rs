@@ -93,7 +93,7 @@ pub fn write(
     )
 }
 
-/// [`write`] as one frame of an animation: `linework` carries the previous frame's facing
+/// [`write`](fn@write) as one frame of an animation: `linework` carries the previous frame's facing
 /// (for `facing_hysteresis_deg`) and its buffers.
 pub fn write_frame(
     path: &std::path::Path,
