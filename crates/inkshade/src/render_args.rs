@@ -158,7 +158,10 @@ pub struct RenderArgs {
     /// Where the model is evaluated.
     #[arg(long, value_enum, help_heading = "Shading")]
     pub evaluate: Option<EvaluateArg>,
-    /// Anti-aliasing of band edges (the paper's stated limitation).
+    /// Anti-aliasing of band edges (the paper's stated limitation) and of outlines.
+    ///
+    /// Without a GPU (lavapipe, llvmpipe) 4x MSAA makes a frame 2-3x slower; `analytic` keeps
+    /// the band edges smooth at almost the cost of `none`.
     #[arg(long, value_enum, help_heading = "Shading")]
     pub aa: Option<AaArg>,
     /// An N-tone ramp instead of two tones: increasing L·n thresholds, e.g. -0.2,0.3,0.8; the
