@@ -142,8 +142,6 @@ struct Viewer {
     loading: Option<String>,
     /// Why the edited style is not valid (frames keep the last valid one).
     style_error: Option<String>,
-    /// Size of the 3D frame on show, once there is one.
-    texture: Option<[u32; 2]>,
     /// 3D view size in physical pixels, from the last layout.
     view_px: (u32, u32),
     seq: u64,
@@ -279,7 +277,6 @@ impl Viewer {
             orbit: Orbit::new(opts.camera),
             model: None,
             loading: Some(opts.model.clone()),
-            texture: None,
             view_px: (0, 0),
             seq: 0,
             in_flight: 0,
@@ -365,9 +362,7 @@ impl Viewer {
                             self.stats.frame(done.info);
                             if let Some(image) = &done.image {
                                 self.frames_done += 1;
-                                if self.gfx.upload_view(image) {
-                                    self.texture = Some([image.width, image.height]);
-                                }
+                                self.gfx.upload_view(image);
                             }
                             if let Some(path) = &done.saved {
                                 self.info(format!("saved {}", path.display()));
@@ -695,16 +690,13 @@ impl Viewer {
         );
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
-        match self.texture {
-            Some(_) => {
-                painter.add(egui_wgpu::Callback::new_paint_callback(
-                    rect,
-                    crate::gfx::ViewCallback,
-                ));
-            }
-            None => {
-                painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
-            }
+        if self.gfx.has_view() {
+            painter.add(egui_wgpu::Callback::new_paint_callback(
+                rect,
+                crate::gfx::ViewCallback,
+            ));
+        } else {
+            painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
         }
         if let Some(bounds) = self.model.as_ref().map(|m| m.bounds) {
             let cam: Camera =

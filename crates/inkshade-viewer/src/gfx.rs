@@ -264,12 +264,17 @@ impl Gfx {
         self.surface.configure(&self.device, &self.config);
     }
 
-    /// Uploads a 3D frame, (re)creating the texture when the size changed. Returns whether
-    /// there is a frame to show ([`ViewCallback`] draws it).
-    pub fn upload_view(&mut self, image: &Image) -> bool {
+    /// Whether a 3D frame has been uploaded ([`ViewCallback`] draws the latest).
+    pub fn has_view(&self) -> bool {
+        self.view.is_some()
+    }
+
+    /// Uploads a 3D frame, (re)creating the texture when the size changed. A malformed image
+    /// is ignored (the previous frame stays on show).
+    pub fn upload_view(&mut self, image: &Image) {
         let (w, h) = (image.width, image.height);
         if w == 0 || h == 0 || image.rgba8.len() != w as usize * h as usize * 4 {
-            return false;
+            return;
         }
         let same = self
             .view
@@ -308,7 +313,7 @@ impl Gfx {
             });
         }
         let Some(v) = self.view.as_ref() else {
-            return false;
+            return;
         };
         self.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
@@ -329,7 +334,6 @@ impl Gfx {
                 depth_or_array_layers: 1,
             },
         );
-        true
     }
 
     /// Draws egui's output and presents it.
