@@ -49,6 +49,7 @@ pub struct GpuMesh {
     pub(crate) indices: wgpu::Buffer,
     pub(crate) draws: Vec<Draw>,
     bounds: Option<Aabb>,
+    sphere: Option<(Vec3, f32)>,
     triangles: usize,
     vertex_count: usize,
     flat_normals: bool,
@@ -79,6 +80,12 @@ impl GpuMesh {
     /// The bounding box of the mesh's triangles (`None` for a mesh without triangles).
     pub fn bounds(&self) -> Option<Aabb> {
         self.bounds
+    }
+
+    /// A sphere around every vertex the triangles use (see
+    /// [`inkshade_core::mesh::Mesh::bounding_sphere`]); `None` for a mesh without triangles.
+    pub fn bounding_sphere(&self) -> Option<(Vec3, f32)> {
+        self.sphere
     }
 
     /// Number of triangles.
@@ -532,6 +539,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         indices: ibuf,
         draws,
         bounds: mesh.bounds(),
+        sphere: mesh.bounding_sphere(),
         triangles: mesh.triangle_count(),
         vertex_count: vertices.len(),
         flat_normals,

@@ -6,6 +6,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
 use inkshade_core::camera::Camera;
 use inkshade_core::illum::{
     AaMode, Evaluate, MAX_BANDS, ShadingModel, ShadingParams, SpecularModel,
@@ -386,6 +387,8 @@ pub struct Renderer {
     last_timings: FrameTimings,
     /// Samples per pixel of the last frame (1 or `MSAA_SAMPLES`).
     last_samples: u32,
+    /// Whether the last frame culled back faces.
+    last_culled: bool,
 }
 
 /// The wgpu backends a [`BackendChoice`] allows (`Auto`: `WGPU_BACKEND` if set, else all).
@@ -623,6 +626,7 @@ impl Renderer {
             init_time: start.elapsed(),
             last_timings: FrameTimings::default(),
             last_samples: 1,
+            last_culled: false,
         }
     }
 
@@ -672,6 +676,12 @@ impl Renderer {
     /// README: a sampleable multisampled depth buffer breaks there).
     pub fn last_sample_count(&self) -> u32 {
         self.last_samples
+    }
+
+    /// Whether the last frame culled back faces: it does for a mesh declared closed
+    /// ([`GpuMesh::set_closed`]) whenever the whole mesh lies beyond the near plane.
+    pub fn last_culled(&self) -> bool {
+        self.last_culled
     }
 
     /// The wgpu device (for overlays and tools).
@@ -999,7 +1009,6 @@ impl Renderer {
     /// # Errors
     /// As [`Renderer::render_with`].
     pub fn warm_up(&mut self, params: &ShadingParams, kind: &WarmUp) -> Result<(), GpuError> {
-        use glam::Vec3;
         use inkshade_core::camera::CameraParams;
         use inkshade_core::mesh::{Material, Texture};
         use inkshade_core::stroke::StrokeVertex;
@@ -1079,11 +1088,12 @@ impl Renderer {
         let uniform = FrameUniform::new(camera, params);
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
+        let cull = mesh.is_closed() && wholly_beyond_near(mesh, camera);
         let key = |textured: bool| PipelineKey {
             samples,
             evaluate: params.evaluate,
             surface: opts.surface,
-            cull: mesh.is_closed() && wholly_beyond_near(mesh, camera),
+            cull,
             plain: !textured && !mesh.has_vertex_colors() && params.evaluate == Evaluate::Pixel,
             spec: ShaderSpec::new(&uniform, textured),
         };
@@ -1193,6 +1203,7 @@ impl Renderer {
             readback: t2.elapsed(),
         };
         self.last_samples = samples;
+        self.last_culled = cull;
         Ok(image)
     }
 
@@ -1269,20 +1280,34 @@ impl Renderer {
     }
 }
 
-/// Bytes per row of the readback buffer: `width * 4` rounded up to wgpu's copy alignment.
-/// Whether all of `mesh` lies beyond `camera`'s near plane (and so in front of the eye), tested
-/// with the sphere around its bounding box: then back-face culling of a closed mesh is exact.
+/// Whether all of `mesh` lies beyond `camera`'s near plane (and so in front of the eye): then
+/// back-face culling of a closed mesh is exact. Either bound may prove it: the tight sphere
+/// around the vertices (what the CLI frames, so the near plane sits just inside the box's own
+/// sphere) or the eight corners of the bounding box.
 fn wholly_beyond_near(mesh: &GpuMesh, camera: &Camera) -> bool {
     let Some(b) = mesh.bounds() else {
         return false;
     };
-    let center = camera.view.transform_point3(b.center());
-    let radius = 0.5 * b.diagonal();
-    // View space looks down -Z: the depth of the sphere's nearest point.
-    let nearest = -center.z - radius;
-    nearest.is_finite() && nearest > camera.near
+    // View space looks down -Z: depth is -z.
+    let depth = |p: Vec3| -camera.view.transform_point3(p).z;
+    let beyond = |d: f32| d.is_finite() && d > camera.near;
+    let (center, radius) = mesh
+        .bounding_sphere()
+        .unwrap_or((b.center(), 0.5 * b.diagonal()));
+    if beyond(depth(center) - radius) {
+        return true;
+    }
+    (0..8).all(|i| {
+        let pick = |bit: u32, lo: f32, hi: f32| if i & bit == 0 { lo } else { hi };
+        beyond(depth(Vec3::new(
+            pick(1, b.min.x, b.max.x),
+            pick(2, b.min.y, b.max.y),
+            pick(4, b.min.z, b.max.z),
+        )))
+    })
 }
 
+/// Bytes per row of the readback buffer: `width * 4` rounded up to wgpu's copy alignment.
 fn padded_row(width: u32) -> u32 {
     let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     (width * 4).div_ceil(align) * align

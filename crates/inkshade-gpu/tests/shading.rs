@@ -619,7 +619,14 @@ fn culling_closed_meshes_keeps_the_image() {
         open.set_closed(false);
         closed.set_closed(true);
         let bounds = closed.bounds().expect("bounds");
-        for (yaw, pitch, aa) in [(30.0, 20.0, AaMode::None), (200.0, -40.0, AaMode::All)] {
+        let sphere = prepared.mesh.bounding_sphere().expect("a sphere");
+        // Framed on the box, and on the tight sphere as the CLI frames (its near plane cuts
+        // the box's own sphere, so only the tight sphere proves the mesh is beyond it).
+        for (yaw, pitch, aa, tight) in [
+            (30.0, 20.0, AaMode::None, false),
+            (200.0, -40.0, AaMode::All, false),
+            (45.0, 35.0, AaMode::None, true),
+        ] {
             let p = ShadingParams {
                 aa,
                 ..ShadingParams::default()
@@ -629,9 +636,18 @@ fn culling_closed_meshes_keeps_the_image() {
                 pitch_deg: pitch,
                 ..Default::default()
             };
-            let cam = Camera::frame(bounds, &params, SIZE, SIZE);
+            let cam = if tight {
+                Camera::frame_sphere(sphere.0, sphere.1, &params, SIZE, SIZE)
+            } else {
+                Camera::frame(bounds, &params, SIZE, SIZE)
+            };
             let a = render(&mut r, &open, &cam, &p);
+            assert!(
+                !r.last_culled(),
+                "a mesh not declared closed is never culled"
+            );
             let b = render(&mut r, &closed, &cam, &p);
+            assert!(r.last_culled(), "{builtin} yaw {yaw} tight {tight}: culled");
             let differ: Vec<(usize, u8)> = a
                 .rgba8
                 .chunks_exact(4)
@@ -663,6 +679,7 @@ fn culling_closed_meshes_keeps_the_image() {
             };
             let cam = Camera::frame(bounds, &params, SIZE, SIZE);
             let b = render(&mut r, &closed, &cam, &flat_params(0.5));
+            assert!(!r.last_culled(), "not culled from inside");
             let covered = b.rgba8.chunks_exact(4).filter(|p| p[3] == 255).count();
             assert_eq!(
                 covered,

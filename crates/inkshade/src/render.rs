@@ -289,11 +289,16 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
             );
         }
         eprintln!(
-            "render:     {:8.1} ms ({})",
+            "render:     {:8.1} ms ({}{})",
             ms(t.render),
             match renderer.last_sample_count() {
                 1 => "1 sample per pixel".to_owned(),
                 n => format!("{n}x MSAA"),
+            },
+            if renderer.last_culled() {
+                ", back faces culled"
+            } else {
+                ""
             }
         );
         eprintln!("readback:   {:8.1} ms", ms(t.readback));

@@ -640,3 +640,46 @@ fn gl_frames_with_lines_say_they_have_no_msaa() {
         assert!(!stderr(&o).contains("note:"), "{extra:?}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn closed_models_are_culled_as_the_cli_frames_them() {
+    // The CLI frames a model on its tight bounding sphere, so the near plane cuts the box's own
+    // sphere: culling must still be found safe for a closed model, and never used for an open one.
+    if !gpu_available() {
+        eprintln!("SKIP: no GPU adapter");
+        return;
+    }
+    let out = tmp("cull.png");
+    let open = tmp("cull-open.obj");
+    std::fs::write(
+        &open,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0.2\nf 1 2 3\nf 2 4 3\n",
+    )
+    .unwrap();
+    for (model, culled) in [
+        ("sphere", true),
+        ("knot", true),
+        (open.to_str().unwrap(), false),
+    ] {
+        for yaw in ["0", "45"] {
+            let o = run(&[
+                "render",
+                model,
+                "--yaw",
+                yaw,
+                "--size",
+                "64",
+                "--timings",
+                "-o",
+                out.to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            let e = stderr(&o);
+            assert_eq!(
+                e.contains("back faces culled"),
+                culled,
+                "{model} yaw {yaw}: {e}"
+            );
+        }
+    }
+}
