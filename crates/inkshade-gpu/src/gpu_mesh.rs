@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec2, Vec3, Vec4};
 use inkshade_core::mesh::{Aabb, Mesh, Texture};
+use inkshade_core::topology::HoleCaps;
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
@@ -54,6 +55,7 @@ pub struct GpuMesh {
     vertex_count: usize,
     flat_normals: bool,
     closed: bool,
+    caps: Option<HoleCaps>,
     vertex_colors: bool,
     upload_time: Duration,
 }
@@ -70,6 +72,18 @@ impl GpuMesh {
     /// Declaring an open or inward mesh closed makes holes appear. Default: not closed.
     pub fn set_closed(&mut self, closed: bool) {
         self.closed = closed;
+    }
+
+    /// Gives an open mesh its holes ([`HoleCaps::build`]): the renderer then also culls back
+    /// faces in frames where the whole mesh lies beyond the near plane and
+    /// [`HoleCaps::allow_culling`] finds culling exact. `None` (the default) removes them.
+    pub fn set_hole_caps(&mut self, caps: Option<HoleCaps>) {
+        self.caps = caps;
+    }
+
+    /// The holes given by [`GpuMesh::set_hole_caps`].
+    pub fn hole_caps(&self) -> Option<&HoleCaps> {
+        self.caps.as_ref()
     }
 
     /// Whether the mesh was declared closed ([`GpuMesh::set_closed`]).
@@ -544,6 +558,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         vertex_count: vertices.len(),
         flat_normals,
         closed: false,
+        caps: None,
         vertex_colors: mesh.colors.is_some(),
         upload_time: start.elapsed(),
     })

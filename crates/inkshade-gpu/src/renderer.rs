@@ -345,6 +345,15 @@ impl Default for WarmUp {
     }
 }
 
+/// Which faces a pipeline culls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Cull {
+    Off,
+    Back,
+    /// Draws only back faces: the redraw inside the rectangle where a hole may show them.
+    Front,
+}
+
 /// Cache key of a render pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
@@ -352,9 +361,8 @@ struct PipelineKey {
     evaluate: Evaluate,
     /// Colour writes on (false: depth only).
     surface: bool,
-    /// Back faces culled (a closed mesh wholly beyond the near plane, see
-    /// [`GpuMesh::set_closed`]).
-    cull: bool,
+    /// Which faces are culled (see [`GpuMesh::set_closed`] and [`GpuMesh::set_hole_caps`]).
+    cull: Cull,
     /// Per-pixel shading of a draw without texture or vertex colours: the entry points that
     /// interpolate only the normal and position (`vs_pixel_plain`, `fs_pixel_plain`).
     plain: bool,
@@ -389,6 +397,8 @@ pub struct Renderer {
     last_samples: u32,
     /// Whether the last frame culled back faces.
     last_culled: bool,
+    /// The rectangle where the last frame drew back faces again (see `inkshade_core::topology::HoleCaps`).
+    last_redraw: Option<[u32; 4]>,
 }
 
 /// The wgpu backends a [`BackendChoice`] allows (`Auto`: `WGPU_BACKEND` if set, else all).
@@ -627,6 +637,7 @@ impl Renderer {
             last_timings: FrameTimings::default(),
             last_samples: 1,
             last_culled: false,
+            last_redraw: None,
         }
     }
 
@@ -678,10 +689,19 @@ impl Renderer {
         self.last_samples
     }
 
-    /// Whether the last frame culled back faces: it does for a mesh declared closed
-    /// ([`GpuMesh::set_closed`]) whenever the whole mesh lies beyond the near plane.
+    /// Whether the last frame culled back faces. It does whenever the whole mesh lies beyond the
+    /// near plane: for a mesh declared closed ([`GpuMesh::set_closed`]), and for one with hole
+    /// patches ([`GpuMesh::set_hole_caps`]) unless the patches that face the eye cover more than
+    /// a quarter of the image (then culling would save little).
     pub fn last_culled(&self) -> bool {
         self.last_culled
+    }
+
+    /// The pixel rectangle `[x0, y0, x1, y1)` where the last frame drew back faces again,
+    /// because a hole of an open mesh may show them there ([`HoleCaps::facing_bounds`](inkshade_core::topology::HoleCaps::facing_bounds)); `None`
+    /// when there was none.
+    pub fn last_hole_redraw(&self) -> Option<[u32; 4]> {
+        self.last_redraw
     }
 
     /// The wgpu device (for overlays and tools).
@@ -766,7 +786,11 @@ impl Renderer {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
                     // Open meshes show their back; the fragment shader flips the normal there.
-                    cull_mode: key.cull.then_some(wgpu::Face::Back),
+                    cull_mode: match key.cull {
+                        Cull::Off => None,
+                        Cull::Back => Some(wgpu::Face::Back),
+                        Cull::Front => Some(wgpu::Face::Front),
+                    },
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -1088,8 +1112,8 @@ impl Renderer {
         let uniform = FrameUniform::new(camera, params);
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
-        let cull = mesh.is_closed() && wholly_beyond_near(mesh, camera);
-        let key = |textured: bool| PipelineKey {
+        let (cull, redraw) = culling(mesh, camera, width, height);
+        let key = |textured: bool, cull: Cull| PipelineKey {
             samples,
             evaluate: params.evaluate,
             surface: opts.surface,
@@ -1099,7 +1123,10 @@ impl Renderer {
         };
         for textured in [false, true] {
             if mesh.draws.iter().any(|d| d.textured == textured) {
-                self.pipeline(key(textured));
+                self.pipeline(key(textured, cull));
+                if redraw.is_some() {
+                    self.pipeline(key(textured, Cull::Front));
+                }
             }
         }
         let Some(targets) = self.targets.as_ref() else {
@@ -1108,7 +1135,8 @@ impl Renderer {
                 message: "no render target".to_owned(),
             });
         };
-        let pipelines = [false, true].map(|t| self.pipelines.get(&key(t)));
+        let pipelines = [false, true].map(|t| self.pipelines.get(&key(t, cull)));
+        let redraw_pipelines = [false, true].map(|t| self.pipelines.get(&key(t, Cull::Front)));
         let upload = t0.elapsed();
 
         // The mesh pass, then the overlay's passes (strokes), in one encoder.
@@ -1168,6 +1196,22 @@ impl Renderer {
                 pass.set_bind_group(1, &draw.bind_group, &[]);
                 pass.draw_indexed(draw.indices.clone(), 0, 0..1);
             }
+            // Where a hole may show the inside, the back faces that culling dropped.
+            if let Some([x0, y0, x1, y1]) = redraw {
+                pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
+                let mut bound = None;
+                for draw in &mesh.draws {
+                    let Some(pipeline) = redraw_pipelines[usize::from(draw.textured)] else {
+                        continue;
+                    };
+                    if bound != Some(draw.textured) {
+                        pass.set_pipeline(pipeline);
+                        bound = Some(draw.textured);
+                    }
+                    pass.set_bind_group(1, &draw.bind_group, &[]);
+                    pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+                }
+            }
         }
         if let Some(o) = overlay {
             let ctx = OverlayContext {
@@ -1203,7 +1247,8 @@ impl Renderer {
             readback: t2.elapsed(),
         };
         self.last_samples = samples;
-        self.last_culled = cull;
+        self.last_culled = cull == Cull::Back;
+        self.last_redraw = redraw;
         Ok(image)
     }
 
@@ -1277,6 +1322,34 @@ impl Renderer {
             height,
             rgba8,
         })
+    }
+}
+
+/// Which faces a frame of `mesh` culls, and the rectangle where it draws back faces again.
+fn culling(mesh: &GpuMesh, camera: &Camera, width: u32, height: u32) -> (Cull, Option<[u32; 4]>) {
+    if !wholly_beyond_near(mesh, camera) {
+        return (Cull::Off, None);
+    }
+    if mesh.is_closed() {
+        return (Cull::Back, None);
+    }
+    let Some(caps) = mesh.hole_caps() else {
+        return (Cull::Off, None);
+    };
+    match caps.facing_bounds(camera) {
+        None => (Cull::Back, None),
+        Some([x0, y0, x1, y1]) => {
+            let (x1, y1) = (x1.min(width), y1.min(height));
+            if x0 >= x1 || y0 >= y1 {
+                return (Cull::Back, None);
+            }
+            let area = u64::from(x1 - x0) * u64::from(y1 - y0);
+            if 4 * area > u64::from(width) * u64::from(height) {
+                (Cull::Off, None)
+            } else {
+                (Cull::Back, Some([x0, y0, x1, y1]))
+            }
+        }
     }
 }
 

@@ -23,7 +23,7 @@ use inkshade_core::linework::Linework;
 use inkshade_core::mesh::Aabb;
 use inkshade_core::stroke::StrokeMesh;
 use inkshade_core::style::Style;
-use inkshade_core::topology::Prepared;
+use inkshade_core::topology::{HoleCaps, Prepared};
 use inkshade_gpu::{
     BackendChoice, FrameOptions, GpuMesh, GpuOptions, Image, Renderer, StrokeDepth,
 };
@@ -328,7 +328,12 @@ fn render_thread(
                 let t0 = Instant::now();
                 match renderer.upload(&prepared.mesh) {
                     Ok(mut m) => {
-                        m.set_closed(prepared.report.is_closed());
+                        let closed = prepared.report.is_closed();
+                        m.set_closed(closed);
+                        if !closed {
+                            let caps = HoleCaps::build(&prepared.mesh, &prepared.topology);
+                            m.set_hole_caps(caps.ok());
+                        }
                         mesh = Some(m);
                         info.load_time += t0.elapsed();
                         Event::ModelLoaded(info)

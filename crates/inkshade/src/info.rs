@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use inkshade_core::topology::PrepareOptions;
+use inkshade_core::topology::{HoleCaps, PrepareOptions};
 use serde::Serialize;
 
 use crate::model::load_model;
@@ -51,6 +51,11 @@ struct Info {
     normals_generated: bool,
     render_vertices: usize,
     render_triangles: usize,
+    /// When the renderer culls back faces: `always` (closed), `holes face away`, or `never`.
+    back_face_culling: String,
+    /// Why an open mesh is never culled (empty otherwise).
+    no_culling_because: String,
+    holes: usize,
     warnings: Vec<String>,
     load_ms: f64,
     topology_ms: f64,
@@ -74,6 +79,11 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let mesh = &m.prepared.mesh;
     let r = &m.prepared.report;
     let bounds = mesh.bounds();
+    let caps = if r.is_closed() {
+        None
+    } else {
+        Some(HoleCaps::build(mesh, &m.prepared.topology))
+    };
     let info = Info {
         model: m.spec.clone(),
         format: m.format.clone(),
@@ -106,6 +116,20 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         normals_generated: r.normals_generated,
         render_vertices: mesh.vertex_count(),
         render_triangles: mesh.triangle_count(),
+        back_face_culling: match &caps {
+            None => "always",
+            Some(Ok(_)) => "holes face away",
+            Some(Err(_)) => "never",
+        }
+        .to_owned(),
+        no_culling_because: match &caps {
+            Some(Err(why)) => why.to_string(),
+            _ => String::new(),
+        },
+        holes: caps
+            .as_ref()
+            .and_then(|c| c.as_ref().ok())
+            .map_or(0, HoleCaps::hole_count),
         warnings: m.warnings.clone(),
         load_ms: m.load_time.as_secs_f64() * 1e3,
         topology_ms: m.topology_time.as_secs_f64() * 1e3,
@@ -163,6 +187,14 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             "from the file"
         } else {
             "none"
+        }
+    );
+    println!(
+        "back-face culling:  {}",
+        match info.back_face_culling.as_str() {
+            "always" => "always (closed and outward)".to_owned(),
+            "never" => format!("never ({})", info.no_culling_because),
+            _ => format!("in views where all {} holes face away", info.holes),
         }
     );
     println!("load time:          {:.1} ms", info.load_ms);

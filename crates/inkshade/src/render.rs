@@ -295,10 +295,14 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
                 1 => "1 sample per pixel".to_owned(),
                 n => format!("{n}x MSAA"),
             },
-            if renderer.last_culled() {
-                ", back faces culled"
-            } else {
-                ""
+            match (renderer.last_culled(), renderer.last_hole_redraw()) {
+                (false, _) => String::new(),
+                (true, None) => ", back faces culled".to_owned(),
+                (true, Some([x0, y0, x1, y1])) => format!(
+                    ", back faces culled, and drawn again in the {}x{} px where holes face the eye",
+                    x1 - x0,
+                    y1 - y0
+                ),
             }
         );
         eprintln!("readback:   {:8.1} ms", ms(t.readback));

@@ -10,6 +10,7 @@
 
 mod adjacency;
 mod buckets;
+pub mod caps;
 mod normals;
 mod orient;
 mod prepare;
@@ -22,6 +23,7 @@ use glam::Vec3;
 
 use crate::mesh::Mesh;
 
+pub use caps::{CapRefusal, HoleCaps, MAX_HOLE_VERTICES, MAX_HOLES_PER_COMPONENT};
 pub use prepare::{MeshError, PrepareOptions, PrepareReport, Prepared, prepare};
 
 /// The largest number of triangles the topology supports: half-edge ids `3 * triangle + corner`,
