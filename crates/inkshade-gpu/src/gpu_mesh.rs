@@ -11,6 +11,7 @@ use inkshade_core::topology::HoleCaps;
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
+use crate::clusters::Cluster;
 use crate::error::GpuError;
 
 /// One interleaved vertex as the shaders read it (48 bytes).
@@ -37,6 +38,8 @@ struct MaterialUniform {
 #[derive(Debug)]
 pub(crate) struct Draw {
     pub indices: Range<u32>,
+    /// This draw's clusters in [`GpuMesh::clusters`].
+    pub clusters: Range<usize>,
     pub bind_group: wgpu::BindGroup,
     /// The material has a texture (its pipeline samples it; others skip the sample).
     pub textured: bool,
@@ -49,6 +52,8 @@ pub struct GpuMesh {
     pub(crate) vertices: wgpu::Buffer,
     pub(crate) indices: wgpu::Buffer,
     pub(crate) draws: Vec<Draw>,
+    /// Every draw's clusters, in index order (see [`crate::clusters`]).
+    pub(crate) clusters: Vec<Cluster>,
     bounds: Option<Aabb>,
     sphere: Option<(Vec3, f32)>,
     triangles: usize,
@@ -502,6 +507,8 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         });
 
     let mut draws = Vec::with_capacity(ranges.len());
+    let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from(v.position)).collect();
+    let mut clusters = Vec::new();
     for (m, range) in ranges {
         let Some(material) = mesh.materials.get(m as usize) else {
             continue;
@@ -542,7 +549,10 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
                 },
             ],
         });
+        let first = clusters.len();
+        clusters.extend(crate::clusters::build(&positions, &indices, range.clone()));
         draws.push(Draw {
+            clusters: first..clusters.len(),
             indices: range,
             bind_group,
             textured: texture_view.is_some(),
@@ -552,6 +562,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         vertices: vbuf,
         indices: ibuf,
         draws,
+        clusters,
         bounds: mesh.bounds(),
         sphere: mesh.bounding_sphere(),
         triangles: mesh.triangle_count(),

@@ -19,6 +19,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod clusters;
 mod error;
 mod gpu_mesh;
 mod renderer;

@@ -14,6 +14,7 @@ use inkshade_core::illum::{
 use inkshade_core::mesh::Mesh;
 use serde::{Deserialize, Serialize};
 
+use crate::clusters::{self, Facing};
 use crate::error::GpuError;
 use crate::gpu_mesh::{self, GpuMesh, UploadContext, VERTEX_ATTRIBUTES, Vertex};
 use crate::srgb::{linear_to_srgb, srgb_to_linear};
@@ -399,6 +400,8 @@ pub struct Renderer {
     last_culled: bool,
     /// The rectangle where the last frame drew back faces again (see `inkshade_core::topology::HoleCaps`).
     last_redraw: Option<[u32; 4]>,
+    /// Triangles the last frame sent to the GPU: in the main draw, and in the redraw.
+    last_drawn: [usize; 2],
 }
 
 /// The wgpu backends a [`BackendChoice`] allows (`Auto`: `WGPU_BACKEND` if set, else all).
@@ -638,6 +641,7 @@ impl Renderer {
             last_samples: 1,
             last_culled: false,
             last_redraw: None,
+            last_drawn: [0; 2],
         }
     }
 
@@ -702,6 +706,14 @@ impl Renderer {
     /// when there was none.
     pub fn last_hole_redraw(&self) -> Option<[u32; 4]> {
         self.last_redraw
+    }
+
+    /// Triangles the last frame sent to the GPU, in its main draw and in the redraw of back faces
+    /// behind holes ([`Renderer::last_hole_redraw`]). With back faces culled, clusters of
+    /// triangles that all face away are not sent at all, so the first is less than
+    /// [`GpuMesh::triangle_count`].
+    pub fn last_drawn_triangles(&self) -> [usize; 2] {
+        self.last_drawn
     }
 
     /// The wgpu device (for overlays and tools).
@@ -1135,6 +1147,33 @@ impl Renderer {
                 message: "no render target".to_owned(),
             });
         };
+        // Per draw, the index ranges that may hold a triangle the GPU would draw.
+        let main_ranges: Vec<Vec<std::ops::Range<u32>>> = mesh
+            .draws
+            .iter()
+            .map(|d| match cull {
+                Cull::Back => clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
+                    c.facing(camera) != Facing::Back
+                }),
+                _ => vec![d.indices.clone()],
+            })
+            .collect();
+        let redraw_ranges: Vec<Vec<std::ops::Range<u32>>> = match redraw {
+            Some(rect) => mesh
+                .draws
+                .iter()
+                .map(|d| {
+                    clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
+                        c.facing(camera) != Facing::Front && c.may_cover(camera, rect)
+                    })
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let count = |r: &[Vec<std::ops::Range<u32>>]| -> usize {
+            r.iter().flatten().map(|r| r.len() / 3).sum()
+        };
+        self.last_drawn = [count(&main_ranges), count(&redraw_ranges)];
         let pipelines = [false, true].map(|t| self.pipelines.get(&key(t, cull)));
         let redraw_pipelines = [false, true].map(|t| self.pipelines.get(&key(t, Cull::Front)));
         let upload = t0.elapsed();
@@ -1185,31 +1224,41 @@ impl Renderer {
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             let mut bound = None;
-            for draw in &mesh.draws {
+            for (draw, ranges) in mesh.draws.iter().zip(&main_ranges) {
                 let Some(pipeline) = pipelines[usize::from(draw.textured)] else {
                     continue;
                 };
+                if ranges.is_empty() {
+                    continue;
+                }
                 if bound != Some(draw.textured) {
                     pass.set_pipeline(pipeline);
                     bound = Some(draw.textured);
                 }
                 pass.set_bind_group(1, &draw.bind_group, &[]);
-                pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+                for r in ranges {
+                    pass.draw_indexed(r.clone(), 0, 0..1);
+                }
             }
             // Where a hole may show the inside, the back faces that culling dropped.
             if let Some([x0, y0, x1, y1]) = redraw {
                 pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
                 let mut bound = None;
-                for draw in &mesh.draws {
+                for (draw, ranges) in mesh.draws.iter().zip(&redraw_ranges) {
                     let Some(pipeline) = redraw_pipelines[usize::from(draw.textured)] else {
                         continue;
                     };
+                    if ranges.is_empty() {
+                        continue;
+                    }
                     if bound != Some(draw.textured) {
                         pass.set_pipeline(pipeline);
                         bound = Some(draw.textured);
                     }
                     pass.set_bind_group(1, &draw.bind_group, &[]);
-                    pass.draw_indexed(draw.indices.clone(), 0, 0..1);
+                    for r in ranges {
+                        pass.draw_indexed(r.clone(), 0, 0..1);
+                    }
                 }
             }
         }

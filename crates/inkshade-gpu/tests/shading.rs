@@ -648,6 +648,14 @@ fn culling_closed_meshes_keeps_the_image() {
             );
             let b = render(&mut r, &closed, &cam, &p);
             assert!(r.last_culled(), "{builtin} yaw {yaw} tight {tight}: culled");
+            // Clusters that all face away are not even sent (the image check below shows that
+            // none that faces the eye is lost); the cube's 12 triangles make one cluster.
+            let [sent, again] = r.last_drawn_triangles();
+            assert!(
+                (sent < closed.triangle_count() || builtin == "cube") && again == 0,
+                "{builtin}: {sent} of {} sent",
+                closed.triangle_count()
+            );
             let differ: Vec<(usize, u8)> = a
                 .rgba8
                 .chunks_exact(4)

@@ -305,6 +305,16 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
                 ),
             }
         );
+        let [main, again] = renderer.last_drawn_triangles();
+        eprintln!(
+            "triangles:  {main} of {} sent to the GPU{}",
+            triangles,
+            if again > 0 {
+                format!(", and {again} again behind holes")
+            } else {
+                String::new()
+            }
+        );
         eprintln!("readback:   {:8.1} ms", ms(t.readback));
         eprintln!("png:        {:8.1} ms", ms(png));
         eprintln!("total:      {:8.1} ms", ms(start.elapsed()));

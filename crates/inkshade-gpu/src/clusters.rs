@@ -1,0 +1,272 @@
+//! Clusters of consecutive triangles, culled on the CPU before they reach the GPU.
+//!
+//! The index buffer keeps each material's triangles in Morton order, so runs of
+//! [`CLUSTER_TRIANGLES`] consecutive triangles are compact patches of surface. Each cluster keeps
+//! a bounding sphere and a cone that holds the normals of its triangles. From the eye, a cluster
+//! whose every triangle faces away needs no draw when back faces are culled; one whose every
+//! triangle faces the eye needs none when only back faces are drawn (the redraw behind holes).
+//!
+//! A software rasterizer shades vertices and sets up triangles on one thread, so triangles that
+//! the GPU would cull still cost that thread their share: skipping whole clusters saves it. The
+//! tests are conservative: a cluster is skipped only when every point and normal in its bounds
+//! agrees, with a margin, so no triangle that the GPU would draw is lost.
+
+use std::ops::Range;
+
+use glam::Vec3;
+use inkshade_core::camera::Camera;
+use rayon::prelude::*;
+
+/// Triangles per cluster.
+pub(crate) const CLUSTER_TRIANGLES: usize = 64;
+
+/// A run of triangles with bounds on their positions and normals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Cluster {
+    /// The run's indices in the index buffer.
+    pub first: u32,
+    pub count: u32,
+    pub center: Vec3,
+    pub radius: f32,
+    /// Axis of the normal cone, and the cosine and sine of its half-angle. A cone of
+    /// 90° or more (`cos <= 0`) bounds nothing.
+    pub axis: Vec3,
+    pub cos: f32,
+    pub sin: f32,
+}
+
+/// Which way all of a cluster's triangles face.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Facing {
+    Front,
+    Back,
+    Mixed,
+}
+
+impl Cluster {
+    /// How the cluster's triangles face `camera`'s eye.
+    pub fn facing(&self, camera: &Camera) -> Facing {
+        /// Slack on the cosines: about 0.06°.
+        const MARGIN: f32 = 1e-3;
+        if self.cos.is_nan() || self.cos <= 0.0 {
+            return Facing::Mixed;
+        }
+        let (dir, slack) = if camera.ortho {
+            ((camera.eye - camera.target).normalize_or_zero(), 0.0)
+        } else {
+            let d = camera.eye - self.center;
+            let len = d.length();
+            if len.is_nan() || len <= self.radius {
+                return Facing::Mixed;
+            }
+            (d / len, self.radius / len)
+        };
+        if dir == Vec3::ZERO {
+            return Facing::Mixed;
+        }
+        let cos_phi = self.axis.dot(dir).clamp(-1.0, 1.0);
+        let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+        // n·dir over the cone: at most cos(max(φ - θ, 0)), at least cos(min(φ + θ, π)).
+        let most = if cos_phi >= self.cos {
+            1.0
+        } else {
+            cos_phi * self.cos + sin_phi * self.sin
+        };
+        let least = if cos_phi <= -self.cos {
+            -1.0
+        } else {
+            cos_phi * self.cos - sin_phi * self.sin
+        };
+        // n·(eye - p) = |d| (n·dir) + n·(center - p), and |n·(center - p)| <= radius.
+        if most < -slack - MARGIN {
+            Facing::Back
+        } else if least > slack + MARGIN {
+            Facing::Front
+        } else {
+            Facing::Mixed
+        }
+    }
+
+    /// Whether the cluster's bounding sphere may cover part of the pixel rectangle
+    /// `[x0, y0, x1, y1)` of `camera`'s viewport.
+    pub fn may_cover(&self, camera: &Camera, rect: [u32; 4]) -> bool {
+        let vp = camera.view_proj();
+        let size = camera.viewport.as_vec2();
+        let (mut lo, mut hi) = (glam::Vec2::INFINITY, glam::Vec2::NEG_INFINITY);
+        for i in 0..8 {
+            let pick = |bit: u32| if i & bit == 0 { -1.0 } else { 1.0 };
+            let p = self.center + self.radius * Vec3::new(pick(1), pick(2), pick(4));
+            let c = vp * p.extend(1.0);
+            if c.w.is_nan() || c.w <= 0.0 {
+                return true;
+            }
+            let px = glam::Vec2::new(0.5 * (c.x / c.w + 1.0), 0.5 * (1.0 - c.y / c.w)) * size;
+            lo = lo.min(px);
+            hi = hi.max(px);
+        }
+        let [x0, y0, x1, y1] = rect.map(|v| v as f32);
+        !(hi.x < x0 - 1.0 || lo.x > x1 + 1.0 || hi.y < y0 - 1.0 || lo.y > y1 + 1.0)
+    }
+}
+
+/// Splits `range` of `indices` (whole triangles) into clusters with their bounds.
+pub(crate) fn build(positions: &[Vec3], indices: &[u32], range: Range<u32>) -> Vec<Cluster> {
+    let (start, end) = (
+        range.start as usize,
+        (range.end as usize).min(indices.len()),
+    );
+    if start >= end {
+        return Vec::new();
+    }
+    let step = 3 * CLUSTER_TRIANGLES;
+    indices[start..end]
+        .par_chunks(step)
+        .enumerate()
+        .map(|(k, chunk)| {
+            let first = (start + k * step) as u32;
+            let corner = |i: u32| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO);
+            let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+            let mut normals = Vec::with_capacity(chunk.len() / 3);
+            let mut degenerate = false;
+            for t in chunk.chunks_exact(3) {
+                let [a, b, c] = [corner(t[0]), corner(t[1]), corner(t[2])];
+                lo = lo.min(a).min(b).min(c);
+                hi = hi.max(a).max(b).max(c);
+                let n = (b - a).cross(c - a).normalize_or_zero();
+                degenerate |= n == Vec3::ZERO;
+                normals.push(n);
+            }
+            let center = 0.5 * (lo + hi);
+            let mut radius = 0.0f32;
+            for &i in chunk {
+                radius = radius.max(corner(i).distance(center));
+            }
+            // Room for rounding in the GPU's transform.
+            radius = radius * (1.0 + 1e-5) + 1e-7 * center.abs().max_element();
+            let axis = normals.iter().copied().sum::<Vec3>().normalize_or_zero();
+            let cos = if degenerate || axis == Vec3::ZERO {
+                -1.0
+            } else {
+                normals.iter().map(|n| n.dot(axis)).fold(1.0f32, f32::min)
+            };
+            let cos = if center.is_finite() && radius.is_finite() {
+                cos
+            } else {
+                -1.0
+            };
+            Cluster {
+                first,
+                count: chunk.len() as u32,
+                center,
+                radius,
+                axis,
+                cos,
+                sin: (1.0 - cos * cos).max(0.0).sqrt(),
+            }
+        })
+        .collect()
+}
+
+/// Index ranges of the clusters that `keep` accepts, with neighbours merged.
+pub(crate) fn ranges(
+    clusters: &[Cluster],
+    mut keep: impl FnMut(&Cluster) -> bool,
+) -> Vec<Range<u32>> {
+    let mut out: Vec<Range<u32>> = Vec::new();
+    for c in clusters.iter().filter(|c| keep(c)) {
+        match out.last_mut() {
+            Some(r) if r.end == c.first => r.end = c.first + c.count,
+            _ => out.push(c.first..c.first + c.count),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use inkshade_core::camera::CameraParams;
+    use inkshade_core::mesh::Aabb;
+
+    fn camera(ortho: bool, yaw: f32) -> Camera {
+        let b = Aabb {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        };
+        let p = CameraParams {
+            ortho,
+            yaw_deg: yaw,
+            ..Default::default()
+        };
+        Camera::frame(b, &p, 64, 64)
+    }
+
+    /// A small flat square of two triangles at `z`, facing `+z` (toward a yaw-0 eye).
+    fn square(z: f32, flip: bool) -> (Vec<Vec3>, Vec<u32>) {
+        let p = vec![
+            Vec3::new(-0.1, -0.1, z),
+            Vec3::new(0.1, -0.1, z),
+            Vec3::new(0.1, 0.1, z),
+            Vec3::new(-0.1, 0.1, z),
+        ];
+        let i = if flip {
+            vec![0, 2, 1, 0, 3, 2]
+        } else {
+            vec![0, 1, 2, 0, 2, 3]
+        };
+        (p, i)
+    }
+
+    #[test]
+    fn flat_patches_face_the_way_their_winding_says() {
+        for ortho in [false, true] {
+            let (p, i) = square(0.5, false);
+            let c = build(&p, &i, 0..6)[0];
+            assert_eq!(c.facing(&camera(ortho, 0.0)), Facing::Front);
+            assert_eq!(c.facing(&camera(ortho, 180.0)), Facing::Back);
+            // From the side, the eye is behind the plane z = 0.5 (perspective), or it is seen
+            // exactly edge-on (orthographic: undecided).
+            let side = if ortho { Facing::Mixed } else { Facing::Back };
+            assert_eq!(c.facing(&camera(ortho, 90.0)), side);
+            // In the plane z = 0 with the eye: edge-on either way.
+            let (p0, i0) = square(0.0, false);
+            let c0 = build(&p0, &i0, 0..6)[0];
+            assert_eq!(c0.facing(&camera(ortho, 90.0)), Facing::Mixed);
+            let (p, i) = square(0.5, true);
+            let c = build(&p, &i, 0..6)[0];
+            assert_eq!(c.facing(&camera(ortho, 0.0)), Facing::Back);
+        }
+    }
+
+    #[test]
+    fn a_sharply_folded_cluster_faces_no_one_way() {
+        // Two triangles folded nearly flat onto each other: normals about 177° apart.
+        let p = vec![
+            Vec3::new(0.0, -0.1, 0.0),
+            Vec3::new(0.0, 0.1, 0.0),
+            Vec3::new(0.2, 0.0, 0.0),
+            Vec3::new(0.2, 0.0, -0.01),
+        ];
+        let i = vec![0, 2, 1, 0, 1, 3];
+        let c = build(&p, &i, 0..6)[0];
+        for yaw in [0.0, 90.0, 180.0, 270.0] {
+            assert_eq!(c.facing(&camera(false, yaw)), Facing::Mixed, "{yaw}");
+        }
+    }
+
+    #[test]
+    fn neighbouring_kept_clusters_merge() {
+        let mk = |first, count| Cluster {
+            first,
+            count,
+            center: Vec3::ZERO,
+            radius: 1.0,
+            axis: Vec3::Z,
+            cos: -1.0,
+            sin: 0.0,
+        };
+        let cs = [mk(0, 6), mk(6, 6), mk(12, 6), mk(18, 3)];
+        assert_eq!(ranges(&cs, |c| c.first != 12), vec![0..12, 18..21]);
+        assert_eq!(ranges(&cs, |_| false), Vec::<Range<u32>>::new());
+    }
+}
