@@ -398,8 +398,9 @@ pub struct Renderer {
     last_samples: u32,
     /// Whether the last frame culled back faces.
     last_culled: bool,
-    /// The rectangle where the last frame drew back faces again (see `inkshade_core::topology::HoleCaps`).
-    last_redraw: Option<[u32; 4]>,
+    /// The rectangles where the last frame drew back faces again (see
+    /// `inkshade_core::topology::HoleCaps`).
+    last_redraw: Vec<[u32; 4]>,
     /// Triangles the last frame sent to the GPU: in the main draw, and in the redraw.
     last_drawn: [usize; 2],
 }
@@ -640,7 +641,7 @@ impl Renderer {
             last_timings: FrameTimings::default(),
             last_samples: 1,
             last_culled: false,
-            last_redraw: None,
+            last_redraw: Vec::new(),
             last_drawn: [0; 2],
         }
     }
@@ -701,11 +702,12 @@ impl Renderer {
         self.last_culled
     }
 
-    /// The pixel rectangle `[x0, y0, x1, y1)` where the last frame drew back faces again,
-    /// because a hole of an open mesh may show them there ([`HoleCaps::facing_bounds`](inkshade_core::topology::HoleCaps::facing_bounds)); `None`
-    /// when there was none.
-    pub fn last_hole_redraw(&self) -> Option<[u32; 4]> {
-        self.last_redraw
+    /// The pixel rectangles `[x0, y0, x1, y1)` where the last frame drew back faces again,
+    /// because a hole of an open mesh may show them there
+    /// ([`HoleCaps::facing_rects`](inkshade_core::topology::HoleCaps::facing_rects)); empty
+    /// when there were none.
+    pub fn last_hole_redraw(&self) -> &[[u32; 4]] {
+        &self.last_redraw
     }
 
     /// Triangles the last frame sent to the GPU, in its main draw and in the redraw of back faces
@@ -1136,7 +1138,7 @@ impl Renderer {
         for textured in [false, true] {
             if mesh.draws.iter().any(|d| d.textured == textured) {
                 self.pipeline(key(textured, cull));
-                if redraw.is_some() {
+                if !redraw.is_empty() {
                     self.pipeline(key(textured, Cull::Front));
                 }
             }
@@ -1158,22 +1160,27 @@ impl Renderer {
                 _ => vec![d.indices.clone()],
             })
             .collect();
-        let redraw_ranges: Vec<Vec<std::ops::Range<u32>>> = match redraw {
-            Some(rect) => mesh
-                .draws
-                .iter()
-                .map(|d| {
-                    clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
-                        c.facing(camera) != Facing::Front && c.may_cover(camera, rect)
+        // Per rectangle and draw, the clusters that may hold a back face inside the rectangle.
+        let redraw_ranges: Vec<Vec<Vec<std::ops::Range<u32>>>> = redraw
+            .iter()
+            .map(|&rect| {
+                mesh.draws
+                    .iter()
+                    .map(|d| {
+                        clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
+                            c.facing(camera) != Facing::Front && c.may_cover(camera, rect)
+                        })
                     })
-                })
-                .collect(),
-            None => Vec::new(),
-        };
+                    .collect()
+            })
+            .collect();
         let count = |r: &[Vec<std::ops::Range<u32>>]| -> usize {
             r.iter().flatten().map(|r| r.len() / 3).sum()
         };
-        self.last_drawn = [count(&main_ranges), count(&redraw_ranges)];
+        self.last_drawn = [
+            count(&main_ranges),
+            redraw_ranges.iter().map(|r| count(r)).sum(),
+        ];
         let pipelines = [false, true].map(|t| self.pipelines.get(&key(t, cull)));
         let redraw_pipelines = [false, true].map(|t| self.pipelines.get(&key(t, Cull::Front)));
         let upload = t0.elapsed();
@@ -1241,10 +1248,10 @@ impl Renderer {
                 }
             }
             // Where a hole may show the inside, the back faces that culling dropped.
-            if let Some([x0, y0, x1, y1]) = redraw {
+            for (&[x0, y0, x1, y1], per_draw) in redraw.iter().zip(&redraw_ranges) {
                 pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
                 let mut bound = None;
-                for (draw, ranges) in mesh.draws.iter().zip(&redraw_ranges) {
+                for (draw, ranges) in mesh.draws.iter().zip(per_draw) {
                     let Some(pipeline) = redraw_pipelines[usize::from(draw.textured)] else {
                         continue;
                     };
@@ -1374,31 +1381,45 @@ impl Renderer {
     }
 }
 
-/// Which faces a frame of `mesh` culls, and the rectangle where it draws back faces again.
-fn culling(mesh: &GpuMesh, camera: &Camera, width: u32, height: u32) -> (Cull, Option<[u32; 4]>) {
+/// Which faces a frame of `mesh` culls, and the rectangles where it draws back faces again.
+fn culling(mesh: &GpuMesh, camera: &Camera, width: u32, height: u32) -> (Cull, Vec<[u32; 4]>) {
+    /// More rectangles than this are merged into their bounding rectangle.
+    const MAX_RECTS: usize = 8;
     if !wholly_beyond_near(mesh, camera) {
-        return (Cull::Off, None);
+        return (Cull::Off, Vec::new());
     }
     if mesh.is_closed() {
-        return (Cull::Back, None);
+        return (Cull::Back, Vec::new());
     }
     let Some(caps) = mesh.hole_caps() else {
-        return (Cull::Off, None);
+        return (Cull::Off, Vec::new());
     };
-    match caps.facing_bounds(camera) {
-        None => (Cull::Back, None),
-        Some([x0, y0, x1, y1]) => {
-            let (x1, y1) = (x1.min(width), y1.min(height));
-            if x0 >= x1 || y0 >= y1 {
-                return (Cull::Back, None);
-            }
-            let area = u64::from(x1 - x0) * u64::from(y1 - y0);
-            if 4 * area > u64::from(width) * u64::from(height) {
-                (Cull::Off, None)
-            } else {
-                (Cull::Back, Some([x0, y0, x1, y1]))
-            }
-        }
+    let mut rects: Vec<[u32; 4]> = caps
+        .facing_rects(camera)
+        .into_iter()
+        .map(|[x0, y0, x1, y1]| [x0, y0, x1.min(width), y1.min(height)])
+        .filter(|r| r[0] < r[2] && r[1] < r[3])
+        .collect();
+    if rects.len() > MAX_RECTS {
+        let all = rects.iter().fold([u32::MAX, u32::MAX, 0, 0], |a, r| {
+            [
+                a[0].min(r[0]),
+                a[1].min(r[1]),
+                a[2].max(r[2]),
+                a[3].max(r[3]),
+            ]
+        });
+        rects = vec![all];
+    }
+    let area: u64 = rects
+        .iter()
+        .map(|r| u64::from(r[2] - r[0]) * u64::from(r[3] - r[1]))
+        .sum();
+    // Redrawing most of the image would cost more than culling saves.
+    if 4 * area > u64::from(width) * u64::from(height) {
+        (Cull::Off, Vec::new())
+    } else {
+        (Cull::Back, rects)
     }
 }
 

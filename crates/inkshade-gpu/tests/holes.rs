@@ -100,8 +100,8 @@ fn check(
         assert!(!r.last_culled(), "{name}: no patches, no culling");
         let img = frame(r, &with, &cam);
         culled += usize::from(r.last_culled());
-        redrawn += usize::from(r.last_hole_redraw().is_some());
-        let redraw = r.last_hole_redraw();
+        redrawn += usize::from(!r.last_hole_redraw().is_empty());
+        let redraw = r.last_hole_redraw().to_vec();
         let n = differing(&reference, &img);
         // As for closed meshes: a pixel on a silhouette may see the front face and the back
         // face folded behind it at nearly equal depth, and rounding may pick either.

@@ -362,6 +362,7 @@ fn render_thread(
                         info.render = t0.elapsed();
                         info.readback = renderer.last_timings().readback;
                         info.msaa = renderer.last_sample_count() > 1;
+                        info.triangles_sent = renderer.last_drawn_triangles().iter().sum();
                         r
                     }
                 };

@@ -7,6 +7,9 @@ use std::time::{Duration, Instant};
 pub(crate) struct FrameInfo {
     /// Mesh triangles.
     pub triangles: usize,
+    /// Triangles the renderer sent to the GPU (fewer when clusters facing away are culled; see
+    /// `Renderer::last_drawn_triangles`).
+    pub triangles_sent: usize,
     /// Line edges extracted (all enabled line types).
     pub line_edges: usize,
     /// Strokes after chaining.
@@ -147,7 +150,7 @@ impl Summary {
     pub fn line(&self) -> String {
         format!(
             "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms incl. read-back \
-             {:4.1} ms, ui {:5.1} ms at {:4.1} fps)  msaa {}  triangles {}  line edges {}  strokes {}  \
+             {:4.1} ms, ui {:5.1} ms at {:4.1} fps)  msaa {}  triangles {} ({} sent)  line edges {}  strokes {}  \
              stroke triangles {}",
             self.fps,
             self.frame_ms,
@@ -158,6 +161,7 @@ impl Summary {
             self.ui_fps,
             if self.last.msaa { "on" } else { "off" },
             self.last.triangles,
+            self.last.triangles_sent,
             self.last.line_edges,
             self.last.strokes,
             self.last.stroke_triangles

@@ -297,11 +297,14 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
             },
             match (renderer.last_culled(), renderer.last_hole_redraw()) {
                 (false, _) => String::new(),
-                (true, None) => ", back faces culled".to_owned(),
-                (true, Some([x0, y0, x1, y1])) => format!(
-                    ", back faces culled, and drawn again in the {}x{} px where holes face the eye",
-                    x1 - x0,
-                    y1 - y0
+                (true, []) => ", back faces culled".to_owned(),
+                (true, rects) => format!(
+                    ", back faces culled, and drawn again in {} px where holes face the eye",
+                    rects
+                        .iter()
+                        .map(|r| format!("{}x{}", r[2] - r[0], r[3] - r[1]))
+                        .collect::<Vec<_>>()
+                        .join(" + ")
                 ),
             }
         );

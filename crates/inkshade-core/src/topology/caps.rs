@@ -54,9 +54,11 @@ const MAX_PAIR_TESTS: usize = 20_000_000;
 /// change the image. See the [module documentation](self).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct HoleCaps {
-    /// Corners of the patch triangles, wound outward (against the mesh's boundary edges).
+    /// Corners of the patch triangles, wound outward (against the mesh's boundary edges),
+    /// hole after hole.
     tris: Vec<[Vec3; 3]>,
-    holes: usize,
+    /// Where each hole's triangles end in `tris`.
+    ends: Vec<usize>,
 }
 
 struct Hole {
@@ -297,13 +299,19 @@ impl HoleCaps {
                 .iter()
                 .flat_map(|h| h.tris.iter().map(|t| t.map(|p| p.as_vec3())))
                 .collect(),
-            holes: holes.len(),
+            ends: holes
+                .iter()
+                .scan(0, |end, h| {
+                    *end += h.tris.len();
+                    Some(*end)
+                })
+                .collect(),
         })
     }
 
     /// Number of holes.
     pub fn hole_count(&self) -> usize {
-        self.holes
+        self.ends.len()
     }
 
     /// Number of patch triangles.
@@ -311,48 +319,59 @@ impl HoleCaps {
         self.tris.len()
     }
 
-    /// The pixel rectangle `[x0, y0, x1, y1)` (y down, clamped to the viewport) that holds
-    /// every patch triangle facing `camera`'s eye, or `None` when all face away. A frame that
-    /// culls back faces differs from the full frame only inside it (see the
-    /// [module documentation](self)), provided the whole mesh lies beyond the near plane. A
-    /// triangle within about 0.06° of edge-on counts as facing the eye, and the rectangle has a
-    /// margin of 2 pixels for rasterization and multisampling.
-    pub fn facing_bounds(&self, camera: &Camera) -> Option<[u32; 4]> {
+    /// Per hole whose patch has a triangle facing `camera`'s eye, the pixel rectangle
+    /// `[x0, y0, x1, y1)` (y down, clamped to the viewport) that holds those triangles; empty
+    /// when every patch faces away. A frame that culls back faces differs from the full frame
+    /// only inside these rectangles (see the [module documentation](self)), provided the whole
+    /// mesh lies beyond the near plane. A triangle within about 0.06° of edge-on counts as
+    /// facing the eye, and each rectangle has a margin of 2 pixels for rasterization and
+    /// multisampling. A patch corner behind the eye gives the whole viewport.
+    pub fn facing_rects(&self, camera: &Camera) -> Vec<[u32; 4]> {
         const MARGIN: f32 = 1e-3;
         let dir = (camera.target - camera.eye).normalize_or_zero();
         let vp = camera.view_proj();
         let size = camera.viewport.as_vec2();
-        let mut lo = glam::Vec2::splat(f32::INFINITY);
-        let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
-        for t in &self.tris {
-            let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
-            let to_eye = if camera.ortho {
-                -dir
-            } else {
-                (camera.eye - t[0]).normalize_or_zero()
-            };
-            if n.dot(to_eye) < -MARGIN {
-                continue;
-            }
-            for &p in t {
-                let c = vp * p.extend(1.0);
-                if c.w.is_nan() || c.w <= 0.0 {
-                    // Behind the eye: the caller should not cull at all.
-                    return Some([0, 0, camera.viewport.x, camera.viewport.y]);
+        let whole = [0, 0, camera.viewport.x, camera.viewport.y];
+        let mut rects = Vec::new();
+        let mut start = 0;
+        for &end in &self.ends {
+            let mut lo = glam::Vec2::splat(f32::INFINITY);
+            let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
+            for t in self.tris.get(start..end).unwrap_or(&[]) {
+                let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+                let to_eye = if camera.ortho {
+                    -dir
+                } else {
+                    (camera.eye - t[0]).normalize_or_zero()
+                };
+                if n.dot(to_eye) < -MARGIN {
+                    continue;
                 }
-                let ndc = glam::Vec2::new(c.x, c.y) / c.w;
-                let px = glam::Vec2::new(0.5 * (ndc.x + 1.0), 0.5 * (1.0 - ndc.y)) * size;
-                lo = lo.min(px);
-                hi = hi.max(px);
+                for &p in t {
+                    let c = vp * p.extend(1.0);
+                    if c.w.is_nan() || c.w <= 0.0 {
+                        return vec![whole];
+                    }
+                    let ndc = glam::Vec2::new(c.x, c.y) / c.w;
+                    let px = glam::Vec2::new(0.5 * (ndc.x + 1.0), 0.5 * (1.0 - ndc.y)) * size;
+                    if !px.is_finite() {
+                        return vec![whole];
+                    }
+                    lo = lo.min(px);
+                    hi = hi.max(px);
+                }
+            }
+            start = end;
+            if lo.x <= hi.x && lo.y <= hi.y {
+                let lo = (lo - 2.0).floor().clamp(glam::Vec2::ZERO, size);
+                let hi = (hi + 2.0).ceil().clamp(glam::Vec2::ZERO, size);
+                let r = [lo.x as u32, lo.y as u32, hi.x as u32, hi.y as u32];
+                if r[0] < r[2] && r[1] < r[3] {
+                    rects.push(r);
+                }
             }
         }
-        if !(lo.x <= hi.x && lo.y <= hi.y) {
-            return None;
-        }
-        let lo = (lo - 2.0).floor().clamp(glam::Vec2::ZERO, size);
-        let hi = (hi + 2.0).ceil().clamp(glam::Vec2::ZERO, size);
-        let r = [lo.x as u32, lo.y as u32, hi.x as u32, hi.y as u32];
-        (r[0] < r[2] && r[1] < r[3]).then_some(r)
+        rects
     }
 }
 
