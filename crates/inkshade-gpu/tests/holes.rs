@@ -81,7 +81,7 @@ fn check(
     p: &Prepared,
     views: &[(f32, f32)],
 ) -> (usize, usize, usize) {
-    let caps = HoleCaps::build(&p.mesh, &p.topology).expect("the holes can be patched");
+    let caps = HoleCaps::build(p).expect("the holes can be patched");
     let mut with = r.upload(&p.mesh).expect("upload");
     with.set_hole_caps(Some(caps));
     let plain = r.upload(&p.mesh).expect("upload");
@@ -173,10 +173,7 @@ fn bunny_culled_with_patches_matches_the_unculled_frame() {
 fn what_cannot_be_patched_is_refused() {
     // A closed mesh has no holes.
     let closed = prepared(procedural::uv_sphere(16, 32));
-    assert_eq!(
-        HoleCaps::build(&closed.mesh, &closed.topology),
-        Err(CapRefusal::NoHoles)
-    );
+    assert_eq!(HoleCaps::build(&closed), Err(CapRefusal::NoHoles));
     // A spike from the far side of the sphere through its hole: the patch crosses it.
     // Made as a thin cone from the south pole region up through the opening at the north.
     let mut pierced = holed_sphere(|c| c.z > 0.75);
@@ -201,7 +198,7 @@ fn what_cannot_be_patched_is_refused() {
     }
     let separate = prepared(pierced);
     assert!(
-        HoleCaps::build(&separate.mesh, &separate.topology).is_ok(),
+        HoleCaps::build(&separate).is_ok(),
         "another part may pass through a hole"
     );
     // ...and an inward-wound open sphere encloses no positive volume.
@@ -213,8 +210,5 @@ fn what_cannot_be_patched_is_refused() {
         n.iter_mut().for_each(|v| *v = -*v);
     }
     let inward = prepared(inward);
-    assert_eq!(
-        HoleCaps::build(&inward.mesh, &inward.topology),
-        Err(CapRefusal::NotOutward)
-    );
+    assert_eq!(HoleCaps::build(&inward), Err(CapRefusal::NotOutward));
 }

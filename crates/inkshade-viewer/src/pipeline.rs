@@ -112,7 +112,8 @@ pub(crate) enum Event {
 
 /// From the lines thread to the render thread.
 enum Stage {
-    Model(Arc<Prepared>, ModelInfo),
+    /// A loaded model, its hole patches (for culling an open mesh), and what to report.
+    Model(Arc<Prepared>, Option<HoleCaps>, ModelInfo),
     Failed(String),
     Frame(Box<LinesDone>),
     FrameFailed(u64, String),
@@ -209,11 +210,18 @@ fn lines_thread(jobs: Receiver<Job>, out: Sender<Stage>, recycled: Receiver<Stro
                         warnings: m.warnings,
                         load_time: m.load_time,
                     };
+                    let caps = if m.prepared.report.is_closed() {
+                        None
+                    } else {
+                        // Only a speed-up: a bug here must not lose the model.
+                        let build = std::panic::AssertUnwindSafe(|| HoleCaps::build(&m.prepared));
+                        std::panic::catch_unwind(build).ok().and_then(Result::ok)
+                    };
                     let prepared = Arc::new(m.prepared);
                     model = Some(prepared.clone());
                     // Buffers sized for the old model are dropped with it.
                     linework = Linework::new();
-                    Stage::Model(prepared, info)
+                    Stage::Model(prepared, caps, info)
                 }
                 Err(e) => Stage::Failed(e),
             },
@@ -324,16 +332,12 @@ fn render_thread(
     let mut mesh: Option<GpuMesh> = None;
     while let Ok(stage) = stages.recv() {
         let event = match stage {
-            Stage::Model(prepared, mut info) => {
+            Stage::Model(prepared, caps, mut info) => {
                 let t0 = Instant::now();
                 match renderer.upload(&prepared.mesh) {
                     Ok(mut m) => {
-                        let closed = prepared.report.is_closed();
-                        m.set_closed(closed);
-                        if !closed {
-                            let caps = HoleCaps::build(&prepared.mesh, &prepared.topology);
-                            m.set_hole_caps(caps.ok());
-                        }
+                        m.set_closed(prepared.report.is_closed());
+                        m.set_hole_caps(caps);
                         mesh = Some(m);
                         info.load_time += t0.elapsed();
                         Event::ModelLoaded(info)

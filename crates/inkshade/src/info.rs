@@ -79,11 +79,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let mesh = &m.prepared.mesh;
     let r = &m.prepared.report;
     let bounds = mesh.bounds();
-    let caps = if r.is_closed() {
-        None
-    } else {
-        Some(HoleCaps::build(mesh, &m.prepared.topology))
-    };
+    let caps = &m.caps;
     let info = Info {
         model: m.spec.clone(),
         format: m.format.clone(),

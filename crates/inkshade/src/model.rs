@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use inkshade_core::Builtin;
-use inkshade_core::topology::{PrepareOptions, Prepared, prepare};
+use inkshade_core::topology::{CapRefusal, HoleCaps, PrepareOptions, Prepared, prepare};
 
 /// A model ready to render, with what loading it took and found.
 pub struct Model {
@@ -23,8 +23,11 @@ pub struct Model {
     pub warnings: Vec<String>,
     /// Time to read and parse.
     pub load_time: Duration,
-    /// Time to weld, build adjacency, orient and make normals.
+    /// Time to weld, build adjacency, orient and make normals (and patch the holes).
     pub topology_time: Duration,
+    /// For an open mesh, its hole patches (which let the renderer cull its back faces where
+    /// that is exact), or why it has none; `None` for a closed mesh.
+    pub caps: Option<Result<HoleCaps, CapRefusal>>,
 }
 
 /// The names of the built-in models, for messages.
@@ -60,6 +63,13 @@ pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
     let start = Instant::now();
     let prepared = catch_panic(spec, || prepare(mesh, opts))?
         .with_context(|| format!("{spec}: the mesh cannot be used"))?;
+    let caps = if prepared.report.is_closed() {
+        None
+    } else {
+        // Only a speed-up: a panic here would be a bug, and must not lose the model.
+        let build = std::panic::AssertUnwindSafe(|| HoleCaps::build(&prepared));
+        Some(std::panic::catch_unwind(build).unwrap_or(Err(CapRefusal::Failed)))
+    };
     Ok(Model {
         spec: spec.to_owned(),
         format,
@@ -69,6 +79,7 @@ pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
         warnings,
         load_time,
         topology_time: start.elapsed(),
+        caps,
     })
 }
 

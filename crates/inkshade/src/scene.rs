@@ -6,7 +6,6 @@ use glam::Vec4;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::linework::{LineStats, Linework};
 use inkshade_core::style::Style;
-use inkshade_core::topology::HoleCaps;
 use inkshade_gpu::{FrameOptions, GpuMesh, Image, Renderer, StrokeDepth};
 
 use crate::model::Model;
@@ -49,13 +48,9 @@ impl Scene {
             .bounding_sphere()
             .with_context(|| format!("{}: the model has no triangles", model.spec))?;
         let mut gpu_mesh = renderer.upload(&model.prepared.mesh)?;
-        let closed = model.prepared.report.is_closed();
-        gpu_mesh.set_closed(closed);
-        if !closed {
-            // Open: cull in the frames where every hole faces away (see `HoleCaps`).
-            let p = &model.prepared;
-            gpu_mesh.set_hole_caps(HoleCaps::build(&p.mesh, &p.topology).ok());
-        }
+        gpu_mesh.set_closed(model.prepared.report.is_closed());
+        // Open: cull in the frames where that is exact (see `HoleCaps`).
+        gpu_mesh.set_hole_caps(model.caps.clone().and_then(Result::ok));
         Ok(Self {
             model,
             gpu_mesh,

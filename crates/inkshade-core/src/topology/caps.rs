@@ -35,9 +35,10 @@
 use glam::{DVec2, DVec3, Vec3};
 
 use crate::camera::Camera;
-use crate::mesh::Mesh;
 
-use super::Topology;
+use rayon::prelude::*;
+
+use super::Prepared;
 
 /// Components with more holes than this are not capped (checking the patches would cost more
 /// than culling saves).
@@ -99,19 +100,25 @@ pub enum CapRefusal {
     /// Checking the patches against the mesh would take too long.
     #[error("the holes are too large to check")]
     TooLarge,
+    /// The check itself failed (a bug in inkshade; the caller caught a panic).
+    #[error("checking the holes failed (a bug in inkshade)")]
+    Failed,
     /// A component with its patches encloses no positive volume (it faces inward, or is flat).
     #[error("a part, closed by its patches, faces inward or encloses no volume")]
     NotOutward,
 }
 
 impl HoleCaps {
-    /// Finds the holes of a prepared mesh (`mesh` and `topology` as
-    /// [`crate::topology::prepare`] returns them: every degenerate triangle dropped) and the
-    /// triangles near each.
+    /// Finds the holes of a prepared mesh, patches them and checks the patches (see the
+    /// [module documentation](self)).
     ///
     /// # Errors
-    /// A [`CapRefusal`] says which condition of the [module documentation](self) fails.
-    pub fn build(mesh: &Mesh, topology: &Topology) -> Result<HoleCaps, CapRefusal> {
+    /// A [`CapRefusal`] says which condition fails.
+    pub fn build(prepared: &Prepared) -> Result<HoleCaps, CapRefusal> {
+        let (mesh, topology, report) = (&prepared.mesh, &prepared.topology, &prepared.report);
+        if report.non_manifold_edges > 0 || report.non_orientable_components > 0 {
+            return Err(CapRefusal::NotManifold);
+        }
         let pos = &topology.welded_positions;
         let nf = mesh.indices.len();
         if topology.face_edges.len() != nf || topology.face_component.len() != nf {
@@ -156,29 +163,32 @@ impl HoleCaps {
         if boundary == 0 {
             return Err(CapRefusal::NoHoles);
         }
-        // Consistent winding: the two faces of each interior edge run it oppositely.
-        for (e, &[a, b]) in topology.edges.iter().enumerate() {
-            let faces = topology.faces_of(e);
-            if faces.len() != 2 {
-                continue;
-            }
-            let runs = |f: u32| {
-                let w = welded(f as usize);
-                (0..3).find_map(|k| {
-                    let (u, v) = (w[k], w[(k + 1) % 3]);
-                    if u == a && v == b {
-                        Some(true)
-                    } else if u == b && v == a {
-                        Some(false)
-                    } else {
-                        None
-                    }
-                })
-            };
-            match (runs(faces[0]), runs(faces[1])) {
-                (Some(x), Some(y)) if x != y => {}
-                _ => return Err(CapRefusal::NotManifold),
-            }
+        // Consistent winding: the two faces of each interior edge run it oppositely. The
+        // orientation stage of `prepare` guarantees it for an orientable manifold.
+        let consistent = report.outward
+            || (0..topology.edges.len()).into_par_iter().all(|e| {
+                let faces = topology.faces_of(e);
+                if faces.len() != 2 {
+                    return true;
+                }
+                let [a, b] = topology.edges[e];
+                let runs = |f: u32| {
+                    let w = welded(f as usize);
+                    (0..3).find_map(|k| {
+                        let (u, v) = (w[k], w[(k + 1) % 3]);
+                        if u == a && v == b {
+                            Some(true)
+                        } else if u == b && v == a {
+                            Some(false)
+                        } else {
+                            None
+                        }
+                    })
+                };
+                matches!((runs(faces[0]), runs(faces[1])), (Some(x), Some(y)) if x != y)
+            });
+        if !consistent {
+            return Err(CapRefusal::NotManifold);
         }
 
         // Chain the loops.
@@ -228,8 +238,8 @@ impl HoleCaps {
         }
 
         // The triangles near each hole: a patch lies in its loop's box.
-        let scale = mesh
-            .bounds()
+        let bounds = mesh.bounds();
+        let scale = bounds
             .map(|b| f64::from(b.diagonal()))
             .filter(|d| *d > 0.0 && d.is_finite())
             .unwrap_or(1.0);
@@ -238,23 +248,41 @@ impl HoleCaps {
         for (i, h) in holes.iter().enumerate() {
             holes_of[h.component as usize].push(i);
         }
-        let origin = mesh
-            .bounds()
-            .map(|b| b.center().as_dvec3())
-            .unwrap_or(DVec3::ZERO);
-        let mut volumes = vec![0.0f64; components];
-        for f in 0..nf {
-            let c = topology.face_component[f] as usize;
-            let t = welded(f).map(corner);
-            if let Some(v) = volumes.get_mut(c) {
-                *v += det(t, origin);
-            }
-            for &i in holes_of.get(c).map_or(&[][..], Vec::as_slice) {
-                let h = &mut holes[i];
-                if boxes_meet(h.lo - pad, h.hi + pad, &t) {
-                    h.near.push(t);
-                }
-            }
+        let origin = bounds.map(|b| b.center().as_dvec3()).unwrap_or(DVec3::ZERO);
+        let component_of = |f: usize| topology.face_component[f] as usize;
+        let mut volumes = (0..nf)
+            .into_par_iter()
+            .fold(
+                || vec![0.0f64; components],
+                |mut v, f| {
+                    if let Some(x) = v.get_mut(component_of(f)) {
+                        *x += det(welded(f).map(corner), origin);
+                    }
+                    v
+                },
+            )
+            .reduce(
+                || vec![0.0f64; components],
+                |mut a, b| {
+                    a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                    a
+                },
+            );
+        let boxes: Vec<(DVec3, DVec3)> = holes.iter().map(|h| (h.lo - pad, h.hi + pad)).collect();
+        let boxes = &boxes;
+        let near: Vec<(usize, [DVec3; 3])> = (0..nf)
+            .into_par_iter()
+            .flat_map_iter(|f| {
+                let list = holes_of.get(component_of(f)).map_or(&[][..], Vec::as_slice);
+                let t = (!list.is_empty()).then(|| welded(f).map(corner));
+                list.iter().filter_map(move |&i| {
+                    let t = t?;
+                    boxes_meet(boxes[i].0, boxes[i].1, &t).then_some((i, t))
+                })
+            })
+            .collect();
+        for (i, t) in near {
+            holes[i].near.push(t);
         }
         for i in 0..holes.len() {
             let (component, lo, hi) = (holes[i].component, holes[i].lo, holes[i].hi);
@@ -431,8 +459,7 @@ fn triangulate(q: &[DVec2]) -> Option<Vec<[usize; 3]>> {
             if i == 0 && j == n - 1 {
                 continue;
             }
-            let (c, d) = (q[j], q[(j + 1) % n]);
-            if cross(a, b, c) * cross(a, b, d) <= 0.0 && cross(c, d, a) * cross(c, d, b) <= 0.0 {
+            if segments_meet(a, b, q[j], q[(j + 1) % n]) {
                 return None;
             }
         }
@@ -475,6 +502,22 @@ fn triangulate(q: &[DVec2]) -> Option<Vec<[usize; 3]>> {
     Some(tris)
 }
 
+/// Whether the closed segments `a`..`b` and `c`..`d` share a point.
+fn segments_meet(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let cross = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
+    // On the segment p..q, given that r is on its line.
+    let within = |p: DVec2, q: DVec2, r: DVec2| r.cmpge(p.min(q)).all() && r.cmple(p.max(q)).all();
+    let (d1, d2) = (cross(c, d, a), cross(c, d, b));
+    let (d3, d4) = (cross(a, b, c), cross(a, b, d));
+    if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+        return true;
+    }
+    (d1 == 0.0 && within(c, d, a))
+        || (d2 == 0.0 && within(c, d, b))
+        || (d3 == 0.0 && within(a, b, c))
+        || (d4 == 0.0 && within(a, b, d))
+}
+
 /// Whether two triangles cross: an edge of one passes through the inside of the other, away from
 /// its ends. Triangles that share only a vertex or an edge, or that are coplanar, do not count.
 fn triangles_cross(a: &[DVec3; 3], b: &[DVec3; 3]) -> bool {
@@ -502,4 +545,171 @@ fn segment_crosses(p: DVec3, q: DVec3, t: &[DVec3; 3]) -> bool {
     const END: f64 = 1e-6;
     const EDGE: f64 = 1e-9;
     w > END && w < 1.0 - END && u >= -EDGE && v >= -EDGE && u + v <= 1.0 + EDGE
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use crate::topology::{PrepareOptions, prepare};
+
+    /// An open box (its top at y = 1 is the hole) with a chimney of height `h` rising from an
+    /// opening in its floor; the chimney's inside is outside the solid. Every face is wound
+    /// outward, or all inward when `inward`.
+    fn chimney_box(h: f32, inward: bool) -> Mesh {
+        let sq =
+            |r: f32, y: f32| [(-r, -r), (r, -r), (r, r), (-r, r)].map(|(x, z)| Vec3::new(x, y, z));
+        let (o, t, i, r) = (sq(2.0, 0.0), sq(2.0, 1.0), sq(0.5, 0.0), sq(0.5, h));
+        let mut mesh = Mesh::default();
+        let mut quad = |q: [Vec3; 4], out: Vec3| {
+            let n = (q[1] - q[0]).cross(q[2] - q[0]);
+            let q = if (n.dot(out) < 0.0) != inward {
+                [q[0], q[3], q[2], q[1]]
+            } else {
+                q
+            };
+            let base = mesh.positions.len() as u32;
+            mesh.positions.extend(q);
+            mesh.indices
+                .extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
+        };
+        for k in 0..4 {
+            let j = (k + 1) % 4;
+            let mid = 0.5 * (o[k] + o[j]);
+            let side = Vec3::new(mid.x, 0.0, mid.z);
+            quad([o[k], o[j], t[j], t[k]], side);
+            quad([o[k], o[j], i[j], i[k]], -Vec3::Y);
+            quad([i[k], i[j], r[j], r[k]], -side);
+        }
+        quad(r, -Vec3::Y);
+        mesh.material_ids = vec![0; mesh.indices.len()];
+        mesh.materials = vec![Default::default()];
+        mesh
+    }
+
+    fn caps_of(mesh: Mesh) -> Result<HoleCaps, CapRefusal> {
+        // As built: the winding check runs instead of trusting the orientation stage.
+        let opts = PrepareOptions {
+            fix_orientation: false,
+            ..PrepareOptions::default()
+        };
+        let p = prepare(mesh, &opts).expect("prepare");
+        HoleCaps::build(&p)
+    }
+
+    #[test]
+    fn an_open_box_gets_one_patch() {
+        let caps = caps_of(chimney_box(0.8, false)).expect("patched");
+        assert_eq!(caps.hole_count(), 1);
+        assert_eq!(caps.triangle_count(), 2, "a square hole, two triangles");
+    }
+
+    #[test]
+    fn a_chimney_through_the_hole_stops_the_patch() {
+        assert_eq!(
+            caps_of(chimney_box(2.0, false)),
+            Err(CapRefusal::PatchCrossesMesh(0))
+        );
+    }
+
+    #[test]
+    fn an_inward_open_box_is_refused() {
+        assert_eq!(caps_of(chimney_box(0.8, true)), Err(CapRefusal::NotOutward));
+    }
+
+    #[test]
+    fn the_patch_faces_the_eye_only_from_above() {
+        use crate::camera::{Camera, CameraParams};
+        let caps = caps_of(chimney_box(0.8, false)).expect("patched");
+        let b = crate::mesh::Aabb {
+            min: Vec3::new(-2.0, 0.0, -2.0),
+            max: Vec3::new(2.0, 1.0, 2.0),
+        };
+        for (pitch, ortho, facing) in [
+            (60.0, false, true),
+            (60.0, true, true),
+            (-60.0, false, false),
+            (-60.0, true, false),
+        ] {
+            let p = CameraParams {
+                pitch_deg: pitch,
+                ortho,
+                ..Default::default()
+            };
+            let cam = Camera::frame(b, &p, 100, 100);
+            let rects = caps.facing_rects(&cam);
+            assert_eq!(!rects.is_empty(), facing, "pitch {pitch} ortho {ortho}");
+            // From above, the rectangle holds the projected opening and stays in the viewport.
+            for r in rects {
+                assert!(
+                    r[0] < r[2] && r[1] < r[3] && r[2] <= 100 && r[3] <= 100,
+                    "{r:?}"
+                );
+                assert!((r[2] - r[0]) > 30, "{r:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn ear_clipping_covers_simple_polygons_and_refuses_others() {
+        let area = |q: &[DVec2], t: &[usize; 3]| (q[t[1]] - q[t[0]]).perp_dot(q[t[2]] - q[t[0]]);
+        // A "C": its centre lies outside it, so a fan from the centre would fold.
+        let c: Vec<DVec2> = [
+            (0.0, 0.0),
+            (3.0, 0.0),
+            (3.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 2.0),
+            (3.0, 2.0),
+            (3.0, 3.0),
+            (0.0, 3.0),
+        ]
+        .map(|(x, y)| DVec2::new(x, y))
+        .to_vec();
+        let tris = triangulate(&c).expect("a simple polygon");
+        assert_eq!(tris.len(), c.len() - 2);
+        assert!(tris.iter().all(|t| area(&c, t) > 0.0));
+        let total: f64 = tris.iter().map(|t| 0.5 * area(&c, t)).sum();
+        assert!((total - 7.0).abs() < 1e-9, "{total}");
+        // Clockwise, or crossing itself: refused.
+        let cw: Vec<DVec2> = c.iter().rev().copied().collect();
+        assert!(triangulate(&cw).is_none());
+        let bowtie =
+            [(0.0, 0.0), (1.0, 1.0), (1.0, 0.0), (0.0, 1.0)].map(|(x, y)| DVec2::new(x, y));
+        assert!(triangulate(&bowtie).is_none());
+        // Collinear edges that do not overlap are fine; a vertex on another edge is not.
+        assert!(!segments_meet(
+            DVec2::ZERO,
+            DVec2::X,
+            DVec2::new(2.0, 0.0),
+            DVec2::new(3.0, 0.0)
+        ));
+        assert!(segments_meet(
+            DVec2::ZERO,
+            DVec2::new(2.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0)
+        ));
+    }
+
+    #[test]
+    fn crossing_needs_an_edge_through_the_inside() {
+        let t = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        let through = [
+            DVec3::new(0.2, 0.2, -1.0),
+            DVec3::new(0.2, 0.2, 1.0),
+            DVec3::new(0.3, 0.3, 1.0),
+        ];
+        assert!(triangles_cross(&t, &through));
+        // Sharing an edge (a neighbour folded up) is no crossing.
+        let hinge = [DVec3::ZERO, DVec3::X, DVec3::new(0.5, 0.0, 1.0)];
+        assert!(!triangles_cross(&t, &hinge));
+        // Touching at a corner only.
+        let corner = [
+            DVec3::X,
+            DVec3::new(2.0, 0.0, 1.0),
+            DVec3::new(2.0, 1.0, -1.0),
+        ];
+        assert!(!triangles_cross(&t, &corner));
+    }
 }
