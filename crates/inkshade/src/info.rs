@@ -51,7 +51,8 @@ struct Info {
     normals_generated: bool,
     render_vertices: usize,
     render_triangles: usize,
-    /// When the renderer culls back faces: `always` (closed), `holes face away`, or `never`.
+    /// Whether the renderer culls back faces: `always` (closed), `except behind holes` (open,
+    /// with hole patches), or `never`.
     back_face_culling: String,
     /// Why an open mesh is never culled (empty otherwise).
     no_culling_because: String,
@@ -114,7 +115,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         render_triangles: mesh.triangle_count(),
         back_face_culling: match &caps {
             None => "always",
-            Some(Ok(_)) => "holes face away",
+            Some(Ok(_)) => "except behind holes",
             Some(Err(_)) => "never",
         }
         .to_owned(),
@@ -190,7 +191,11 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         match info.back_face_culling.as_str() {
             "always" => "always (closed and outward)".to_owned(),
             "never" => format!("never ({})", info.no_culling_because),
-            _ => format!("in views where all {} holes face away", info.holes),
+            _ => format!(
+                "yes, with the back faces behind its {} holes drawn again where a hole faces \
+                 the eye",
+                info.holes
+            ),
         }
     );
     println!("load time:          {:.1} ms", info.load_ms);

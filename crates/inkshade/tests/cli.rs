@@ -162,14 +162,21 @@ fn info_json_of_unwelded_cube() {
 #[test]
 fn info_counts_match_the_models_readme() {
     let dir = models();
+    // The last column: whether back faces are culled (closed), culled with the holes redrawn
+    // (5 holes in the bunny's base, the teapot's open seams), or never.
     let cases = [
-        ("stanford-bunny.obj", 69451, 34834),
-        ("teapot.obj", 6320, 3241),
-        ("featuretype.STL", 3476, 1722),
-        ("suzanne-gltf/Suzanne.gltf", 3936, 2012),
-        ("Duck.glb", 4212, 2108),
+        ("stanford-bunny.obj", 69451, 34834, "except behind holes"),
+        ("teapot.obj", 6320, 3241, "except behind holes"),
+        ("featuretype.STL", 3476, 1722, "always"),
+        (
+            "suzanne-gltf/Suzanne.gltf",
+            3936,
+            2012,
+            "except behind holes",
+        ),
+        ("Duck.glb", 4212, 2108, "always"),
     ];
-    for (file, tris, welded) in cases {
+    for (file, tris, welded, culling) in cases {
         let p = dir.join(file);
         if !p.exists() {
             eprintln!("SKIP: {} is missing", p.display());
@@ -180,6 +187,7 @@ fn info_counts_match_the_models_readme() {
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(v["triangles"], tris, "{file}");
         assert_eq!(v["welded_vertices"], welded, "{file}");
+        assert_eq!(v["back_face_culling"], culling, "{file}: {v}");
     }
 }
 
