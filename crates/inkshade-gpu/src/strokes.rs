@@ -7,8 +7,10 @@
 //!    transparent line colour never darkens at joins; visibility is tested per fragment at the
 //!    stroke's centre line against the scene depth (see `stroke.wgsl`);
 //! 2. the layer composited over the resolved colour image with premultiplied "over" blending,
-//!    drawn with the stroke triangles again (not a full-screen triangle) and a stencil test
-//!    that passes the first fragment of each pixel, so only stroke pixels are touched, once.
+//!    drawn as quads over the 16x16-pixel tiles that stroke triangles touch (not a full-screen
+//!    triangle, and not the stroke triangles again): each pixel of those tiles once, with few
+//!    triangles. A software rasterizer pays per triangle on one thread, and the bunny's strokes
+//!    are about 19,000 triangles but under 1,000 tile runs.
 
 use std::collections::HashMap;
 
@@ -20,7 +22,8 @@ use crate::renderer::COLOR_FORMAT;
 const STROKE_WGSL: &str = include_str!("shaders/stroke.wgsl");
 const COMPOSITE_WGSL: &str = include_str!("shaders/composite.wgsl");
 const LAYER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-const STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Stencil8;
+/// Side of the composite's tiles, in pixels.
+const TILE: u32 = 16;
 
 /// How strokes are tested against the surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,14 +62,6 @@ pub(crate) fn stroke_shader_source(samples: u32) -> String {
     }
 }
 
-/// The composite's stencil test: passes where the stencil is 0 and sets it to 1.
-const FIRST_ONLY: wgpu::StencilFaceState = wgpu::StencilFaceState {
-    compare: wgpu::CompareFunction::Equal,
-    fail_op: wgpu::StencilOperation::Keep,
-    depth_fail_op: wgpu::StencilOperation::Keep,
-    pass_op: wgpu::StencilOperation::IncrementClamp,
-};
-
 struct StrokePipeline {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::RenderPipeline,
@@ -80,8 +75,62 @@ pub(crate) struct StrokeLayer {
     uniform: wgpu::Buffer,
     vertices: Option<(wgpu::Buffer, u64)>,
     indices: Option<(wgpu::Buffer, u64)>,
-    /// The coverage layer and the composite's stencil, at one size.
-    layer: Option<(u32, u32, wgpu::TextureView, wgpu::TextureView)>,
+    /// The composite's quads: two triangles per run of touched tiles, pixel coordinates.
+    tiles: Option<(wgpu::Buffer, u64)>,
+    /// The coverage layer, at one size.
+    layer: Option<(u32, u32, wgpu::TextureView)>,
+}
+
+/// The quads (two triangles each, pixel coordinates) that cover every 16x16 tile of a
+/// `width` x `height` image that a triangle of `strokes` may cover, one quad per run of
+/// touched tiles in a row.
+pub(crate) fn tile_quads(strokes: &StrokeMesh, width: u32, height: u32) -> Vec<[f32; 2]> {
+    let (tw, th) = (
+        width.div_ceil(TILE) as usize,
+        height.div_ceil(TILE) as usize,
+    );
+    let mut touched = vec![false; tw * th];
+    let pos = |i: u32| strokes.vertices.get(i as usize).map(|v| v.pos);
+    for t in strokes.indices.chunks_exact(3) {
+        let (Some(a), Some(b), Some(c)) = (pos(t[0]), pos(t[1]), pos(t[2])) else {
+            continue;
+        };
+        let lo = [a[0].min(b[0]).min(c[0]), a[1].min(b[1]).min(c[1])];
+        let hi = [a[0].max(b[0]).max(c[0]), a[1].max(b[1]).max(c[1])];
+        if !(lo[0].is_finite() && lo[1].is_finite() && hi[0].is_finite() && hi[1].is_finite()) {
+            continue;
+        }
+        // A pixel is drawn when its centre is inside: one pixel of margin is plenty.
+        let tile = |v: f32, n: usize| ((v / TILE as f32).floor().max(0.0) as usize).min(n);
+        let (x0, x1) = (tile(lo[0] - 1.0, tw), tile(hi[0] + 1.0, tw - 1));
+        let (y0, y1) = (tile(lo[1] - 1.0, th), tile(hi[1] + 1.0, th - 1));
+        for y in y0..=y1.min(th - 1) {
+            for x in x0..=x1.min(tw - 1) {
+                touched[y * tw + x] = true;
+            }
+        }
+    }
+    let mut quads = Vec::new();
+    for y in 0..th {
+        let row = &touched[y * tw..(y + 1) * tw];
+        let mut x = 0;
+        while x < tw {
+            if !row[x] {
+                x += 1;
+                continue;
+            }
+            let start = x;
+            while x < tw && row[x] {
+                x += 1;
+            }
+            let x0 = (start as u32 * TILE) as f32;
+            let x1 = ((x as u32 * TILE).min(width)) as f32;
+            let y0 = (y as u32 * TILE) as f32;
+            let y1 = (((y as u32 + 1) * TILE).min(height)) as f32;
+            quads.extend([[x0, y0], [x1, y0], [x1, y1], [x0, y0], [x1, y1], [x0, y1]]);
+        }
+    }
+    quads
 }
 
 impl StrokeLayer {
@@ -140,7 +189,7 @@ impl StrokeLayer {
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
                 buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<StrokeVertex>() as u64,
+                    array_stride: std::mem::size_of::<[f32; 2]>() as u64,
                     step_mode: wgpu::VertexStepMode::Vertex,
                     attributes: &wgpu::vertex_attr_array![0 => Float32x2],
                 })],
@@ -149,16 +198,8 @@ impl StrokeLayer {
                 cull_mode: None,
                 ..Default::default()
             },
-            // First fragment per pixel only: stencil 0 passes and becomes 1.
-            depth_stencil: Some(wgpu::DepthStencilState::stencil(
-                STENCIL_FORMAT,
-                wgpu::StencilState {
-                    front: FIRST_ONLY,
-                    back: FIRST_ONLY,
-                    read_mask: 0xff,
-                    write_mask: 0xff,
-                },
-            )),
+            // The tile quads do not overlap: each pixel is composited once.
+            depth_stencil: None,
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
@@ -186,6 +227,7 @@ impl StrokeLayer {
             uniform,
             vertices: None,
             indices: None,
+            tiles: None,
             layer: None,
         }
     }
@@ -354,6 +396,14 @@ impl StrokeLayer {
             &strokes.indices,
             wgpu::BufferUsages::INDEX,
         );
+        let quads = tile_quads(strokes, width, height);
+        Self::upload(
+            device,
+            queue,
+            &mut self.tiles,
+            &quads,
+            wgpu::BufferUsages::VERTEX,
+        );
         if !matches!(&self.layer, Some((w, h, ..)) if *w == width && *h == height) {
             let texture = |label, format, usage| {
                 device
@@ -378,12 +428,7 @@ impl StrokeLayer {
                 LAYER_FORMAT,
                 wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             );
-            let stencil = texture(
-                "inkshade composite stencil",
-                STENCIL_FORMAT,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            );
-            self.layer = Some((width, height, layer, stencil));
+            self.layer = Some((width, height, layer));
         }
         // The pipeline first: it borrows `self` mutably (a cached entry may be created).
         self.pipeline(device, samples);
@@ -406,8 +451,8 @@ impl StrokeLayer {
             ],
         });
         let pipeline = sp.pipeline.clone();
-        let (Some((_, _, layer, stencil)), Some((vb, _)), Some((ib, _))) =
-            (&self.layer, &self.vertices, &self.indices)
+        let (Some((_, _, layer)), Some((vb, _)), Some((ib, _)), Some((tiles, _))) =
+            (&self.layer, &self.vertices, &self.indices, &self.tiles)
         else {
             return;
         };
@@ -459,24 +504,15 @@ impl StrokeLayer {
                     store: wgpu::StoreOp::Store,
                 },
             })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: stencil,
-                depth_ops: None,
-                stencil_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-            }),
+            depth_stencil_attachment: None,
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,
         });
         pass.set_pipeline(&self.composite);
         pass.set_bind_group(0, &composite_bg, &[]);
-        pass.set_stencil_reference(0);
-        pass.set_vertex_buffer(0, vb.slice(..));
-        pass.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..strokes.indices.len() as u32, 0, 0..1);
+        pass.set_vertex_buffer(0, tiles.slice(..));
+        pass.draw(0..quads.len() as u32, 0..1);
     }
 }
 

@@ -1,12 +1,11 @@
 // Composites the stroke layer (premultiplied linear RGBA) over the shaded image with
 // premultiplied "over" blending (the pipeline's blend state does the mixing).
 //
-// The composite draws the stroke triangles themselves, not a full-screen triangle, so only the
-// pixels strokes can cover are read and blended (a few percent of the image, where a
-// full-screen pass costs as much as a whole shaded frame on a software rasterizer). A stencil
-// test lets the first fragment of each pixel through and rejects the rest, so overlapping
-// stroke triangles still composite each pixel exactly once. Both passes rasterize the same
-// triangles at pixel centres from the same positions, so they cover the same pixels.
+// The composite draws quads over the 16x16-pixel tiles that stroke triangles touch, not a
+// full-screen triangle, so only pixels near strokes are read and blended (a few percent of the
+// image, where a full-screen pass costs as much as a whole shaded frame on a software
+// rasterizer), and with far fewer triangles than the strokes themselves. The quads do not
+// overlap, so each pixel is composited once; where the layer is empty, "over" leaves it as is.
 
 // The stroke pass's uniform (only the viewport is used here).
 struct StrokeFrame {
@@ -20,7 +19,7 @@ struct StrokeFrame {
 
 @vertex
 fn vs_main(@location(0) pos: vec2<f32>) -> @builtin(position) vec4<f32> {
-    // Exactly stroke.wgsl's transform, so both passes cover the same pixels.
+    // Pixel coordinates to NDC, as in stroke.wgsl.
     let ndc = vec2<f32>(pos.x / frame.viewport.x * 2.0 - 1.0, 1.0 - pos.y / frame.viewport.y * 2.0);
     return vec4<f32>(ndc, 0.0, 1.0);
 }
