@@ -518,6 +518,87 @@ impl StrokeLayer {
 
 #[cfg(test)]
 mod tests {
+    use glam::Vec2;
+    use inkshade_core::stroke::{StrokeMesh, StrokeVertex};
+
+    fn mesh(tris: &[[Vec2; 3]]) -> StrokeMesh {
+        let mut m = StrokeMesh::default();
+        for t in tris {
+            for &p in t {
+                m.indices.push(m.vertices.len() as u32);
+                m.vertices.push(StrokeVertex {
+                    pos: p,
+                    ..bytemuck::Zeroable::zeroed()
+                });
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn tile_quads_cover_each_stroke_pixel_once() {
+        let (w, h) = (100, 70);
+        let tris = [
+            // Within one tile, across a tile border, partly off the image, and off it.
+            [
+                Vec2::new(3.0, 3.0),
+                Vec2::new(9.0, 4.0),
+                Vec2::new(5.0, 10.0),
+            ],
+            [
+                Vec2::new(20.0, 40.0),
+                Vec2::new(70.0, 41.0),
+                Vec2::new(69.0, 45.0),
+            ],
+            [
+                Vec2::new(-30.0, 60.0),
+                Vec2::new(10.0, 66.0),
+                Vec2::new(95.0, 90.0),
+            ],
+            [
+                Vec2::new(-50.0, -50.0),
+                Vec2::new(-40.0, -50.0),
+                Vec2::new(-45.0, -40.0),
+            ],
+        ];
+        let quads = super::tile_quads(&mesh(&tris), w, h);
+        assert_eq!(quads.len() % 6, 0);
+        // How many quads cover each pixel centre.
+        let mut cover = vec![0u32; (w * h) as usize];
+        for q in quads.chunks_exact(6) {
+            let (x0, y0, x1, y1) = (q[0][0], q[0][1], q[4][0], q[4][1]);
+            assert!(
+                x0 < x1 && y0 < y1 && x1 <= w as f32 && y1 <= h as f32,
+                "{q:?}"
+            );
+            for y in y0 as u32..y1 as u32 {
+                for x in x0 as u32..x1 as u32 {
+                    cover[(y * w + x) as usize] += 1;
+                }
+            }
+        }
+        assert!(cover.iter().all(|&c| c <= 1), "quads overlap");
+        let inside = |t: &[Vec2; 3], p: Vec2| {
+            let e = |a: Vec2, b: Vec2| (b - a).perp_dot(p - a);
+            let (d0, d1, d2) = (e(t[0], t[1]), e(t[1], t[2]), e(t[2], t[0]));
+            (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+        };
+        let mut covered = 0;
+        for y in 0..h {
+            for x in 0..w {
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                if tris.iter().any(|t| inside(t, c)) {
+                    assert_eq!(cover[(y * w + x) as usize], 1, "pixel {x},{y}");
+                    covered += 1;
+                }
+            }
+        }
+        assert!(covered > 100);
+        // Far fewer pixels than the image: the composite stays local.
+        let total: u32 = cover.iter().sum();
+        assert!(total < w * h / 2, "{total}");
+    }
+
     #[test]
     fn both_stroke_shader_variants_validate() {
         for samples in [1, 4] {
