@@ -28,6 +28,9 @@ pub(crate) struct Cluster {
     pub count: u32,
     pub center: Vec3,
     pub radius: f32,
+    /// The bounding box of the run's vertices.
+    pub lo: Vec3,
+    pub hi: Vec3,
     /// Axis of the normal cone, and the cosine and sine of its half-angle. A cone of
     /// 90° or more (`cos <= 0`) bounds nothing.
     pub axis: Vec3,
@@ -87,15 +90,19 @@ impl Cluster {
         }
     }
 
-    /// Whether the cluster's bounding sphere may cover part of the pixel rectangle
+    /// Whether the cluster's bounding box may cover part of the pixel rectangle
     /// `[x0, y0, x1, y1)` of `camera`'s viewport.
     pub fn may_cover(&self, camera: &Camera, rect: [u32; 4]) -> bool {
         let vp = camera.view_proj();
         let size = camera.viewport.as_vec2();
         let (mut lo, mut hi) = (glam::Vec2::INFINITY, glam::Vec2::NEG_INFINITY);
         for i in 0..8 {
-            let pick = |bit: u32| if i & bit == 0 { -1.0 } else { 1.0 };
-            let p = self.center + self.radius * Vec3::new(pick(1), pick(2), pick(4));
+            let pick = |bit: u32, lo: f32, hi: f32| if i & bit == 0 { lo } else { hi };
+            let p = Vec3::new(
+                pick(1, self.lo.x, self.hi.x),
+                pick(2, self.lo.y, self.hi.y),
+                pick(4, self.lo.z, self.hi.z),
+            );
             let c = vp * p.extend(1.0);
             if c.w.is_nan() || c.w <= 0.0 {
                 return true;
@@ -159,6 +166,8 @@ pub(crate) fn build(positions: &[Vec3], indices: &[u32], range: Range<u32>) -> V
                 count: chunk.len() as u32,
                 center,
                 radius,
+                lo,
+                hi,
                 axis,
                 cos,
                 sin: (1.0 - cos * cos).max(0.0).sqrt(),
@@ -261,6 +270,8 @@ mod tests {
             count,
             center: Vec3::ZERO,
             radius: 1.0,
+            lo: Vec3::NEG_ONE,
+            hi: Vec3::ONE,
             axis: Vec3::Z,
             cos: -1.0,
             sin: 0.0,

@@ -697,7 +697,8 @@ impl Renderer {
     /// Whether the last frame culled back faces. It does whenever the whole mesh lies beyond the
     /// near plane: for a mesh declared closed ([`GpuMesh::set_closed`]), and for one with hole
     /// patches ([`GpuMesh::set_hole_caps`]) unless the patches that face the eye cover more than
-    /// a quarter of the image (then culling would save little).
+    /// a quarter of the image, or the redraw behind them would send more triangles than culling
+    /// saves (then culling would not pay).
     pub fn last_culled(&self) -> bool {
         self.last_culled
     }
@@ -1126,7 +1127,69 @@ impl Renderer {
         let uniform = FrameUniform::new(camera, params);
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
-        let (cull, redraw) = culling(mesh, camera, width, height);
+        let (mut cull, mut redraw) = culling(mesh, camera, width, height);
+        let all = || -> Vec<Vec<std::ops::Range<u32>>> {
+            mesh.draws.iter().map(|d| vec![d.indices.clone()]).collect()
+        };
+        // Per draw, the index ranges that may hold a triangle the GPU would draw.
+        let mut main_ranges: Vec<Vec<std::ops::Range<u32>>> = match cull {
+            Cull::Back => mesh
+                .draws
+                .iter()
+                .map(|d| {
+                    clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
+                        c.facing(camera) != Facing::Back
+                    })
+                })
+                .collect(),
+            _ => all(),
+        };
+        // Per rectangle and draw, the clusters that may hold a back face inside the rectangle.
+        let behind = |rect: [u32; 4]| -> Vec<Vec<std::ops::Range<u32>>> {
+            mesh.draws
+                .iter()
+                .map(|d| {
+                    clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
+                        c.facing(camera) != Facing::Front && c.may_cover(camera, rect)
+                    })
+                })
+                .collect()
+        };
+        let count = |r: &[Vec<std::ops::Range<u32>>]| -> usize {
+            r.iter().flatten().map(|r| r.len() / 3).sum()
+        };
+        let mut redraw_ranges: Vec<Vec<Vec<std::ops::Range<u32>>>> =
+            redraw.iter().map(|&r| behind(r)).collect();
+        // A cluster behind several rectangles is sent once per rectangle: one rectangle around
+        // them all may send less.
+        if redraw.len() > 1 {
+            let union = redraw.iter().fold([u32::MAX, u32::MAX, 0, 0], |a, r| {
+                [
+                    a[0].min(r[0]),
+                    a[1].min(r[1]),
+                    a[2].max(r[2]),
+                    a[3].max(r[3]),
+                ]
+            });
+            let one = behind(union);
+            if count(&one) < redraw_ranges.iter().map(|r| count(r)).sum::<usize>() {
+                redraw = vec![union];
+                redraw_ranges = vec![one];
+            }
+        }
+        let mut sent = [
+            count(&main_ranges),
+            redraw_ranges.iter().map(|r| count(r)).sum(),
+        ];
+        // Where the redraw behind holes would send more than culling saves, draw it all once.
+        if !redraw.is_empty() && sent[0] + sent[1] >= mesh.triangle_count() {
+            cull = Cull::Off;
+            redraw.clear();
+            redraw_ranges.clear();
+            main_ranges = all();
+            sent = [count(&main_ranges), 0];
+        }
+        self.last_drawn = sent;
         let key = |textured: bool, cull: Cull| PipelineKey {
             samples,
             evaluate: params.evaluate,
@@ -1149,38 +1212,6 @@ impl Renderer {
                 message: "no render target".to_owned(),
             });
         };
-        // Per draw, the index ranges that may hold a triangle the GPU would draw.
-        let main_ranges: Vec<Vec<std::ops::Range<u32>>> = mesh
-            .draws
-            .iter()
-            .map(|d| match cull {
-                Cull::Back => clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
-                    c.facing(camera) != Facing::Back
-                }),
-                _ => vec![d.indices.clone()],
-            })
-            .collect();
-        // Per rectangle and draw, the clusters that may hold a back face inside the rectangle.
-        let redraw_ranges: Vec<Vec<Vec<std::ops::Range<u32>>>> = redraw
-            .iter()
-            .map(|&rect| {
-                mesh.draws
-                    .iter()
-                    .map(|d| {
-                        clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
-                            c.facing(camera) != Facing::Front && c.may_cover(camera, rect)
-                        })
-                    })
-                    .collect()
-            })
-            .collect();
-        let count = |r: &[Vec<std::ops::Range<u32>>]| -> usize {
-            r.iter().flatten().map(|r| r.len() / 3).sum()
-        };
-        self.last_drawn = [
-            count(&main_ranges),
-            redraw_ranges.iter().map(|r| count(r)).sum(),
-        ];
         let pipelines = [false, true].map(|t| self.pipelines.get(&key(t, cull)));
         let redraw_pipelines = [false, true].map(|t| self.pipelines.get(&key(t, Cull::Front)));
         let upload = t0.elapsed();
