@@ -697,8 +697,8 @@ impl Renderer {
     /// Whether the last frame culled back faces. It does whenever the whole mesh lies beyond the
     /// near plane: for a mesh declared closed ([`GpuMesh::set_closed`]), and for one with hole
     /// patches ([`GpuMesh::set_hole_caps`]) unless the patches that face the eye cover more than
-    /// a quarter of the image, or the redraw behind them would send more triangles than culling
-    /// saves (then culling would not pay).
+    /// a quarter of the image, or the redraw behind them would send more than the whole mesh
+    /// again (then culling would not pay).
     pub fn last_culled(&self) -> bool {
         self.last_culled
     }
@@ -1181,8 +1181,10 @@ impl Renderer {
             count(&main_ranges),
             redraw_ranges.iter().map(|r| count(r)).sum(),
         ];
-        // Where the redraw behind holes would send more than culling saves, draw it all once.
-        if !redraw.is_empty() && sent[0] + sent[1] >= mesh.triangle_count() {
+        // The redraw's triangles mostly fall outside its scissor, where they cost only their
+        // vertices and set-up, while culling saves rasterizing every back face: it pays unless
+        // the redraw sends more than the whole mesh again. Otherwise draw it all once.
+        if !redraw.is_empty() && sent[0] + sent[1] > 2 * mesh.triangle_count() {
             cull = Cull::Off;
             redraw.clear();
             redraw_ranges.clear();

@@ -100,10 +100,10 @@ fn check(
         assert!(!r.last_culled(), "{name}: no patches, no culling");
         let img = frame(r, &with, &cam);
         culled += usize::from(r.last_culled());
-        // Culling never sends more than the whole mesh (else the frame is drawn unculled).
+        // Culling never sends more than twice the mesh (else the frame is drawn unculled).
         let [sent, again] = r.last_drawn_triangles();
         assert!(
-            sent + again <= p.mesh.triangle_count(),
+            sent + again <= 2 * p.mesh.triangle_count(),
             "{name}: {sent} + {again}"
         );
         redrawn += usize::from(!r.last_hole_redraw().is_empty());
@@ -147,8 +147,8 @@ fn open_spheres_culled_with_patches_match_the_unculled_frame() {
         c.z > 0.45 + 0.1 * (3.0 * a).sin() || c.y < -0.9
     }));
     // The wavy patch tilts toward more views, and two holes on different sides leave fewer
-    // views that see neither; at this small size the redraw rarely pays there.
-    for (name, p, least) in [("flat hole", &flat, 30), ("wavy holes", &wavy, 2)] {
+    // views that see neither; the patches face more views.
+    for (name, p, least) in [("flat hole", &flat, 30), ("wavy holes", &wavy, 5)] {
         let (culled, redrawn, worst_closed) = check(name, &mut r, p, &around());
         // Some views see no patch at all, some look into a hole (and cull with a redraw, or
         // not at all when the hole fills the view), and culling without the redraw is wrong.
@@ -171,7 +171,7 @@ fn bunny_culled_with_patches_matches_the_unculled_frame() {
     let Some(mut r) = renderer() else { return };
     let p = prepared(inkshade_core::load(&path).expect("load the bunny").mesh);
     let (culled, redrawn, worst_closed) = check("bunny", &mut r, &p, &around());
-    assert!(culled >= 10 && redrawn >= 1, "{culled} {redrawn}");
+    assert!(culled >= 30 && redrawn >= 1, "{culled} {redrawn}");
     assert!(worst_closed > 0);
 }
 
