@@ -2,7 +2,8 @@
 //! positions, NaN, indices out of range, bad normals), and what `prepare` returns is consistent.
 
 use glam::Vec3;
-use inkshade_core::{Material, Mesh, PrepareOptions, Topology, prepare};
+use inkshade_core::topology::HoleCaps;
+use inkshade_core::{Camera, CameraParams, Material, Mesh, PrepareOptions, Topology, prepare};
 use proptest::prelude::*;
 
 fn coord() -> impl Strategy<Value = f32> {
@@ -62,6 +63,57 @@ proptest! {
         prop_assert_eq!(t.weld.len(), m.positions.len());
         for &[a, b] in &t.edges {
             prop_assert!(a <= b && (b as usize) < t.welded_positions.len());
+        }
+    }
+
+    #[test]
+    fn hole_patches_never_panic_and_stay_in_the_image(
+        m in mesh(),
+        opts in options(),
+        yaw in -400.0f32..400.0,
+        pitch in -100.0f32..100.0,
+        ortho in any::<bool>(),
+    ) {
+        let Ok(p) = prepare(m, &opts) else { return Ok(()); };
+        let Ok(caps) = HoleCaps::build(&p) else { return Ok(()); };
+        prop_assert!(caps.hole_count() > 0 && caps.triangle_count() >= caps.hole_count());
+        let Some(b) = p.mesh.bounds() else { return Ok(()); };
+        let params = CameraParams { yaw_deg: yaw, pitch_deg: pitch, ortho, ..Default::default() };
+        let cam = Camera::frame(b, &params, 64, 48);
+        for r in caps.facing_rects(&cam) {
+            prop_assert!(r[0] < r[2] && r[1] < r[3] && r[2] <= 64 && r[3] <= 48, "{:?}", r);
+        }
+    }
+
+    #[test]
+    fn holed_spheres_are_patched_from_any_side(
+        cut in -0.9f32..0.95,
+        yaw in -400.0f32..400.0,
+        pitch in -100.0f32..100.0,
+        distance in prop::option::of(0.01f32..10.0),
+        ortho in any::<bool>(),
+    ) {
+        // A UV sphere (poles on ±Z) without the triangles above z = cut: one flat hole.
+        let mut m = inkshade_core::procedural::uv_sphere(12, 24);
+        let keep: Vec<bool> = m
+            .indices
+            .iter()
+            .map(|t| t.iter().map(|&i| m.positions[i as usize].z).sum::<f32>() / 3.0 <= cut)
+            .collect();
+        let mut k = keep.iter();
+        m.indices.retain(|_| *k.next().unwrap());
+        let mut k = keep.iter();
+        if m.material_ids.len() == keep.len() {
+            m.material_ids.retain(|_| *k.next().unwrap());
+        }
+        let p = prepare(m, &PrepareOptions::default()).expect("prepare");
+        let caps = HoleCaps::build(&p).expect("one flat hole is patched");
+        prop_assert_eq!(caps.hole_count(), 1);
+        let b = p.mesh.bounds().expect("bounds");
+        let params = CameraParams { yaw_deg: yaw, pitch_deg: pitch, ortho, distance, ..Default::default() };
+        let cam = Camera::frame(b, &params, 64, 48);
+        for r in caps.facing_rects(&cam) {
+            prop_assert!(r[0] < r[2] && r[1] < r[3] && r[2] <= 64 && r[3] <= 48, "{:?}", r);
         }
     }
 
