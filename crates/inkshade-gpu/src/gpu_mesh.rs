@@ -79,9 +79,10 @@ impl GpuMesh {
         self.closed = closed;
     }
 
-    /// Gives an open mesh its holes ([`HoleCaps::build`]): the renderer then also culls back
-    /// faces in frames where the whole mesh lies beyond the near plane and
-    /// [`HoleCaps::allow_culling`] finds culling exact. `None` (the default) removes them.
+    /// Gives an open mesh its hole patches ([`HoleCaps::build`]): the renderer then also culls
+    /// its back faces whenever the whole mesh lies beyond the near plane, and draws them again
+    /// inside the rectangles where a patch faces the eye ([`HoleCaps::facing_rects`]), so the
+    /// frame is unchanged. `None` (the default) removes them.
     pub fn set_hole_caps(&mut self, caps: Option<HoleCaps>) {
         self.caps = caps;
     }

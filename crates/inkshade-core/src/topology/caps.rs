@@ -23,10 +23,10 @@
 //!   to no negative number);
 //! - every component encloses a positive volume with its patches (it faces outward).
 //!
-//! Per frame, [`HoleCaps::facing_bounds`] gives the image rectangle of the patch triangles that
-//! face the eye. A renderer culls back faces everywhere, then draws the back faces again inside
-//! that rectangle only, so the frame equals the unculled one. From most views of the bunny the
-//! rectangle is a sliver along its base, or empty.
+//! Per frame, [`HoleCaps::facing_rects`] gives, per hole, the image rectangle of the patch
+//! triangles that face the eye. A renderer culls back faces everywhere, then draws the back
+//! faces again inside those rectangles only, so the frame equals the unculled one. From most
+//! views of the bunny the rectangles are slivers along its base, or there are none.
 //!
 //! What the checks leave out: a mesh that already crosses itself, and faces exactly in the plane
 //! of a patch triangle (parallel pairs are not tested). Either can make a capped surface that is
