@@ -59,6 +59,10 @@ struct Row {
     steady_render_ms: f64,
     steady_readback_ms: f64,
     steady_frame_ms: f64,
+    /// Whether the steady frames culled back faces, and the triangles they sent to the GPU
+    /// (main draw plus the redraw behind holes).
+    culled: bool,
+    triangles_sent: usize,
     png_ms: f64,
     line_edges: usize,
     strokes: usize,
@@ -202,6 +206,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             chain.push(ms(s.chain));
             tess.push(ms(s.tessellate));
         }
+        row.culled = renderer.last_culled();
+        row.triangles_sent = renderer.last_drawn_triangles().iter().sum();
         row.steady_render_ms = median(render);
         row.steady_readback_ms = median(readback);
         row.steady_frame_ms = median(total);
@@ -244,6 +250,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             println!(
                 "  steady frame    {:8.1} ms (render {:.1}, readback {:.1})",
                 row.steady_frame_ms, row.steady_render_ms, row.steady_readback_ms
+            );
+            println!(
+                "  triangles sent  {} of {} ({})",
+                row.triangles_sent,
+                row.triangles,
+                if row.culled {
+                    "back faces culled"
+                } else {
+                    "not culled"
+                }
             );
             println!("  png encode      {:8.1} ms", row.png_ms);
             if args.lines {
