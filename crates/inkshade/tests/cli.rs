@@ -691,3 +691,39 @@ fn closed_models_are_culled_as_the_cli_frames_them() {
         }
     }
 }
+
+#[test]
+fn bench_json_reports_stages_and_culling() {
+    if !gpu_available() {
+        eprintln!("SKIP: no GPU adapter");
+        return;
+    }
+    let o = run(&[
+        "bench",
+        "sphere",
+        "--size",
+        "128",
+        "--frames",
+        "2",
+        "--process-runs",
+        "0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let row = v
+        .as_array()
+        .and_then(|a| a.first())
+        .or_else(|| v["models"].as_array().and_then(|a| a.first()))
+        .cloned()
+        .unwrap_or_else(|| panic!("no model row in {v}"));
+    let tris = row["triangles"].as_u64().expect("triangles");
+    let sent = row["triangles_sent"].as_u64().expect("triangles_sent");
+    // The closed sphere is culled, and clusters facing away are not sent at all.
+    assert_eq!(row["culled"], true, "{row}");
+    assert!(sent > 0 && sent < tris, "{sent} of {tris}");
+    assert!(
+        row["steady_frame_ms"].as_f64().is_some_and(|t| t > 0.0),
+        "{row}"
+    );
+}
