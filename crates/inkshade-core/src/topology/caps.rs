@@ -145,6 +145,9 @@ impl HoleCaps {
                 _ => return Err(CapRefusal::NotManifold),
             }
             let f = faces[0] as usize;
+            if f >= nf {
+                return Err(CapRefusal::NotManifold);
+            }
             let w = welded(f);
             let Some(k) = topology.face_edges[f].iter().position(|&x| x as usize == e) else {
                 return Err(CapRefusal::NotManifold);
@@ -170,6 +173,9 @@ impl HoleCaps {
                 let faces = topology.faces_of(e);
                 if faces.len() != 2 {
                     return true;
+                }
+                if faces.iter().any(|&f| f as usize >= nf) {
+                    return false;
                 }
                 let [a, b] = topology.edges[e];
                 let runs = |f: u32| {
