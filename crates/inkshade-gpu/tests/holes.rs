@@ -176,6 +176,21 @@ fn bunny_culled_with_patches_matches_the_unculled_frame() {
 }
 
 #[test]
+fn teapot_culled_with_patches_matches_the_unculled_frame() {
+    // Open seams in several parts that pass through each other (the spout enters the body):
+    // parts may cross each other's patches.
+    let path = models_dir().join("teapot.obj");
+    if !path.exists() {
+        eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
+        return;
+    }
+    let Some(mut r) = renderer() else { return };
+    let p = prepared(inkshade_core::load(&path).expect("load the teapot").mesh);
+    let (culled, _, _) = check("teapot", &mut r, &p, &around());
+    assert!(culled >= 10, "{culled}");
+}
+
+#[test]
 fn what_cannot_be_patched_is_refused() {
     // A closed mesh has no holes.
     let closed = prepared(procedural::uv_sphere(16, 32));
