@@ -1263,43 +1263,11 @@ impl Renderer {
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
             pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            let mut bound = None;
-            for (draw, ranges) in mesh.draws.iter().zip(&main_ranges) {
-                let Some(pipeline) = pipelines[usize::from(draw.textured)] else {
-                    continue;
-                };
-                if ranges.is_empty() {
-                    continue;
-                }
-                if bound != Some(draw.textured) {
-                    pass.set_pipeline(pipeline);
-                    bound = Some(draw.textured);
-                }
-                pass.set_bind_group(1, &draw.bind_group, &[]);
-                for r in ranges {
-                    pass.draw_indexed(r.clone(), 0, 0..1);
-                }
-            }
+            draw_ranges(&mut pass, mesh, pipelines, &main_ranges);
             // Where a hole may show the inside, the back faces that culling dropped.
             for (&[x0, y0, x1, y1], per_draw) in redraw.iter().zip(&redraw_ranges) {
                 pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
-                let mut bound = None;
-                for (draw, ranges) in mesh.draws.iter().zip(per_draw) {
-                    let Some(pipeline) = redraw_pipelines[usize::from(draw.textured)] else {
-                        continue;
-                    };
-                    if ranges.is_empty() {
-                        continue;
-                    }
-                    if bound != Some(draw.textured) {
-                        pass.set_pipeline(pipeline);
-                        bound = Some(draw.textured);
-                    }
-                    pass.set_bind_group(1, &draw.bind_group, &[]);
-                    for r in ranges {
-                        pass.draw_indexed(r.clone(), 0, 0..1);
-                    }
-                }
+                draw_ranges(&mut pass, mesh, redraw_pipelines, per_draw);
             }
         }
         if let Some(o) = overlay {
@@ -1411,6 +1379,33 @@ impl Renderer {
             height,
             rgba8,
         })
+    }
+}
+
+/// Draws the index `ranges` of each of `mesh`'s draws with the pipeline for its kind
+/// (`pipelines[textured]`), binding each pipeline and material once.
+fn draw_ranges(
+    pass: &mut wgpu::RenderPass<'_>,
+    mesh: &GpuMesh,
+    pipelines: [Option<&wgpu::RenderPipeline>; 2],
+    ranges: &[Vec<std::ops::Range<u32>>],
+) {
+    let mut bound = None;
+    for (draw, ranges) in mesh.draws.iter().zip(ranges) {
+        let Some(pipeline) = pipelines[usize::from(draw.textured)] else {
+            continue;
+        };
+        if ranges.is_empty() {
+            continue;
+        }
+        if bound != Some(draw.textured) {
+            pass.set_pipeline(pipeline);
+            bound = Some(draw.textured);
+        }
+        pass.set_bind_group(1, &draw.bind_group, &[]);
+        for r in ranges {
+            pass.draw_indexed(r.clone(), 0, 0..1);
+        }
     }
 }
 

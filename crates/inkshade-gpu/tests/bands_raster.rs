@@ -12,9 +12,7 @@
 
 mod common;
 
-use std::path::PathBuf;
-
-use common::{pixels, renderer, srgb8};
+use common::{models_dir, pixels, renderer, srgb8};
 use glam::Vec3;
 use inkshade_core::bands::{BandField, BandGroup, BandOptions, BandSpec, band_polygons};
 use inkshade_core::bvh::Bvh;
@@ -29,18 +27,6 @@ const SIZE: u32 = 1024;
 /// A material colour whose shadow, lit and highlight tones are three distinct colours (a white
 /// material would make lit and highlight both white).
 const BASE: Vec3 = Vec3::new(0.8, 0.3, 0.2);
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS").map_or_else(
-        || {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        },
-        PathBuf::from,
-    )
-}
 
 /// `mesh` prepared as the CLI prepares it for shading (welded, oriented, with normals), in one
 /// flat colour.

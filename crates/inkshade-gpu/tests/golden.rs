@@ -15,6 +15,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::models_dir;
 use glam::Vec3;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::{ShadingModel, ShadingParams};
@@ -127,18 +128,6 @@ fn cases() -> Vec<Case> {
             phong(),
         ),
     ]
-}
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-            .to_owned()
-        })
 }
 
 /// The case's mesh and topology (files go through the topology stage), or `None` to skip.

@@ -4,9 +4,7 @@
 
 mod common;
 
-use std::path::PathBuf;
-
-use common::renderer;
+use common::{models_dir, renderer};
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::{AaMode, ShadingParams};
 use inkshade_core::mesh::Mesh;
@@ -15,18 +13,6 @@ use inkshade_core::topology::{CapRefusal, HoleCaps, Prepared, prepare};
 use inkshade_gpu::{FrameOptions, Image, Renderer};
 
 const SIZE: u32 = 256;
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS").map_or_else(
-        || {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        },
-        PathBuf::from,
-    )
-}
 
 /// A UV sphere (poles on ±Z) without the triangles whose centroid `cut` selects.
 fn holed_sphere(cut: impl Fn(glam::Vec3) -> bool) -> Mesh {
