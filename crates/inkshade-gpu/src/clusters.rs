@@ -176,13 +176,19 @@ pub(crate) fn build(positions: &[Vec3], indices: &[u32], range: Range<u32>) -> V
         .collect()
 }
 
-/// Index ranges of the clusters that `keep` accepts, with neighbours merged.
+/// Index ranges of the clusters `clusters[which]` that `keep` accepts (given each cluster's
+/// index in `clusters`), with neighbours merged.
 pub(crate) fn ranges(
     clusters: &[Cluster],
-    mut keep: impl FnMut(&Cluster) -> bool,
+    which: Range<usize>,
+    mut keep: impl FnMut(usize, &Cluster) -> bool,
 ) -> Vec<Range<u32>> {
     let mut out: Vec<Range<u32>> = Vec::new();
-    for c in clusters.iter().filter(|c| keep(c)) {
+    let start = which.start;
+    for (k, c) in clusters.get(which).unwrap_or(&[]).iter().enumerate() {
+        if !keep(start + k, c) {
+            continue;
+        }
         match out.last_mut() {
             Some(r) if r.end == c.first => r.end = c.first + c.count,
             _ => out.push(c.first..c.first + c.count),
@@ -277,7 +283,8 @@ mod tests {
             sin: 0.0,
         };
         let cs = [mk(0, 6), mk(6, 6), mk(12, 6), mk(18, 3)];
-        assert_eq!(ranges(&cs, |c| c.first != 12), vec![0..12, 18..21]);
-        assert_eq!(ranges(&cs, |_| false), Vec::<Range<u32>>::new());
+        assert_eq!(ranges(&cs, 0..4, |_, c| c.first != 12), vec![0..12, 18..21]);
+        assert_eq!(ranges(&cs, 1..3, |i, _| i != 2), vec![6..12]);
+        assert_eq!(ranges(&cs, 0..4, |_, _| false), Vec::<Range<u32>>::new());
     }
 }

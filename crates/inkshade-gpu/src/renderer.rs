@@ -1131,14 +1131,20 @@ impl Renderer {
         let all = || -> Vec<Vec<std::ops::Range<u32>>> {
             mesh.draws.iter().map(|d| vec![d.indices.clone()]).collect()
         };
+        // How each cluster faces the eye, once per frame (only needed when culling).
+        let facing: Vec<Facing> = match cull {
+            Cull::Back => mesh.clusters.iter().map(|c| c.facing(camera)).collect(),
+            _ => Vec::new(),
+        };
+        let facing_of = |i: usize| facing.get(i).copied().unwrap_or(Facing::Mixed);
         // Per draw, the index ranges that may hold a triangle the GPU would draw.
         let mut main_ranges: Vec<Vec<std::ops::Range<u32>>> = match cull {
             Cull::Back => mesh
                 .draws
                 .iter()
                 .map(|d| {
-                    clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
-                        c.facing(camera) != Facing::Back
+                    clusters::ranges(&mesh.clusters, d.clusters.clone(), |i, _| {
+                        facing_of(i) != Facing::Back
                     })
                 })
                 .collect(),
@@ -1149,8 +1155,8 @@ impl Renderer {
             mesh.draws
                 .iter()
                 .map(|d| {
-                    clusters::ranges(&mesh.clusters[d.clusters.clone()], |c| {
-                        c.facing(camera) != Facing::Front && c.may_cover(camera, rect)
+                    clusters::ranges(&mesh.clusters, d.clusters.clone(), |i, c| {
+                        facing_of(i) != Facing::Front && c.may_cover(camera, rect)
                     })
                 })
                 .collect()
