@@ -147,16 +147,23 @@ fn open_spheres_culled_with_patches_match_the_unculled_frame() {
     }
 }
 
-#[test]
-fn bunny_culled_with_patches_matches_the_unculled_frame() {
-    let path = models_dir().join("bun_zipper.ply");
+/// [`check`] on a shared model, or `None` (after a SKIP line) when it or the GPU is missing.
+fn check_model(file: &str, name: &str) -> Option<(usize, usize, usize)> {
+    let path = models_dir().join(file);
     if !path.exists() {
         eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
-        return;
+        return None;
     }
-    let Some(mut r) = renderer() else { return };
-    let p = prepared(inkshade_core::load(&path).expect("load the bunny").mesh);
-    let (culled, redrawn, worst_closed) = check("bunny", &mut r, &p, &around());
+    let mut r = renderer()?;
+    let p = prepared(inkshade_core::load(&path).expect("load the model").mesh);
+    Some(check(name, &mut r, &p, &around()))
+}
+
+#[test]
+fn bunny_culled_with_patches_matches_the_unculled_frame() {
+    let Some((culled, redrawn, worst_closed)) = check_model("bun_zipper.ply", "bunny") else {
+        return;
+    };
     assert!(culled >= 30 && redrawn >= 1, "{culled} {redrawn}");
     assert!(worst_closed > 0);
 }
@@ -165,14 +172,9 @@ fn bunny_culled_with_patches_matches_the_unculled_frame() {
 fn teapot_culled_with_patches_matches_the_unculled_frame() {
     // Open seams in several parts that pass through each other (the spout enters the body):
     // parts may cross each other's patches.
-    let path = models_dir().join("teapot.obj");
-    if !path.exists() {
-        eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
+    let Some((culled, _, _)) = check_model("teapot.obj", "teapot") else {
         return;
-    }
-    let Some(mut r) = renderer() else { return };
-    let p = prepared(inkshade_core::load(&path).expect("load the teapot").mesh);
-    let (culled, _, _) = check("teapot", &mut r, &p, &around());
+    };
     assert!(culled >= 10, "{culled}");
 }
 
