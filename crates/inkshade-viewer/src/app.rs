@@ -362,7 +362,7 @@ impl Viewer {
                             self.stats.frame(done.info);
                             if let Some(image) = &done.image {
                                 self.frames_done += 1;
-                                self.gfx.upload_view(image);
+                                self.gfx.comp.upload_view(image);
                             }
                             if let Some(path) = &done.saved {
                                 self.info(format!("saved {}", path.display()));
@@ -690,10 +690,10 @@ impl Viewer {
         );
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
-        if self.gfx.has_view() {
+        if self.gfx.comp.has_view() {
             painter.add(egui_wgpu::Callback::new_paint_callback(
                 rect,
-                crate::gfx::ViewCallback,
+                crate::compose::ViewCallback,
             ));
         } else {
             painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));

@@ -1,396 +1,25 @@
-//! The window's own wgpu device: the surface, egui's renderer, and the texture that shows the
-//! 3D view.
-//!
-//! The 3D view comes from [`inkshade_gpu::Renderer`] on the render thread, with its own device,
-//! as a read-back sRGB image, and is uploaded here into an `Rgba8Unorm` texture. Two devices
-//! keep the renderer untouched and let the render thread work while this thread draws the UI;
-//! on the software adapters (lavapipe, llvmpipe) "GPU memory" is host memory, so the read-back
-//! is a memory copy. The same path works on Vulkan and GL (whose surfaces cannot be copied
-//! from, so nothing here reads the swapchain).
-//!
-//! The texture is drawn inside egui's pass by a paint callback ([`ViewCallback`]) with its own
-//! branch-free pipeline (`shaders/view_blit.wgsl`), not as an egui image: egui's shader costs
-//! a software rasterizer several times more per pixel (see the shader's header).
+//! The window's surface and the device that presents to it; what it shows is composed by
+//! [`Compositor`].
 
 use std::sync::Arc;
 
-use inkshade_gpu::{BackendChoice, Image};
+use inkshade_gpu::BackendChoice;
 use winit::event_loop::ActiveEventLoop;
 use winit::window::Window;
 
+use crate::compose::{Compositor, clear_color, fast_path_possible};
 use crate::error::ViewerError;
-
-/// The texture holding the latest 3D frame.
-struct ViewTexture {
-    texture: wgpu::Texture,
-    width: u32,
-    height: u32,
-}
-
-/// The blit pipeline and the bind group of the current view texture, kept in egui's
-/// callback resources so that [`ViewCallback`] can draw with them.
-struct ViewBlit {
-    pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
-    bind_group: Option<wgpu::BindGroup>,
-}
-
-impl ViewBlit {
-    fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> ViewBlit {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("inkshade view blit"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/view_blit.wgsl").into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("inkshade view blit"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("inkshade view blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let constants = [("DECODE_SRGB", if format.is_srgb() { 1.0 } else { 0.0 })];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("inkshade view blit"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
-        });
-        ViewBlit {
-            pipeline,
-            layout,
-            bind_group: None,
-        }
-    }
-}
-
-/// The clear value that shows as `fill` on a target of this kind: sRGB targets take linear
-/// values (the hardware encodes them), the others take the bytes' gamma values as they are.
-fn clear_color(fill: egui::Color32, srgb_target: bool) -> wgpu::Color {
-    let [r, g, b, a] = if srgb_target {
-        egui::Rgba::from(fill).to_array()
-    } else {
-        fill.to_normalized_gamma_f32()
-    };
-    wgpu::Color {
-        r: f64::from(r),
-        g: f64::from(g),
-        b: f64::from(b),
-        a: f64::from(a),
-    }
-}
-
-/// Draws the latest 3D frame over the callback's rectangle (egui sets the viewport to it).
-pub(crate) struct ViewCallback;
-
-impl egui_wgpu::CallbackTrait for ViewCallback {
-    fn paint(
-        &self,
-        _info: egui::PaintCallbackInfo,
-        pass: &mut wgpu::RenderPass<'static>,
-        resources: &egui_wgpu::CallbackResources,
-    ) {
-        let Some(blit) = resources.get::<ViewBlit>() else {
-            return;
-        };
-        let Some(bind_group) = &blit.bind_group else {
-            return;
-        };
-        pass.set_pipeline(&blit.pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
-        pass.draw(0..3, 0..1);
-    }
-}
 
 /// Surface, device and egui renderer of the window.
 pub(crate) struct Gfx {
     /// The window (shared with the surface).
     pub window: Arc<Window>,
     surface: wgpu::Surface<'static>,
-    device: wgpu::Device,
-    queue: wgpu::Queue,
     config: wgpu::SurfaceConfiguration,
-    egui: egui_wgpu::Renderer,
-    view: Option<ViewTexture>,
-    /// The format of the view texture: the surface's on the fast path, else `Rgba8Unorm`.
-    view_format: wgpu::TextureFormat,
-    /// Scratch for swizzling a frame's bytes into `view_format`.
-    swizzled: Vec<u8>,
-    /// The cached UI layers of the fast path (`None` where the surface cannot take it).
-    layers: Option<Layers>,
+    /// What the window shows.
+    pub comp: Compositor,
     /// One line about the window's adapter.
     pub adapter: String,
-}
-
-/// A cached texture of egui's output: its primitives, rendered once and reused while they stay
-/// the same (same hash, no texture change in between).
-struct Layer {
-    label: &'static str,
-    texture: Option<(wgpu::Texture, wgpu::BindGroup)>,
-    /// The window size the texture has.
-    size: [u32; 2],
-    /// Hash of the primitives it holds; `None` until it holds any.
-    key: Option<u64>,
-}
-
-impl Layer {
-    fn new(label: &'static str) -> Layer {
-        Layer {
-            label,
-            texture: None,
-            size: [0, 0],
-            key: None,
-        }
-    }
-
-    /// The texture for a window of `size` and its bind group for [`Layers::over`] (handles),
-    /// recreated and emptied when the size changed.
-    fn texture(
-        &mut self,
-        device: &wgpu::Device,
-        format: wgpu::TextureFormat,
-        layout: &wgpu::BindGroupLayout,
-        size: [u32; 2],
-    ) -> (wgpu::Texture, wgpu::BindGroup) {
-        if self.size != size {
-            self.key = None;
-            self.size = size;
-            self.texture = None;
-        }
-        let label = self.label;
-        self.texture
-            .get_or_insert_with(|| {
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: size[0],
-                        height: size[1],
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                        | wgpu::TextureUsages::COPY_SRC
-                        | wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                });
-                let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(label),
-                    layout,
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&view),
-                    }],
-                });
-                (texture, bind_group)
-            })
-            .clone()
-    }
-}
-
-/// The window's fast path, where the surface can be copied into and has an 8-bit, non-sRGB
-/// format: egui's output is cached in two layers around the 3D view, and the view itself is
-/// copied into the frame, not drawn.
-///
-/// egui's fragment shader is costly on a software rasterizer (see `shaders/view_blit.wgsl`).
-/// Measured with `perf` on lavapipe while the bunny spins in a 1280x720 window (2 cores), the
-/// window's rasterizer threads spent about 30 ms of CPU a frame: about 15 for the panel, 11 for
-/// the overlay's two lines of text and 5 for the view's blit. While the camera moves, the panel
-/// and the overlay stay the same, so a frame is three copies and one small blend:
-///
-/// 1. `under` (the panel: every primitive before the view's callback), copied whole;
-/// 2. the 3D view, copied into its rectangle;
-/// 3. `above` (the overlay and any popup: the primitives after the callback), drawn into a
-///    transparent texture and blended over its bounding rectangle by `over`
-///    (`shaders/ui_over.wgsl`), as egui would have blended it.
-struct Layers {
-    under: Layer,
-    above: Layer,
-    over_layout: wgpu::BindGroupLayout,
-    over: wgpu::RenderPipeline,
-}
-
-impl Layers {
-    fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Layers {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("inkshade ui over"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/ui_over.wgsl").into()),
-        });
-        let over_layout = texture_layout(device, "inkshade ui over");
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("inkshade ui over"),
-            bind_group_layouts: &[Some(&over_layout)],
-            immediate_size: 0,
-        });
-        let over = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("inkshade ui over"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
-        });
-        Layers {
-            under: Layer::new("inkshade ui beneath the view"),
-            above: Layer::new("inkshade ui above the view"),
-            over_layout,
-            over,
-        }
-    }
-}
-
-/// The `above` layer's bind group, and the pixel rectangles `[x, y, w, h]` to blend it over.
-type Over = (wgpu::BindGroup, Vec<[u32; 4]>);
-
-/// A bind group layout with one unfilterable 2D texture for the fragment stage.
-fn texture_layout(device: &wgpu::Device, label: &str) -> wgpu::BindGroupLayout {
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(label),
-        entries: &[wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        }],
-    })
-}
-
-/// Most rectangles [`touched_rects`] returns; more are merged into one.
-const MAX_TOUCHED_RECTS: usize = 16;
-
-/// Pixel rectangles `[x, y, w, h]` that together cover everything `jobs` can touch: each
-/// triangle's bounds, clipped to its clip rectangle, merged into horizontal bands where they
-/// overlap vertically (text lines and their backgrounds), rounded outward and clamped to the
-/// `size` window. egui merges a layer's shapes into one mesh, so the overlay's top lines and
-/// its messages at the bottom come as one mesh; bands keep the view between them out.
-fn touched_rects(jobs: &[egui::ClippedPrimitive], ppp: f32, size: [u32; 2]) -> Vec<[u32; 4]> {
-    let mut rects = Vec::new();
-    for job in jobs {
-        match &job.primitive {
-            egui::epaint::Primitive::Mesh(mesh) => {
-                for tri in mesh.indices.chunks_exact(3) {
-                    let mut r = egui::Rect::NOTHING;
-                    for &i in tri {
-                        if let Some(v) = mesh.vertices.get(i as usize) {
-                            r.extend_with(v.pos);
-                        }
-                    }
-                    let r = r.intersect(job.clip_rect);
-                    if r.is_positive() {
-                        rects.push(r);
-                    }
-                }
-            }
-            egui::epaint::Primitive::Callback(_) => rects.push(job.clip_rect),
-        }
-    }
-    rects.sort_by(|a, b| a.min.y.total_cmp(&b.min.y));
-    let mut bands: Vec<egui::Rect> = Vec::new();
-    for r in rects {
-        match bands.last_mut() {
-            Some(band) if r.min.y <= band.max.y + 1.0 => *band = band.union(r),
-            _ => bands.push(r),
-        }
-    }
-    if bands.len() > MAX_TOUCHED_RECTS {
-        let all = bands.iter().fold(egui::Rect::NOTHING, |a, b| a.union(*b));
-        bands = vec![all];
-    }
-    bands
-        .into_iter()
-        .filter_map(|r| {
-            let x0 = ((r.min.x * ppp).floor().max(0.0) as u32).min(size[0]);
-            let y0 = ((r.min.y * ppp).floor().max(0.0) as u32).min(size[1]);
-            let x1 = ((r.max.x * ppp).ceil().max(0.0) as u32).min(size[0]);
-            let y1 = ((r.max.y * ppp).ceil().max(0.0) as u32).min(size[1]);
-            (x1 > x0 && y1 > y0).then_some([x0, y0, x1 - x0, y1 - y0])
-        })
-        .collect()
-}
-
-/// A hash of what `jobs` draw: clip rectangles, textures, vertices and indices. (A paint
-/// callback hashes as its rectangle only.)
-fn primitives_key(jobs: &[egui::ClippedPrimitive], size: [u32; 2], ppp: f32) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::hash::DefaultHasher::new();
-    size.hash(&mut h);
-    ppp.to_bits().hash(&mut h);
-    for job in jobs {
-        let r = job.clip_rect;
-        [r.min.x, r.min.y, r.max.x, r.max.y]
-            .map(f32::to_bits)
-            .hash(&mut h);
-        match &job.primitive {
-            egui::epaint::Primitive::Mesh(mesh) => {
-                mesh.texture_id.hash(&mut h);
-                h.write(bytemuck::cast_slice(&mesh.vertices));
-                h.write(bytemuck::cast_slice(&mesh.indices));
-            }
-            egui::epaint::Primitive::Callback(c) => {
-                let r = c.rect;
-                [r.min.x, r.min.y, r.max.x, r.max.y]
-                    .map(f32::to_bits)
-                    .hash(&mut h);
-            }
-        }
-    }
-    h.finish()
 }
 
 impl Gfx {
@@ -455,13 +84,9 @@ impl Gfx {
                 .first()
                 .copied()
                 .unwrap_or(wgpu::CompositeAlphaMode::Auto);
-            // The fast path (see `Layers`) copies into the frame; without COPY_DST, or with
+            // The compositor's fast path copies into the frame; without COPY_DST, or with
             // another format, every frame draws the whole UI.
-            let fast = caps.usages.contains(wgpu::TextureUsages::COPY_DST)
-                && matches!(
-                    format,
-                    wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Rgba8Unorm
-                );
+            let fast = fast_path_possible(format, caps.usages);
             let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
             if fast {
                 usage |= wgpu::TextureUsages::COPY_DST;
@@ -478,30 +103,25 @@ impl Gfx {
                 color_space: wgpu::SurfaceColorSpace::Auto,
             };
             surface.configure(&device, &config);
-            let mut egui =
-                egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
-            egui.callback_resources
-                .insert(ViewBlit::new(&device, format));
-            let layers = fast.then(|| Layers::new(&device, format));
+            let comp = Compositor::new(device, queue, format, fast);
+            let adapter = format!(
+                "{} ({:?}, {:?}, {:?}{})",
+                info.name,
+                info.backend,
+                format,
+                present_mode,
+                if comp.fast() {
+                    ", cached UI layers"
+                } else {
+                    ""
+                }
+            );
             return Ok(Gfx {
                 window,
                 surface,
-                device,
-                queue,
                 config,
-                egui,
-                view: None,
-                view_format: if fast {
-                    format
-                } else {
-                    wgpu::TextureFormat::Rgba8Unorm
-                },
-                swizzled: Vec::new(),
-                layers,
-                adapter: format!(
-                    "{} ({:?}, {:?}, {:?})",
-                    info.name, info.backend, format, present_mode
-                ),
+                comp,
+                adapter,
             });
         }
         Err(surface_err(if tried.is_empty() {
@@ -515,7 +135,7 @@ impl Gfx {
 
     /// The largest texture side of the window's device.
     pub fn max_texture_side(&self) -> usize {
-        self.device.limits().max_texture_dimension_2d as usize
+        self.comp.device().limits().max_texture_dimension_2d as usize
     }
 
     /// Follows a window resize.
@@ -525,99 +145,14 @@ impl Gfx {
         }
         self.config.width = width;
         self.config.height = height;
-        self.surface.configure(&self.device, &self.config);
-    }
-
-    /// Whether a 3D frame has been uploaded ([`ViewCallback`] draws the latest).
-    pub fn has_view(&self) -> bool {
-        self.view.is_some()
-    }
-
-    /// Uploads a 3D frame, (re)creating the texture when the size changed. A malformed image
-    /// is ignored (the previous frame stays on show).
-    pub fn upload_view(&mut self, image: &Image) {
-        let (w, h) = (image.width, image.height);
-        if w == 0 || h == 0 || image.rgba8.len() != w as usize * h as usize * 4 {
-            return;
-        }
-        let same = self
-            .view
-            .as_ref()
-            .is_some_and(|v| v.width == w && v.height == h);
-        if !same {
-            let texture = self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("inkshade 3D view"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: self.view_format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::COPY_DST
-                    | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-            if let Some(blit) = self.egui.callback_resources.get_mut::<ViewBlit>() {
-                blit.bind_group = Some(self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("inkshade 3D view"),
-                    layout: &blit.layout,
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&view),
-                    }],
-                }));
-            }
-            self.view = Some(ViewTexture {
-                texture,
-                width: w,
-                height: h,
-            });
-        }
-        let Some(v) = self.view.as_ref() else {
-            return;
-        };
-        let bytes = if self.view_format == wgpu::TextureFormat::Bgra8Unorm {
-            self.swizzled.clear();
-            self.swizzled.extend(
-                image
-                    .rgba8
-                    .chunks_exact(4)
-                    .flat_map(|p| [p[2], p[1], p[0], p[3]]),
-            );
-            &self.swizzled
-        } else {
-            &image.rgba8
-        };
-        self.queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &v.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            bytes,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(w * 4),
-                rows_per_image: Some(h),
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
+        self.surface.configure(self.comp.device(), &self.config);
     }
 
     /// Draws egui's output and presents it.
     ///
     /// # Errors
-    /// A message when the surface is lost for good (it is reconfigured and retried once).
+    /// None at present: a frame that cannot be had (the surface is reconfigured and retried
+    /// once) is skipped.
     pub fn paint(
         &mut self,
         ctx: &egui::Context,
@@ -626,19 +161,12 @@ impl Gfx {
         ppp: f32,
     ) -> Result<(), String> {
         let jobs = ctx.tessellate(shapes, ppp);
-        // Texture deltas must always be applied (egui asserts on dropped deltas).
-        let textures_changed = !textures.set.is_empty();
-        for (id, deltas) in textures.set.drain() {
-            for delta in &deltas {
-                self.egui
-                    .update_texture(&self.device, &self.queue, id, delta);
-            }
-        }
+        let textures_changed = self.comp.update_textures(&mut textures);
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(&self.device, &self.config);
+                self.surface.configure(self.comp.device(), &self.config);
                 match self.surface.get_current_texture() {
                     wgpu::CurrentSurfaceTexture::Success(f)
                     | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
@@ -652,262 +180,12 @@ impl Gfx {
                 ctx.global_style().visuals.panel_fill,
                 self.config.format.is_srgb(),
             );
-            self.draw(frame, &jobs, ppp, fill, textures_changed);
+            self.comp
+                .draw(&frame.texture, &jobs, ppp, fill, textures_changed);
+            self.window.pre_present_notify();
+            self.comp.queue().present(frame);
         }
-        for id in textures.free.drain() {
-            self.egui.free_texture(&id);
-        }
+        self.comp.free_textures(&mut textures);
         Ok(())
     }
-
-    /// Draws `jobs` into `frame` over `fill` and presents it, on the fast path (see
-    /// [`Layers`]) where it can.
-    fn draw(
-        &mut self,
-        frame: wgpu::SurfaceTexture,
-        jobs: &[egui::ClippedPrimitive],
-        ppp: f32,
-        fill: wgpu::Color,
-        textures_changed: bool,
-    ) {
-        let size = [self.config.width, self.config.height];
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: size,
-            pixels_per_point: ppp,
-        };
-        let target = frame
-            .texture
-            .create_view(&wgpu::TextureViewDescriptor::default());
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("inkshade viewer ui"),
-            });
-        // The view's callback splits the primitives into those beneath and above the view.
-        let split = jobs
-            .iter()
-            .position(|j| matches!(j.primitive, egui::epaint::Primitive::Callback(_)));
-        let same_size = frame.texture.size()
-            == wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            };
-        let fast = match split {
-            Some(k) if same_size && self.layers.is_some() => Some(self.fast_layers(
-                &mut encoder,
-                &frame.texture,
-                jobs,
-                k,
-                ppp,
-                fill,
-                textures_changed,
-            )),
-            _ => None,
-        };
-        let (load, drawn, over) = match fast {
-            Some((drawn, over)) => (wgpu::LoadOp::Load, drawn, over),
-            None => (wgpu::LoadOp::Clear(fill), jobs, None),
-        };
-        let extra =
-            self.egui
-                .update_buffers(&self.device, &self.queue, &mut encoder, drawn, &screen);
-        let mut pass = pass(&mut encoder, &target, load);
-        self.egui.render(&mut pass, drawn, &screen);
-        if let (Some((bind_group, rects)), Some(layers)) = (over, &self.layers) {
-            pass.set_viewport(0.0, 0.0, size[0] as f32, size[1] as f32, 0.0, 1.0);
-            pass.set_pipeline(&layers.over);
-            pass.set_bind_group(0, &bind_group, &[]);
-            for [x, y, w, h] in rects {
-                pass.set_scissor_rect(x, y, w, h);
-                pass.draw(0..3, 0..1);
-            }
-        }
-        drop(pass);
-        self.queue
-            .submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
-        self.window.pre_present_notify();
-        self.queue.present(frame);
-    }
-
-    /// The fast path's copies into `frame`, refreshing the layers whose primitives changed.
-    /// Returns the primitives egui still has to draw into the frame (the view's callback when
-    /// the view could not be copied, else nothing), and the `above` layer's bind group and
-    /// the rectangles to blend, if any.
-    #[allow(clippy::too_many_arguments)]
-    fn fast_layers<'j>(
-        &mut self,
-        encoder: &mut wgpu::CommandEncoder,
-        frame: &wgpu::Texture,
-        jobs: &'j [egui::ClippedPrimitive],
-        split: usize,
-        ppp: f32,
-        fill: wgpu::Color,
-        textures_changed: bool,
-    ) -> (&'j [egui::ClippedPrimitive], Option<Over>) {
-        let size = [self.config.width, self.config.height];
-        let (under_jobs, rest) = jobs.split_at(split);
-        let (callback, above_jobs) = rest.split_at(1);
-        let format = self.config.format;
-        let Some(layers) = self.layers.as_mut() else {
-            return (jobs, None);
-        };
-        let (under, _) = layers
-            .under
-            .texture(&self.device, format, &layers.over_layout, size);
-        refresh(
-            &mut layers.under,
-            &mut self.egui,
-            &self.device,
-            &self.queue,
-            &under,
-            under_jobs,
-            ppp,
-            fill,
-            textures_changed,
-        );
-        encoder.copy_texture_to_texture(under.as_image_copy(), frame.as_image_copy(), under.size());
-        let copied = match (&callback[0].primitive, &self.view) {
-            (egui::epaint::Primitive::Callback(cb), Some(view)) => copy_view(
-                encoder,
-                frame,
-                view,
-                cb.rect,
-                callback[0].clip_rect,
-                ppp,
-                size,
-            ),
-            _ => false,
-        };
-        let rects = touched_rects(above_jobs, ppp, size);
-        let over = match rects.is_empty() {
-            false => {
-                let (above, bind_group) =
-                    layers
-                        .above
-                        .texture(&self.device, format, &layers.over_layout, size);
-                refresh(
-                    &mut layers.above,
-                    &mut self.egui,
-                    &self.device,
-                    &self.queue,
-                    &above,
-                    above_jobs,
-                    ppp,
-                    wgpu::Color::TRANSPARENT,
-                    textures_changed,
-                );
-                Some((bind_group, rects))
-            }
-            true => None,
-        };
-        (if copied { &[] } else { callback }, over)
-    }
-}
-
-/// Renders `jobs` into `texture` (cleared to `fill`) unless `layer` already holds them, in a
-/// submission of its own: egui's buffers hold one list of primitives at a time.
-#[allow(clippy::too_many_arguments)]
-fn refresh(
-    layer: &mut Layer,
-    egui: &mut egui_wgpu::Renderer,
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    texture: &wgpu::Texture,
-    jobs: &[egui::ClippedPrimitive],
-    ppp: f32,
-    fill: wgpu::Color,
-    textures_changed: bool,
-) {
-    let key = primitives_key(jobs, layer.size, ppp);
-    if !textures_changed && layer.key == Some(key) {
-        return;
-    }
-    let screen = egui_wgpu::ScreenDescriptor {
-        size_in_pixels: layer.size,
-        pixels_per_point: ppp,
-    };
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-        label: Some(layer.label),
-    });
-    let extra = egui.update_buffers(device, queue, &mut encoder, jobs, &screen);
-    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    let mut rp = pass(&mut encoder, &view, wgpu::LoadOp::Clear(fill));
-    egui.render(&mut rp, jobs, &screen);
-    drop(rp);
-    queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
-    layer.key = Some(key);
-}
-
-/// Copies the 3D view into `frame` where egui would draw the callback at `rect` (clipped to
-/// `clip`), when it fits exactly: same size as the callback's pixel viewport, inside the
-/// clip rectangle and the window. Returns whether it did; otherwise the callback draws it.
-fn copy_view(
-    encoder: &mut wgpu::CommandEncoder,
-    frame: &wgpu::Texture,
-    view: &ViewTexture,
-    rect: egui::Rect,
-    clip: egui::Rect,
-    ppp: f32,
-    size: [u32; 2],
-) -> bool {
-    if view.texture.format() != frame.format() {
-        return false;
-    }
-    let info = egui::PaintCallbackInfo {
-        viewport: rect,
-        clip_rect: clip,
-        pixels_per_point: ppp,
-        screen_size_px: size,
-    };
-    let v = info.viewport_in_pixels();
-    let c = info.clip_rect_in_pixels();
-    let inside = v.left_px >= c.left_px.max(0)
-        && v.top_px >= c.top_px.max(0)
-        && v.left_px + v.width_px <= (c.left_px + c.width_px).min(size[0] as i32)
-        && v.top_px + v.height_px <= (c.top_px + c.height_px).min(size[1] as i32);
-    if !inside || v.width_px != view.width as i32 || v.height_px != view.height as i32 {
-        return false;
-    }
-    encoder.copy_texture_to_texture(
-        view.texture.as_image_copy(),
-        wgpu::TexelCopyTextureInfo {
-            texture: frame,
-            mip_level: 0,
-            origin: wgpu::Origin3d {
-                x: v.left_px as u32,
-                y: v.top_px as u32,
-                z: 0,
-            },
-            aspect: wgpu::TextureAspect::All,
-        },
-        view.texture.size(),
-    );
-    true
-}
-
-/// A render pass into `target` that egui can draw in.
-fn pass(
-    encoder: &mut wgpu::CommandEncoder,
-    target: &wgpu::TextureView,
-    load: wgpu::LoadOp<wgpu::Color>,
-) -> wgpu::RenderPass<'static> {
-    encoder
-        .begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("inkshade viewer ui"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        })
-        .forget_lifetime()
 }

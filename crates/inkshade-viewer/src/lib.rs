@@ -24,6 +24,7 @@
 
 mod app;
 mod command;
+mod compose;
 mod error;
 mod gfx;
 mod model;
