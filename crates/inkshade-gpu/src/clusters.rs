@@ -10,10 +10,16 @@
 //! the GPU would cull still cost that thread their share: skipping whole clusters saves it. The
 //! tests are conservative: a cluster is skipped only when every point and normal in its bounds
 //! agrees, with a margin, so no triangle that the GPU would draw is lost.
+//!
+//! On a bumpy scanned surface most clusters are [`Facing::Mixed`] (the bunny's 64-triangle
+//! patches sent about 75% of its triangles). Their triangles are then tested one by one against
+//! their planes ([`planes`], [`EyeSide`]), and the renderer sends a copy of the indices that
+//! remain, in their order: the bunny sends about 31,000 of its 69,451 triangles, armadillo-loop1
+//! 635,660 of 1,383,776 (975,904 with whole clusters only).
 
 use std::ops::Range;
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use inkshade_core::camera::Camera;
 use rayon::prelude::*;
 
@@ -176,25 +182,99 @@ pub(crate) fn build(positions: &[Vec3], indices: &[u32], range: Range<u32>) -> V
         .collect()
 }
 
-/// Index ranges of the clusters `clusters[which]` that `keep` accepts (given each cluster's
-/// index in `clusters`), with neighbours merged.
-pub(crate) fn ranges(
-    clusters: &[Cluster],
-    which: Range<usize>,
-    mut keep: impl FnMut(usize, &Cluster) -> bool,
-) -> Vec<Range<u32>> {
-    let mut out: Vec<Range<u32>> = Vec::new();
-    let start = which.start;
-    for (k, c) in clusters.get(which).unwrap_or(&[]).iter().enumerate() {
-        if !keep(start + k, c) {
-            continue;
-        }
-        match out.last_mut() {
-            Some(r) if r.end == c.first => r.end = c.first + c.count,
-            _ => out.push(c.first..c.first + c.count),
+/// Each triangle's plane, in index-buffer order: the unit normal `n` of `(b - a) × (c - a)`
+/// and `n·a` (the eye sees the front of a counter-clockwise triangle where `n·eye > n·a`).
+/// Degenerate triangles get NaN, which [`EyeSide`] never drops.
+pub(crate) fn planes(positions: &[Vec3], indices: &[u32]) -> Vec<Vec4> {
+    indices
+        .par_chunks_exact(3)
+        .map(|t| {
+            let corner = |i: u32| positions.get(i as usize).copied().unwrap_or(Vec3::NAN);
+            let [a, b, c] = [corner(t[0]), corner(t[1]), corner(t[2])];
+            let n = (b - a).cross(c - a);
+            let len = n.length();
+            if len > 0.0 && len.is_finite() {
+                let n = n / len;
+                n.extend(n.dot(a))
+            } else {
+                Vec4::NAN
+            }
+        })
+        .collect()
+}
+
+/// Which side of each triangle's plane the eye is on, for the triangles of a
+/// [`Facing::Mixed`] cluster: the per-triangle refinement of [`Cluster::facing`].
+///
+/// The GPU culls by the sign of a triangle's area on screen, which for a triangle beyond the
+/// near plane is the sign of `n·(eye - a)`. The test keeps a margin of
+/// [`EyeSide::MARGIN`] radians (times the distance) on the side that keeps triangles, so
+/// rounding in the GPU's transform and its sub-pixel snapping cannot turn a dropped triangle
+/// into one it would have drawn.
+pub(crate) struct EyeSide {
+    eye: Vec3,
+    /// Unit direction toward the eye, for an orthographic camera.
+    ortho: Option<Vec3>,
+}
+
+impl EyeSide {
+    /// Slack, as a fraction of the eye's distance: about 0.6°.
+    const MARGIN: f32 = 1e-2;
+
+    pub fn new(camera: &Camera) -> EyeSide {
+        EyeSide {
+            eye: camera.eye,
+            ortho: camera
+                .ortho
+                .then(|| (camera.eye - camera.target).normalize_or_zero()),
         }
     }
-    out
+
+    /// `(side, slack)` for the triangles of `cluster`: a triangle with plane `p` certainly
+    /// faces away when `side(p) < -slack` and certainly faces the eye when `side(p) > slack`.
+    fn bounds(&self, cluster: &Cluster) -> (Vec4, f32) {
+        match self.ortho {
+            Some(dir) => (dir.extend(0.0), Self::MARGIN),
+            None => {
+                let far = self.eye.distance(cluster.center) + cluster.radius;
+                (self.eye.extend(-1.0), Self::MARGIN * far)
+            }
+        }
+    }
+
+    /// Appends to `out` the indices of `cluster`'s triangles that the GPU may draw when it
+    /// culls back faces (`front`) or front faces (`!front`), in their order.
+    pub fn append(
+        &self,
+        cluster: &Cluster,
+        facing: Facing,
+        front: bool,
+        indices: &[u32],
+        planes: &[Vec4],
+        out: &mut Vec<u32>,
+    ) {
+        let first = cluster.first as usize;
+        let end = (first + cluster.count as usize).min(indices.len());
+        let Some(tris) = indices.get(first..end) else {
+            return;
+        };
+        match (facing, front) {
+            (Facing::Back, true) | (Facing::Front, false) => {}
+            (Facing::Front, true) | (Facing::Back, false) => out.extend_from_slice(tris),
+            (Facing::Mixed, _) => {
+                let (v, slack) = self.bounds(cluster);
+                let t0 = first / 3;
+                for (k, t) in tris.chunks_exact(3).enumerate() {
+                    // NaN (a degenerate triangle, or no plane) compares false: kept.
+                    let side = planes.get(t0 + k).map_or(f32::NAN, |p| p.dot(v));
+                    let drop = if front { side < -slack } else { side > slack };
+                    if !drop {
+                        out.extend_from_slice(t);
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -269,22 +349,68 @@ mod tests {
         }
     }
 
+    /// Twice the signed area in NDC of triangle `t` as `camera` projects it: positive for a
+    /// triangle the GPU (counter-clockwise front faces) draws with back faces culled.
+    fn ndc_area(camera: &Camera, p: &[Vec3], t: &[u32]) -> f32 {
+        let vp = camera.view_proj();
+        let q: Vec<glam::Vec2> = t
+            .iter()
+            .map(|&i| {
+                let c = vp * p[i as usize].extend(1.0);
+                glam::Vec2::new(c.x / c.w, c.y / c.w)
+            })
+            .collect();
+        (q[1] - q[0]).perp_dot(q[2] - q[0])
+    }
+
     #[test]
-    fn neighbouring_kept_clusters_merge() {
-        let mk = |first, count| Cluster {
-            first,
-            count,
-            center: Vec3::ZERO,
-            radius: 1.0,
-            lo: Vec3::NEG_ONE,
-            hi: Vec3::ONE,
-            axis: Vec3::Z,
-            cos: -1.0,
-            sin: 0.0,
-        };
-        let cs = [mk(0, 6), mk(6, 6), mk(12, 6), mk(18, 3)];
-        assert_eq!(ranges(&cs, 0..4, |_, c| c.first != 12), vec![0..12, 18..21]);
-        assert_eq!(ranges(&cs, 1..3, |i, _| i != 2), vec![6..12]);
-        assert_eq!(ranges(&cs, 0..4, |_, _| false), Vec::<Range<u32>>::new());
+    fn the_eye_test_keeps_every_triangle_the_gpu_draws() {
+        // A bumpy closed blob of many small triangles, in clusters; from many sides, for
+        // both cameras, nothing the GPU would draw may be dropped, and most back faces go.
+        let mesh = inkshade_core::procedural::blob(24);
+        let p: Vec<Vec3> = mesh.positions.clone();
+        let idx: Vec<u32> = mesh.indices.iter().flatten().copied().collect();
+        let planes = planes(&p, &idx);
+        let clusters = build(&p, &idx, 0..idx.len() as u32);
+        for ortho in [false, true] {
+            for k in 0..12 {
+                let params = CameraParams {
+                    ortho,
+                    yaw_deg: k as f32 * 31.0,
+                    pitch_deg: (k as f32 * 47.0) % 170.0 - 85.0,
+                    ..Default::default()
+                };
+                let b = mesh.bounds().expect("bounds");
+                let cam = Camera::frame(b, &params, 256, 256);
+                let side = EyeSide::new(&cam);
+                for front in [true, false] {
+                    let mut kept = Vec::new();
+                    let (mut sent, mut wanted) = (0, 0);
+                    for c in &clusters {
+                        let before = kept.len();
+                        side.append(c, c.facing(&cam), front, &idx, &planes, &mut kept);
+                        sent += (kept.len() - before) / 3;
+                        let tris = &idx[c.first as usize..(c.first + c.count) as usize];
+                        for t in tris.chunks_exact(3) {
+                            let area = ndc_area(&cam, &p, t);
+                            let drawn = if front { area > 0.0 } else { area < 0.0 };
+                            wanted += usize::from(drawn);
+                            if drawn {
+                                assert!(
+                                    kept.chunks_exact(3).skip(before / 3).any(|k| k == t),
+                                    "ortho {ortho} view {k} front {front}: dropped {t:?} \
+                                     (area {area})"
+                                );
+                            }
+                        }
+                    }
+                    // Only a thin band around the outline is sent needlessly.
+                    assert!(
+                        sent as f32 <= 1.15 * wanted as f32,
+                        "ortho {ortho} view {k} front {front}: sent {sent}, wanted {wanted}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -54,6 +54,11 @@ pub struct GpuMesh {
     pub(crate) draws: Vec<Draw>,
     /// Every draw's clusters, in index order (see [`crate::clusters`]).
     pub(crate) clusters: Vec<Cluster>,
+    /// The index buffer's contents, from which each culled frame copies the triangles the
+    /// GPU may draw.
+    pub(crate) cpu_indices: Vec<u32>,
+    /// Each triangle's plane (see [`crate::clusters::planes`]), in index order.
+    pub(crate) planes: Vec<glam::Vec4>,
     bounds: Option<Aabb>,
     sphere: Option<(Vec3, f32)>,
     triangles: usize,
@@ -559,11 +564,14 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
             textured: texture_view.is_some(),
         });
     }
+    let planes = crate::clusters::planes(&positions, &indices);
     Ok(GpuMesh {
         vertices: vbuf,
         indices: ibuf,
         draws,
         clusters,
+        cpu_indices: indices,
+        planes,
         bounds: mesh.bounds(),
         sphere: mesh.bounding_sphere(),
         triangles: mesh.triangle_count(),

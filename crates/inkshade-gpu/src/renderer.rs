@@ -14,7 +14,7 @@ use inkshade_core::illum::{
 use inkshade_core::mesh::Mesh;
 use serde::{Deserialize, Serialize};
 
-use crate::clusters::{self, Facing};
+use crate::clusters::{self, EyeSide, Facing};
 use crate::error::GpuError;
 use crate::gpu_mesh::{self, GpuMesh, UploadContext, VERTEX_ATTRIBUTES, Vertex};
 use crate::srgb::{linear_to_srgb, srgb_to_linear};
@@ -403,6 +403,10 @@ pub struct Renderer {
     last_redraw: Vec<[u32; 4]>,
     /// Triangles the last frame sent to the GPU: in the main draw, and in the redraw.
     last_drawn: [usize; 2],
+    /// The indices a culled frame sends (see [`Renderer::frame`]), kept for its capacity.
+    culled: Vec<u32>,
+    /// The GPU buffer they are copied into, and its size in bytes.
+    culled_buffer: Option<(wgpu::Buffer, u64)>,
 }
 
 /// The wgpu backends a [`BackendChoice`] allows (`Auto`: `WGPU_BACKEND` if set, else all).
@@ -643,6 +647,8 @@ impl Renderer {
             last_culled: false,
             last_redraw: Vec::new(),
             last_drawn: [0; 2],
+            culled: Vec::new(),
+            culled_buffer: None,
         }
     }
 
@@ -1137,35 +1143,57 @@ impl Renderer {
             _ => Vec::new(),
         };
         let facing_of = |i: usize| facing.get(i).copied().unwrap_or(Facing::Mixed);
-        // Per draw, the index ranges that may hold a triangle the GPU would draw.
-        let mut main_ranges: Vec<Vec<std::ops::Range<u32>>> = match cull {
-            Cull::Back => mesh
-                .draws
-                .iter()
-                .map(|d| {
-                    clusters::ranges(&mesh.clusters, d.clusters.clone(), |i, _| {
-                        facing_of(i) != Facing::Back
-                    })
-                })
-                .collect(),
-            _ => all(),
-        };
-        // Per rectangle and draw, the clusters that may hold a back face inside the rectangle.
-        let behind = |rect: [u32; 4]| -> Vec<Vec<std::ops::Range<u32>>> {
+        let side = EyeSide::new(camera);
+        // A culled frame sends a copy of the triangles the GPU may draw, in their order:
+        // whole clusters that face the eye, and the triangles of mixed clusters that may (see
+        // `EyeSide`). Per draw, its range in the copy. `front`: the main draw (back faces
+        // culled); otherwise the back faces, for the redraw behind holes.
+        let gather = |out: &mut Vec<u32>,
+                      front: bool,
+                      keep: &dyn Fn(usize, &clusters::Cluster) -> bool|
+         -> Vec<Vec<std::ops::Range<u32>>> {
             mesh.draws
                 .iter()
                 .map(|d| {
-                    clusters::ranges(&mesh.clusters, d.clusters.clone(), |i, c| {
-                        facing_of(i) != Facing::Front && c.may_cover(camera, rect)
-                    })
+                    let start = out.len();
+                    for i in d.clusters.clone() {
+                        let Some(c) = mesh.clusters.get(i) else {
+                            continue;
+                        };
+                        if keep(i, c) {
+                            side.append(
+                                c,
+                                facing_of(i),
+                                front,
+                                &mesh.cpu_indices,
+                                &mesh.planes,
+                                out,
+                            );
+                        }
+                    }
+                    let r = start as u32..out.len() as u32;
+                    if r.is_empty() { Vec::new() } else { vec![r] }
                 })
                 .collect()
+        };
+        let mut culled = std::mem::take(&mut self.culled);
+        culled.clear();
+        let mut main_ranges = match cull {
+            Cull::Back => gather(&mut culled, true, &|_, _| true),
+            _ => all(),
+        };
+        // Per rectangle and draw, the back faces of the clusters that may lie inside it.
+        let behind = |out: &mut Vec<u32>, rect: [u32; 4]| {
+            gather(out, false, &|i, c| {
+                facing_of(i) != Facing::Front && c.may_cover(camera, rect)
+            })
         };
         let count = |r: &[Vec<std::ops::Range<u32>>]| -> usize {
             r.iter().flatten().map(|r| r.len() / 3).sum()
         };
+        let main_end = culled.len();
         let mut redraw_ranges: Vec<Vec<Vec<std::ops::Range<u32>>>> =
-            redraw.iter().map(|&r| behind(r)).collect();
+            redraw.iter().map(|&r| behind(&mut culled, r)).collect();
         // A cluster behind several rectangles is sent once per rectangle: one rectangle around
         // them all may send less.
         if redraw.len() > 1 {
@@ -1177,10 +1205,22 @@ impl Renderer {
                     a[3].max(r[3]),
                 ]
             });
-            let one = behind(union);
+            let mut one_buf = Vec::new();
+            let one = behind(&mut one_buf, union);
             if count(&one) < redraw_ranges.iter().map(|r| count(r)).sum::<usize>() {
+                culled.truncate(main_end);
+                let shift = main_end as u32;
+                culled.extend_from_slice(&one_buf);
                 redraw = vec![union];
-                redraw_ranges = vec![one];
+                redraw_ranges = vec![
+                    one.into_iter()
+                        .map(|rs| {
+                            rs.into_iter()
+                                .map(|r| r.start + shift..r.end + shift)
+                                .collect()
+                        })
+                        .collect(),
+                ];
             }
         }
         let mut sent = [
@@ -1197,6 +1237,37 @@ impl Renderer {
             main_ranges = all();
             sent = [count(&main_ranges), 0];
         }
+        // The copy goes to the GPU; an uncull frame draws from the mesh's own index buffer.
+        let index_buffer = if cull == Cull::Back {
+            let bytes = std::mem::size_of_val(culled.as_slice()) as u64;
+            let fits = self
+                .culled_buffer
+                .as_ref()
+                .is_some_and(|(_, size)| *size >= bytes.max(4));
+            if !fits {
+                let size = bytes.max(4).next_power_of_two();
+                let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("inkshade culled indices"),
+                    size,
+                    usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                self.culled_buffer = Some((buffer, size));
+            }
+            match &self.culled_buffer {
+                Some((buffer, _)) => {
+                    if !culled.is_empty() {
+                        self.queue
+                            .write_buffer(buffer, 0, bytemuck::cast_slice(&culled));
+                    }
+                    buffer.clone()
+                }
+                None => mesh.indices.clone(),
+            }
+        } else {
+            mesh.indices.clone()
+        };
+        self.culled = culled;
         self.last_drawn = sent;
         let key = |textured: bool, cull: Cull| PipelineKey {
             samples,
@@ -1268,7 +1339,7 @@ impl Renderer {
             });
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint32);
             draw_ranges(&mut pass, mesh, pipelines, &main_ranges);
             // Where a hole may show the inside, the back faces that culling dropped.
             for (&[x0, y0, x1, y1], per_draw) in redraw.iter().zip(&redraw_ranges) {
