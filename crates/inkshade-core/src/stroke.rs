@@ -14,18 +14,28 @@
 //!
 //! # Geometry and anti-aliasing
 //!
-//! A stroke is the union of, per segment, a quad of the segment's width, plus a round wedge on
-//! the outer side of every join and a half disc at each open end (a full disc for a single
-//! point). Triangles are emitted without a consistent winding: **draw them with culling off**.
-//! Every vertex carries [`StrokeVertex::dist`], the signed distance from the centre line in
-//! pixels (interpolated linearly), and [`StrokeVertex::half_width`]. Geometry extends
-//! [`StrokeStyle::aa_px`] beyond the half width, so a fragment shader computes
-//! `coverage = clamp(half_width + 0.5 - abs(dist), 0, 1)` (50% coverage exactly on the stroke's
-//! true edge).
+//! A stroke is the union of the capsules around its segments: every point within the half
+//! width of a segment (the half width is interpolated from one end's to the other's), which
+//! gives round joins and round caps, and a disc for a single point. The outline for SVG ([`stroke_outline`]) is the same
+//! shape as a polygon, with its arcs within [`ARC_TOLERANCE_PX`].
+//!
+//! The triangles are two per segment: a quad around the segment, extended at each end, and on
+//! both sides there, by that end's half width plus [`StrokeStyle::aa_px`]. Every vertex carries the
+//! signed distance from the centre line ([`StrokeVertex::dist`]), the distance along the
+//! segment ([`StrokeVertex::along`]) and the segment's length ([`StrokeVertex::len`]), all
+//! exact under linear interpolation, so a fragment shader gets its distance to the segment as
+//! `hypot(dist, max(0, -along, along - len))` and computes the coverage of
+//! [`StrokeVertex::coverage`]: 50% exactly on the stroke's true edge, over a one-pixel ramp.
+//! Triangles are emitted without a consistent winding: **draw them with culling off**.
+//!
+//! A segment's triangles cover its joins and caps, where the quads of neighbouring
+//! segments overlap. A software rasterizer pays per triangle on one thread: the bunny's strokes
+//! took about 20,800 triangles as quads plus fans of join wedges and caps, and take about 7,400
+//! this way.
 //!
 //! # No darkening at joins
 //!
-//! Pieces overlap where they meet (join wedges, the inner side of turns). To keep transparent
+//! Pieces overlap where they meet (every join, and more on the inner side of turns). To keep transparent
 //! colours even, the GPU pass must not add coverage up: the intended approach is to render
 //! coverage with **max blending** (`BlendOperation::Max`) into a single-channel coverage target
 //! cleared to 0, then composite `color.rgb` with alpha `color.a * coverage` over the image. Any
@@ -252,7 +262,7 @@ pub fn project_strokes(
     }
 }
 
-/// One vertex of tessellated stroke geometry (`#[repr(C)]`, 48 bytes, no padding: ready to
+/// One vertex of tessellated stroke geometry (`#[repr(C)]`, 56 bytes, no padding: ready to
 /// copy into a GPU vertex buffer).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -274,6 +284,23 @@ pub struct StrokeVertex {
     /// triangle it gives each fragment its stroke's centre point, where the GPU tests the
     /// stroke's visibility (so a silhouette keeps its full width on both sides).
     pub center: Vec2,
+    /// Signed distance along the segment from its start, in pixels: negative before the start,
+    /// above [`StrokeVertex::len`] past the end.
+    pub along: f32,
+    /// Length of the vertex's segment in pixels (the same at its four vertices; 0 for a dot).
+    pub len: f32,
+}
+
+impl StrokeVertex {
+    /// The stroke's coverage at a point where `dist`, `along`, `half_width` and `len` have the
+    /// values interpolated from the vertices: the distance to the segment is
+    /// `hypot(dist, max(0, -along, along - len))`, and coverage ramps from 1 to 0 over one
+    /// pixel across the stroke's edge (50% exactly on it). The fragment shader computes the same.
+    pub fn coverage(&self) -> f32 {
+        let over = (-self.along).max(self.along - self.len).max(0.0);
+        let d = self.dist.hypot(over);
+        (self.half_width + 0.5 - d).clamp(0.0, 1.0)
+    }
 }
 
 /// Where a [`StrokeTessellator`] writes its triangles.
@@ -477,68 +504,54 @@ impl StrokeTessellator {
             .color
             .to_array()
             .map(|c| if c.is_finite() { c } else { 0.0 });
-        let vert = |sink: &mut S, pos: Vec2, p: &Pt, dist: f32| {
-            sink.vertex(StrokeVertex {
-                pos,
-                depth: p.depth,
-                dist,
-                half_width: p.half,
-                color,
-                stroke_id,
-                center: p.pos,
-            })
-        };
-        let fan = |sink: &mut S, p: &Pt, from: Vec2, sweep: f32| {
-            let r = p.half + aa;
-            let c = vert(sink, p.pos, p, 0.0);
-            let mut prev = None;
-            arc(from, sweep, r, |d| {
-                let v = vert(sink, p.pos + d * r, p, r);
-                if let Some(pv) = prev {
-                    sink.triangle(c, pv, v);
-                }
-                prev = Some(v);
-            });
-        };
         let pts = &self.pts;
         let n = pts.len();
-        match n {
-            0 => return,
-            1 => {
-                fan(sink, &pts[0], Vec2::X, std::f32::consts::TAU);
-                return;
-            }
-            _ => {}
-        }
-        let segs = if closed { n } else { n - 1 };
-        for i in 0..segs {
-            let (a, b) = (&pts[i], &pts[(i + 1) % n]);
-            let nrm = left_normal(a.pos, b.pos);
+        // Each segment is a quad around it, extended by each end's radius (half width plus the
+        // fringe): with `along` and `len` the coverage is that of the capsule around the
+        // segment, so the quads of consecutive segments make round joins and caps where they
+        // overlap (max blending counts the overlap once), without wedges.
+        let mut segment = |a: &Pt, b: &Pt| {
+            let d = b.pos - a.pos;
+            let len = d.length();
+            let (dir, nrm) = if len > 0.0 && len.is_finite() {
+                let dir = d / len;
+                (dir, Vec2::new(-dir.y, dir.x))
+            } else {
+                (Vec2::X, Vec2::Y)
+            };
+            let len = if len.is_finite() { len } else { 0.0 };
             let (ra, rb) = (a.half + aa, b.half + aa);
-            let la = vert(sink, a.pos + nrm * ra, a, ra);
-            let ra_ = vert(sink, a.pos - nrm * ra, a, -ra);
-            let lb = vert(sink, b.pos + nrm * rb, b, rb);
-            let rb_ = vert(sink, b.pos - nrm * rb, b, -rb);
+            let vert = |sink: &mut S, p: &Pt, r: f32, along: f32, side: f32| {
+                let end = if along < 0.0 { -r } else { r };
+                sink.vertex(StrokeVertex {
+                    pos: p.pos + dir * end + nrm * (side * r),
+                    depth: p.depth,
+                    dist: side * r,
+                    half_width: p.half,
+                    color,
+                    stroke_id,
+                    center: p.pos,
+                    along,
+                    len,
+                })
+            };
+            let la = vert(sink, a, ra, -ra, 1.0);
+            let ra_ = vert(sink, a, ra, -ra, -1.0);
+            let lb = vert(sink, b, rb, len + rb, 1.0);
+            let rb_ = vert(sink, b, rb, len + rb, -1.0);
             sink.triangle(la, ra_, rb_);
             sink.triangle(la, rb_, lb);
-        }
-        // Joins.
-        let (first_join, last_join) = if closed { (0, n) } else { (1, n - 1) };
-        for i in first_join..last_join {
-            let prev = &pts[(i + n - 1) % n];
-            let p = &pts[i];
-            let next = &pts[(i + 1) % n];
-            let n0 = left_normal(prev.pos, p.pos);
-            let n1 = left_normal(p.pos, next.pos);
-            if let Some((_, from, sweep)) = join(n0, n1) {
-                fan(sink, p, from, sweep);
+        };
+        match n {
+            0 => {}
+            // A dot: the capsule of a zero-length segment is a disc.
+            1 => segment(&pts[0], &pts[0]),
+            _ => {
+                let segs = if closed { n } else { n - 1 };
+                for i in 0..segs {
+                    segment(&pts[i], &pts[(i + 1) % n]);
+                }
             }
-        }
-        if !closed {
-            let n0 = left_normal(pts[0].pos, pts[1].pos);
-            fan(sink, &pts[0], n0, std::f32::consts::PI);
-            let nl = left_normal(pts[n - 2].pos, pts[n - 1].pos);
-            fan(sink, &pts[n - 1], nl, -std::f32::consts::PI);
         }
     }
 }

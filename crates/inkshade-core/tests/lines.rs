@@ -12,8 +12,8 @@ use inkshade_core::lines::{
 use inkshade_core::mesh::{Material, Mesh};
 use inkshade_core::procedural::{blob, cube, cube_unwelded, uv_sphere};
 use inkshade_core::stroke::{
-    ScreenPoint, ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, project_strokes,
-    stroke_outline, stroke_widths,
+    ScreenPoint, ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, StrokeVertex,
+    project_strokes, stroke_outline, stroke_widths,
 };
 use inkshade_core::topology::Topology;
 use proptest::prelude::*;
@@ -691,9 +691,100 @@ fn tessellation_survives_awkward_polylines() {
     }
 }
 
+/// The coverage the GPU computes at `p`: over the triangles that contain it, the coverage of
+/// the vertex attributes interpolated there, combined with max blending (0 outside them all).
+fn coverage_at(m: &StrokeMesh, p: Vec2) -> f32 {
+    let mut best = 0.0f32;
+    for t in m.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| m.vertices[i as usize]);
+        let d = (b.pos - a.pos).perp_dot(c.pos - a.pos);
+        let la = (b.pos - p).perp_dot(c.pos - p) / d;
+        let lb = (c.pos - p).perp_dot(a.pos - p) / d;
+        let lc = 1.0 - la - lb;
+        if la < -1e-6 || lb < -1e-6 || lc < -1e-6 {
+            continue;
+        }
+        let mix = |f: fn(&StrokeVertex) -> f32| la * f(&a) + lb * f(&b) + lc * f(&c);
+        let v = StrokeVertex {
+            dist: mix(|v| v.dist),
+            along: mix(|v| v.along),
+            len: mix(|v| v.len),
+            half_width: mix(|v| v.half_width),
+            ..a
+        };
+        best = best.max(v.coverage());
+    }
+    best
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let d = b - a;
+    let t = if d.length_squared() > 0.0 {
+        ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + d * t)
+}
+
 #[test]
-fn tessellated_straight_stroke_covers_its_width() {
+fn tessellated_strokes_cover_their_capsules() {
     let style = StrokeStyle::default();
+    // A straight stroke of width 4, a bent one, a closed triangle and a dot: the coverage at
+    // every point of a fine grid is that of the union of capsules of half width 2 around the
+    // polyline, with the one-pixel ramp: clamp(2 + 0.5 - distance, 0, 1). Joins and caps
+    // included.
+    let cases: Vec<(Vec<Vec2>, bool)> = vec![
+        (vec![Vec2::new(0.0, 0.0), Vec2::new(20.0, 0.0)], false),
+        (
+            vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 10.0),
+                Vec2::new(3.0, 4.0),
+            ],
+            false,
+        ),
+        (
+            vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(12.0, 0.0),
+                Vec2::new(6.0, 9.0),
+            ],
+            true,
+        ),
+        (vec![Vec2::new(5.0, 5.0)], false),
+    ];
+    for (pts, closed) in cases {
+        let points: Vec<ScreenPoint> = pts.iter().map(|p| sp(p.x, p.y, 4.0)).collect();
+        let mut m = StrokeMesh::default();
+        StrokeTessellator::new().tessellate(&points, closed, 0, &style, &mut m);
+        check_mesh(&m);
+        let n = pts.len();
+        let segs: Vec<(Vec2, Vec2)> = match n {
+            1 => vec![(pts[0], pts[0])],
+            _ => (0..if closed { n } else { n - 1 })
+                .map(|i| (pts[i], pts[(i + 1) % n]))
+                .collect(),
+        };
+        // Two triangles per segment, nothing else.
+        assert_eq!(m.indices.len(), 6 * segs.len(), "{pts:?}");
+        let mut worst = 0.0f32;
+        for yi in -24..=56 {
+            for xi in -24..=104 {
+                let p = Vec2::new(xi as f32 * 0.25 + 0.013, yi as f32 * 0.25 + 0.007);
+                let d = segs
+                    .iter()
+                    .map(|&(a, b)| to_segment(p, a, b))
+                    .fold(f32::INFINITY, f32::min);
+                let want = (2.0 + 0.5 - d).clamp(0.0, 1.0);
+                worst = worst.max((coverage_at(&m, p) - want).abs());
+            }
+        }
+        assert!(worst < 1e-4, "{pts:?}: coverage off by {worst}");
+    }
+    // The geometry reaches exactly the half width plus the 1 px fringe around the ends.
     let mut m = StrokeMesh::default();
     StrokeTessellator::new().tessellate(
         &[sp(0.0, 0.0, 4.0), sp(20.0, 0.0, 4.0)],
@@ -702,30 +793,13 @@ fn tessellated_straight_stroke_covers_its_width() {
         &style,
         &mut m,
     );
-    check_mesh(&m);
-    // Half width 2 plus the 1 px fringe, round caps at both ends.
     let (lo, hi) = m
         .vertices
         .iter()
         .fold((Vec2::MAX, Vec2::MIN), |(lo, hi), v| {
             (lo.min(v.pos), hi.max(v.pos))
         });
-    // The caps' polygons stay within the 0.1 px arc tolerance of the true circle.
-    assert!(
-        (lo - Vec2::new(-3.0, -3.0)).abs().max_element() < 0.1 + 1e-3,
-        "{lo}"
-    );
-    assert!(
-        (hi - Vec2::new(23.0, 3.0)).abs().max_element() < 0.1 + 1e-3,
-        "{hi}"
-    );
-    assert!(lo.y == -3.0 && hi.y == 3.0, "{lo} {hi}");
-    for v in &m.vertices {
-        assert!(v.dist == 0.0 || (v.dist.abs() - 3.0).abs() < 1e-5);
-        // The rim is where the fragment shader's coverage reaches 0.
-        let coverage = (v.half_width + 0.5 - v.dist.abs()).clamp(0.0, 1.0);
-        assert!(coverage == 0.0 || v.dist == 0.0);
-    }
+    assert_eq!((lo, hi), (Vec2::new(-3.0, -3.0), Vec2::new(23.0, 3.0)));
     // A taper thins the ends to the floor.
     let tapered = StrokeStyle {
         taper_px: 10.0,
@@ -743,11 +817,12 @@ fn tessellated_straight_stroke_covers_its_width() {
     let hw = |x: f32| {
         t.vertices
             .iter()
-            .filter(|v| v.dist == 0.0 && (v.pos.x - x).abs() < 1e-3)
+            .filter(|v| (v.center.x - x).abs() < 1e-3)
             .map(|v| v.half_width)
             .fold(0.0, f32::max)
     };
     assert_eq!(hw(0.0), tapered.min_width_px / 2.0);
+    assert_eq!(hw(10.0), 2.0);
     assert_eq!(hw(20.0), tapered.min_width_px / 2.0);
 }
 

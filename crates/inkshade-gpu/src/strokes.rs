@@ -270,18 +270,22 @@ impl StrokeLayer {
                 bind_group_layouts: &[Some(&layout)],
                 immediate_size: 0,
             });
-            const ATTRS: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+            const ATTRS: [wgpu::VertexAttribute; 8] = wgpu::vertex_attr_array![
                 0 => Float32x2, // pos
                 1 => Float32,   // depth
                 2 => Float32,   // dist
                 3 => Float32,   // half_width
                 4 => Float32x4, // color
                 5 => Float32x2, // center (after stroke_id, see below)
+                6 => Float32,   // along
+                7 => Float32,   // len
             ];
             // StrokeVertex: pos 0, depth 8, dist 12, half_width 16, color 20, stroke_id 36,
-            // center 40; 48 bytes.
+            // center 40, along 48, len 52; 56 bytes.
             let mut attrs = ATTRS;
             attrs[5].offset = std::mem::offset_of!(StrokeVertex, center) as u64;
+            attrs[6].offset = std::mem::offset_of!(StrokeVertex, along) as u64;
+            attrs[7].offset = std::mem::offset_of!(StrokeVertex, len) as u64;
             let max = wgpu::BlendComponent {
                 src_factor: wgpu::BlendFactor::One,
                 dst_factor: wgpu::BlendFactor::One,

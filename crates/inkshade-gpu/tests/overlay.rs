@@ -144,6 +144,9 @@ fn line_across(width: u32, y: f32, depth: f32) -> inkshade_core::stroke::StrokeM
         color: [0.0, 0.0, 0.0, 1.0],
         stroke_id: 0,
         center: glam::Vec2::new(x, y),
+        // One segment from x = 0 to x = w: no point lies past its ends.
+        along: x,
+        len: w,
     };
     StrokeMesh {
         vertices: vec![v(0.0, -3.0), v(w, -3.0), v(w, 3.0), v(0.0, 3.0)],

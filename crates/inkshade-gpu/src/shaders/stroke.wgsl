@@ -1,6 +1,6 @@
-// Stroke layer: screen-space stroke triangles from inkshade_core::stroke, drawn into a
-// coverage layer with MAX blending so overlaps (joins, crossings) never darken, then composited
-// over the shaded image by composite.wgsl.
+// Stroke layer: screen-space stroke triangles from inkshade_core::stroke (two per segment, a
+// quad around its capsule), drawn into a coverage layer with MAX blending so overlaps (joins,
+// crossings) never darken, then composited over the shaded image by composite.wgsl.
 //
 // Visibility: the stroke's centre line is tested against the scene's depth buffer (not each
 // fragment), so a silhouette stroke keeps its full width on both sides of the outline while a
@@ -33,15 +33,20 @@ struct VertexIn {
     @location(3) half_width: f32,
     @location(4) color: vec4<f32>,
     @location(5) center: vec2<f32>,
+    @location(6) along: f32,
+    @location(7) len: f32,
 };
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) dist: f32,
     @location(1) half_width: f32,
-    @location(2) color: vec4<f32>,
+    // The same at every vertex of a stroke (colour) or of a segment (length): not interpolated.
+    @location(2) @interpolate(flat) color: vec4<f32>,
     @location(3) center: vec2<f32>,
     @location(4) depth: f32,
+    @location(5) along: f32,
+    @location(6) @interpolate(flat) len: f32,
 };
 
 @vertex
@@ -54,6 +59,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.color = v.color;
     out.center = v.center;
     out.depth = v.depth;
+    out.along = v.along;
+    out.len = v.len;
     return out;
 }
 
@@ -78,9 +85,11 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     if !centre_visible(in.center, in.depth) {
         discard;
     }
-    // Coverage from the distance to the centre line: 50% exactly on the stroke's edge, a
-    // one-pixel ramp across it.
-    let coverage = clamp(in.half_width + 0.5 - abs(in.dist), 0.0, 1.0);
+    // Coverage from the distance to the segment (StrokeVertex::coverage): `dist` across it,
+    // and past either end how far beyond; 50% exactly on the stroke's edge, a one-pixel ramp
+    // across it. The quads' overlap at joins makes them round.
+    let over = max(0.0, max(-in.along, in.along - in.len));
+    let coverage = clamp(in.half_width + 0.5 - length(vec2<f32>(in.dist, over)), 0.0, 1.0);
     let a = in.color.a * coverage;
     return vec4<f32>(in.color.rgb * a, a);
 }
