@@ -10,7 +10,7 @@
 //!    drawn as quads over the 16x16-pixel tiles that stroke triangles touch (not a full-screen
 //!    triangle, and not the stroke triangles again): each pixel of those tiles once, with few
 //!    triangles. A software rasterizer pays per triangle on one thread, and the bunny's strokes
-//!    are about 19,000 triangles but under 1,000 tile runs.
+//!    are about 7,400 triangles (two per segment) but under 1,000 tile runs.
 
 use std::collections::HashMap;
 

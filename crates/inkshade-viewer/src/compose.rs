@@ -209,7 +209,8 @@ impl Layer {
 /// the overlay's two lines of text and 5 for the view's blit. While the camera moves, the panel
 /// and the overlay stay the same, so a frame is three copies and one small blend:
 ///
-/// 1. `under` (the panel: every primitive before the view's callback), copied whole;
+/// 1. `under` (the panel: every primitive before the view's callback), copied around the
+///    view's rectangle;
 /// 2. the 3D view, copied into its rectangle;
 /// 3. `above` (the overlay and any popup: the primitives after the callback), drawn into a
 ///    transparent texture and blended over its bounding rectangle by `over`
@@ -638,19 +639,23 @@ impl Compositor {
             fill,
             textures_changed,
         );
-        encoder.copy_texture_to_texture(under.as_image_copy(), frame.as_image_copy(), under.size());
-        let copied = match (&callback[0].primitive, &self.view) {
-            (egui::epaint::Primitive::Callback(cb), Some(view)) => copy_view(
-                encoder,
-                frame,
-                view,
-                cb.rect,
-                callback[0].clip_rect,
-                ppp,
-                size,
-            ),
-            _ => false,
+        let target = match (&callback[0].primitive, &self.view) {
+            (egui::epaint::Primitive::Callback(cb), Some(view)) => {
+                view_rect(frame, view, cb.rect, callback[0].clip_rect, ppp, size).map(|r| (view, r))
+            }
+            _ => None,
         };
+        // The panel layer where the view does not go, then the view.
+        match target {
+            Some((view, r)) => {
+                for piece in around(size, r) {
+                    copy_rect(encoder, &under, [piece[0], piece[1]], frame, piece);
+                }
+                copy_rect(encoder, &view.texture, [0, 0], frame, r);
+            }
+            None => copy_rect(encoder, &under, [0, 0], frame, [0, 0, size[0], size[1]]),
+        }
+        let copied = target.is_some();
         let rects = touched_rects(above_jobs, ppp, size);
         let over = match rects.is_empty() {
             false => {
@@ -711,20 +716,20 @@ fn refresh(
     layer.key = Some(key);
 }
 
-/// Copies the 3D view into `frame` where egui would draw the callback at `rect` (clipped to
-/// `clip`), when it fits exactly: same size as the callback's pixel viewport, inside the
-/// clip rectangle and the window. Returns whether it did; otherwise the callback draws it.
-fn copy_view(
-    encoder: &mut wgpu::CommandEncoder,
+/// Where the 3D view can be copied into the frame for egui's callback at `rect` (clipped to
+/// `clip`): its pixel rectangle `[x, y, w, h]` when it fits exactly (same format as `frame`,
+/// same size as the callback's pixel viewport, inside the clip rectangle and the window);
+/// otherwise `None`, and the callback draws it.
+fn view_rect(
     frame: &wgpu::Texture,
     view: &ViewTexture,
     rect: egui::Rect,
     clip: egui::Rect,
     ppp: f32,
     size: [u32; 2],
-) -> bool {
+) -> Option<[u32; 4]> {
     if view.texture.format() != frame.format() {
-        return false;
+        return None;
     }
     let info = egui::PaintCallbackInfo {
         viewport: rect,
@@ -738,24 +743,61 @@ fn copy_view(
         && v.top_px >= c.top_px.max(0)
         && v.left_px + v.width_px <= (c.left_px + c.width_px).min(size[0] as i32)
         && v.top_px + v.height_px <= (c.top_px + c.height_px).min(size[1] as i32);
-    if !inside || v.width_px != view.width as i32 || v.height_px != view.height as i32 {
-        return false;
-    }
+    (inside && v.width_px == view.width as i32 && v.height_px == view.height as i32).then_some([
+        v.left_px as u32,
+        v.top_px as u32,
+        view.width,
+        view.height,
+    ])
+}
+
+/// The parts of a `size` window outside the rectangle `[x, y, w, h]` (which lies inside it):
+/// the bands above and below it, and the pieces left and right of it, those not empty.
+fn around(size: [u32; 2], [x, y, w, h]: [u32; 4]) -> Vec<[u32; 4]> {
+    let (right, below) = (x + w, y + h);
+    [
+        [0, 0, size[0], y],
+        [0, below, size[0], size[1].saturating_sub(below)],
+        [0, y, x, h],
+        [right, y, size[0].saturating_sub(right), h],
+    ]
+    .into_iter()
+    .filter(|r| r[2] > 0 && r[3] > 0)
+    .collect()
+}
+
+/// Copies the `[x, y, w, h]` rectangle of `from` (at `from_origin`) to the same size at
+/// `[x, y]` of `to`.
+fn copy_rect(
+    encoder: &mut wgpu::CommandEncoder,
+    from: &wgpu::Texture,
+    from_origin: [u32; 2],
+    to: &wgpu::Texture,
+    [x, y, w, h]: [u32; 4],
+) {
     encoder.copy_texture_to_texture(
-        view.texture.as_image_copy(),
         wgpu::TexelCopyTextureInfo {
-            texture: frame,
+            texture: from,
             mip_level: 0,
             origin: wgpu::Origin3d {
-                x: v.left_px as u32,
-                y: v.top_px as u32,
+                x: from_origin[0],
+                y: from_origin[1],
                 z: 0,
             },
             aspect: wgpu::TextureAspect::All,
         },
-        view.texture.size(),
+        wgpu::TexelCopyTextureInfo {
+            texture: to,
+            mip_level: 0,
+            origin: wgpu::Origin3d { x, y, z: 0 },
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
     );
-    true
 }
 
 /// A render pass into `target` that egui can draw in.
@@ -837,6 +879,30 @@ mod tests {
             .collect();
         let rects = touched_rects(&[quads(&many, screen(320.0, 300.0))], 1.0, [320, 300]);
         assert_eq!(rects, vec![[0, 0, 10, 197]]);
+    }
+
+    #[test]
+    fn around_a_rectangle_the_pieces_tile_the_rest_of_the_window() {
+        let size = [40, 30];
+        for r in [
+            [10, 0, 30, 30],
+            [5, 7, 20, 10],
+            [0, 0, 40, 30],
+            [0, 29, 1, 1],
+            [39, 0, 1, 30],
+        ] {
+            let pieces = around(size, r);
+            let mut hits = vec![0u8; 40 * 30];
+            for [x, y, w, h] in pieces.iter().copied().chain(std::iter::once(r)) {
+                assert!(x + w <= size[0] && y + h <= size[1], "{r:?}: {pieces:?}");
+                for py in y..y + h {
+                    for px in x..x + w {
+                        hits[(py * 40 + px) as usize] += 1;
+                    }
+                }
+            }
+            assert!(hits.iter().all(|&n| n == 1), "{r:?}: {pieces:?}");
+        }
     }
 
     #[test]
