@@ -104,9 +104,10 @@ impl Image {
 pub struct FrameTimings {
     /// Uniform writes and render-target (re)allocation.
     pub upload: Duration,
-    /// Encoding, submitting and waiting for the render pass.
+    /// Encoding, submitting and waiting for the frame's passes and the copy of the image into
+    /// the readback buffer (one submission).
     pub render: Duration,
-    /// Copying the image out, mapping it and un-padding the rows.
+    /// Reading the mapped image out: un-padding the rows and un-premultiplying.
     pub readback: Duration,
 }
 
@@ -1364,7 +1365,18 @@ impl Renderer {
             };
             o.encode(&ctx, &mut encoder)?;
         }
+        // The copy out goes in the same submission, and the buffer is mapped behind it: one
+        // wait for the whole frame.
+        encode_copy_out(&mut encoder, targets);
         self.queue.submit([encoder.finish()]);
+        let (tx, rx) = mpsc::channel();
+        targets
+            .readback
+            .map_async(wgpu::MapMode::Read, .., move |r| {
+                // The receiver lives until after the poll below; a failed send only means it
+                // is gone, and then nobody needs the result.
+                let _ = tx.send(r);
+            });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| GpuError::Device {
@@ -1374,7 +1386,7 @@ impl Renderer {
         let render = t1.elapsed();
 
         let t2 = Instant::now();
-        let image = self.read_back(targets)?;
+        let image = read_mapped(targets, rx)?;
         self.last_timings = FrameTimings {
             upload,
             render,
@@ -1385,78 +1397,70 @@ impl Renderer {
         self.last_redraw = redraw;
         Ok(image)
     }
+}
 
-    fn read_back(&self, targets: &Targets) -> Result<Image, GpuError> {
-        let (width, height) = (targets.width, targets.height);
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("inkshade readback"),
-            });
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &targets.color,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
+/// Copies the frame's colour target into the readback buffer (rows padded to wgpu's alignment).
+fn encode_copy_out(encoder: &mut wgpu::CommandEncoder, targets: &Targets) {
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &targets.color,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &targets.readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(targets.padded_row),
+                rows_per_image: Some(targets.height),
             },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &targets.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(targets.padded_row),
-                    rows_per_image: Some(height),
-                },
-            },
-            wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-        );
-        self.queue.submit([encoder.finish()]);
-        let (tx, rx) = mpsc::channel();
-        targets
-            .readback
-            .map_async(wgpu::MapMode::Read, .., move |r| {
-                // The receiver lives until after the poll below; a failed send only means it
-                // is gone, and then nobody needs the result.
-                let _ = tx.send(r);
-            });
-        let map_err = |message: String| GpuError::Device {
-            stage: "readback",
-            message,
-        };
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| map_err(e.to_string()))?;
-        match rx.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(map_err(e.to_string())),
-            Err(e) => return Err(map_err(format!("the map did not complete: {e}"))),
-        }
-        let row = width as usize * 4;
-        let mut rgba8 = Vec::with_capacity(row * height as usize);
-        {
-            let data = targets
-                .readback
-                .get_mapped_range(..)
-                .map_err(|e| map_err(e.to_string()))?;
-            for chunk in data
-                .chunks(targets.padded_row as usize)
-                .take(height as usize)
-            {
-                rgba8.extend_from_slice(chunk.get(..row).unwrap_or(chunk));
-            }
-        }
-        targets.readback.unmap();
-        unpremultiply(&mut rgba8);
-        Ok(Image {
-            width,
-            height,
-            rgba8,
-        })
+        },
+        wgpu::Extent3d {
+            width: targets.width,
+            height: targets.height,
+            depth_or_array_layers: 1,
+        },
+    );
+}
+
+/// The image in the readback buffer once its map (reported on `mapped`) has completed: rows
+/// un-padded, colour un-premultiplied. The buffer is unmapped again.
+fn read_mapped(
+    targets: &Targets,
+    mapped: mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+) -> Result<Image, GpuError> {
+    let (width, height) = (targets.width, targets.height);
+    let map_err = |message: String| GpuError::Device {
+        stage: "readback",
+        message,
+    };
+    match mapped.try_recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(map_err(e.to_string())),
+        Err(e) => return Err(map_err(format!("the map did not complete: {e}"))),
     }
+    let row = width as usize * 4;
+    let mut rgba8 = Vec::with_capacity(row * height as usize);
+    {
+        let data = targets
+            .readback
+            .get_mapped_range(..)
+            .map_err(|e| map_err(e.to_string()))?;
+        for chunk in data
+            .chunks(targets.padded_row as usize)
+            .take(height as usize)
+        {
+            rgba8.extend_from_slice(chunk.get(..row).unwrap_or(chunk));
+        }
+    }
+    targets.readback.unmap();
+    unpremultiply(&mut rgba8);
+    Ok(Image {
+        width,
+        height,
+        rgba8,
+    })
 }
 
 /// Draws the index `ranges` of each of `mesh`'s draws with the pipeline for its kind
