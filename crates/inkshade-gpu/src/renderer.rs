@@ -1386,7 +1386,10 @@ impl Renderer {
         let render = t1.elapsed();
 
         let t2 = Instant::now();
-        let image = read_mapped(targets, rx)?;
+        // Over an opaque background every pixel is opaque (the surface writes alpha 1, and
+        // "over" and MSAA resolves of opaque pixels stay opaque), so nothing is premultiplied.
+        let opaque = opts.background[3] >= 1.0;
+        let image = read_mapped(targets, rx, !opaque)?;
         self.last_timings = FrameTimings {
             upload,
             render,
@@ -1425,10 +1428,12 @@ fn encode_copy_out(encoder: &mut wgpu::CommandEncoder, targets: &Targets) {
 }
 
 /// The image in the readback buffer once its map (reported on `mapped`) has completed: rows
-/// un-padded, colour un-premultiplied. The buffer is unmapped again.
+/// un-padded, colour un-premultiplied (when `premultiplied`: a translucent background). The
+/// buffer is unmapped again.
 fn read_mapped(
     targets: &Targets,
     mapped: mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    premultiplied: bool,
 ) -> Result<Image, GpuError> {
     let (width, height) = (targets.width, targets.height);
     let map_err = |message: String| GpuError::Device {
@@ -1455,7 +1460,9 @@ fn read_mapped(
         }
     }
     targets.readback.unmap();
-    unpremultiply(&mut rgba8);
+    if premultiplied {
+        unpremultiply(&mut rgba8);
+    }
     Ok(Image {
         width,
         height,

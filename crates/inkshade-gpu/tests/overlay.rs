@@ -134,6 +134,16 @@ fn surface_off_draws_only_the_background() {
 
 /// A horizontal black stroke 6 px wide across the whole image at row `y`, at NDC depth `depth`.
 fn line_across(width: u32, y: f32, depth: f32) -> inkshade_core::stroke::StrokeMesh {
+    line_across_with_alpha(width, y, depth, 1.0)
+}
+
+/// [`line_across`] in black at opacity `alpha`.
+fn line_across_with_alpha(
+    width: u32,
+    y: f32,
+    depth: f32,
+    alpha: f32,
+) -> inkshade_core::stroke::StrokeMesh {
     use inkshade_core::stroke::{StrokeMesh, StrokeVertex};
     let w = width as f32;
     let v = |x: f32, dy: f32| StrokeVertex {
@@ -141,7 +151,7 @@ fn line_across(width: u32, y: f32, depth: f32) -> inkshade_core::stroke::StrokeM
         depth,
         dist: dy,
         half_width: 3.0,
-        color: [0.0, 0.0, 0.0, 1.0],
+        color: [0.0, 0.0, 0.0, alpha],
         stroke_id: 0,
         center: glam::Vec2::new(x, y),
         // One segment from x = 0 to x = w: no point lies past its ends.
@@ -151,6 +161,56 @@ fn line_across(width: u32, y: f32, depth: f32) -> inkshade_core::stroke::StrokeM
     StrokeMesh {
         vertices: vec![v(0.0, -3.0), v(w, -3.0), v(w, 3.0), v(0.0, 3.0)],
         indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+#[test]
+fn opaque_backgrounds_give_opaque_images() {
+    // The renderer skips un-premultiplying when the background is opaque; that is exact only
+    // if every pixel then is opaque, with translucent strokes, MSAA and no surface too.
+    use inkshade_gpu::StrokeDepth;
+    let Some(mut r) = renderer() else { return };
+    let mesh = r.upload(&procedural::uv_sphere(32, 64)).expect("upload");
+    let size = 96;
+    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), size, size);
+    let strokes = line_across_with_alpha(size, size as f32 / 2.0, 0.0, 0.4);
+    for aa in [AaMode::None, AaMode::Msaa, AaMode::All] {
+        for surface in [true, false] {
+            for background in [[1.0, 1.0, 1.0, 1.0], [0.2, 0.5, 0.9, 1.0]] {
+                let opts = FrameOptions {
+                    width: size,
+                    height: size,
+                    surface,
+                    background,
+                };
+                let params = ShadingParams {
+                    aa,
+                    ..ShadingParams::default()
+                };
+                let img = r
+                    .render_lines(
+                        &mesh,
+                        &cam,
+                        &params,
+                        &opts,
+                        Some(&strokes),
+                        StrokeDepth::default(),
+                    )
+                    .expect("render");
+                assert!(
+                    img.rgba8.chunks_exact(4).all(|p| p[3] == 255),
+                    "{aa:?} surface {surface} background {background:?}"
+                );
+                // The translucent stroke shows: it darkens the row it crosses.
+                let row = size / 2;
+                let dark = img.pixel(2, row).expect("pixel");
+                let light = img.pixel(2, 4).expect("pixel");
+                assert!(
+                    dark[1] < light[1],
+                    "{aa:?} {surface}: {dark:?} vs {light:?}"
+                );
+            }
+        }
     }
 }
 
