@@ -1122,12 +1122,15 @@ mod tests {
         assert!(fast.fast() && !full.fast());
         let ctx = egui::Context::default();
         // The first frame lays the panel out and brings the font atlas; both take it.
-        let (_, atlas, _) = ui_frame(&ctx, 0.3);
+        let (_, mut atlas, _) = ui_frame(&ctx, 0.3);
         for comp in [&mut fast, &mut full] {
             let mut t = atlas.clone();
             comp.update_textures(&mut t);
+            comp.free_textures(&mut t);
         }
-        let (jobs, textures, ppp) = ui_frame(&ctx, 0.3);
+        // Both took copies; egui asserts (in debug builds) that no delta is dropped unapplied.
+        atlas.clear();
+        let (jobs, mut textures, ppp) = ui_frame(&ctx, 0.3);
         let (vw, vh) = view_size(&jobs, ppp);
         assert!(vw > 100 && vh == H, "view {vw}x{vh}");
         let check = |fast: &mut Compositor,
@@ -1149,6 +1152,7 @@ mod tests {
             comp.upload_view(&pattern(vw, vh, 0));
         }
         let first = check(&mut fast, &mut full, &jobs, &textures, "first frame");
+        textures.clear();
         // The cached layers are reused, and a new view shows through them.
         for comp in [&mut fast, &mut full] {
             comp.upload_view(&pattern(vw, vh, 90));
@@ -1162,8 +1166,9 @@ mod tests {
         );
         assert!(compare(&first, &second).1 > 1000, "the view did not change");
         // A changed panel refreshes the layer beneath the view.
-        let (jobs, textures, _) = ui_frame(&ctx, 0.9);
+        let (jobs, mut textures, _) = ui_frame(&ctx, 0.9);
         let third = check(&mut fast, &mut full, &jobs, &textures, "moved slider");
+        textures.clear();
         assert!(compare(&second, &third).1 > 10, "the slider did not move");
         // A view of another size (a resize in flight) is drawn by the callback instead.
         for comp in [&mut fast, &mut full] {
