@@ -33,57 +33,17 @@ struct ViewBlit {
 
 impl ViewBlit {
     fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> ViewBlit {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("inkshade view blit"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/view_blit.wgsl").into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("inkshade view blit"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("inkshade view blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let layout = texture_layout(device, "inkshade view blit");
         let constants = [("DECODE_SRGB", if format.is_srgb() { 1.0 } else { 0.0 })];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("inkshade view blit"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    ..Default::default()
-                },
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = texture_pipeline(
+            device,
+            "inkshade view blit",
+            include_str!("shaders/view_blit.wgsl"),
+            &layout,
+            format,
+            &constants,
+            None,
+        );
         ViewBlit {
             pipeline,
             layout,
@@ -224,41 +184,16 @@ struct Layers {
 
 impl Layers {
     fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Layers {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("inkshade ui over"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/ui_over.wgsl").into()),
-        });
         let over_layout = texture_layout(device, "inkshade ui over");
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("inkshade ui over"),
-            bind_group_layouts: &[Some(&over_layout)],
-            immediate_size: 0,
-        });
-        let over = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("inkshade ui over"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
-        });
+        let over = texture_pipeline(
+            device,
+            "inkshade ui over",
+            include_str!("shaders/ui_over.wgsl"),
+            &over_layout,
+            format,
+            &[],
+            Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+        );
         Layers {
             under: Layer::new("inkshade ui beneath the view"),
             above: Layer::new("inkshade ui above the view"),
@@ -270,6 +205,57 @@ impl Layers {
 
 /// The `above` layer's bind group, and the pixel rectangles `[x, y, w, h]` to blend it over.
 type Over = (wgpu::BindGroup, Vec<[u32; 4]>);
+
+/// A pipeline of `source`'s `vs_main` and `fs_main` (one triangle over the viewport, no vertex
+/// buffers) into one `format` target with `blend`, its texture bound by `layout`
+/// ([`texture_layout`]), with the override `constants`.
+fn texture_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    layout: &wgpu::BindGroupLayout,
+    format: wgpu::TextureFormat,
+    constants: &[(&str, f64)],
+    blend: Option<wgpu::BlendState>,
+) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            buffers: &[],
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        multiview_mask: None,
+        cache: None,
+    })
+}
 
 /// A bind group layout with one unfilterable 2D texture for the fragment stage.
 fn texture_layout(device: &wgpu::Device, label: &str) -> wgpu::BindGroupLayout {
