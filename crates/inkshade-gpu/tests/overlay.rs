@@ -164,15 +164,21 @@ fn line_across_with_alpha(
     }
 }
 
+/// A unit sphere uploaded to `r`, and the default camera framing it in a `size` square.
+fn sphere_scene(r: &mut inkshade_gpu::Renderer, size: u32) -> (inkshade_gpu::GpuMesh, Camera) {
+    let mesh = r.upload(&procedural::uv_sphere(32, 64)).expect("upload");
+    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), size, size);
+    (mesh, cam)
+}
+
 #[test]
 fn opaque_backgrounds_give_opaque_images() {
     // The renderer skips un-premultiplying when the background is opaque; that is exact only
     // if every pixel then is opaque, with translucent strokes, MSAA and no surface too.
     use inkshade_gpu::StrokeDepth;
     let Some(mut r) = renderer() else { return };
-    let mesh = r.upload(&procedural::uv_sphere(32, 64)).expect("upload");
     let size = 96;
-    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), size, size);
+    let (mesh, cam) = sphere_scene(&mut r, size);
     let strokes = line_across_with_alpha(size, size as f32 / 2.0, 0.0, 0.4);
     for aa in [AaMode::None, AaMode::Msaa, AaMode::All] {
         for surface in [true, false] {
@@ -218,9 +224,8 @@ fn opaque_backgrounds_give_opaque_images() {
 fn strokes_are_hidden_by_the_surface() {
     use inkshade_gpu::StrokeDepth;
     let Some(mut r) = renderer() else { return };
-    let mesh = r.upload(&procedural::uv_sphere(32, 64)).expect("upload");
     let size = 128;
-    let cam = Camera::frame(unit_bounds(), &CameraParams::default(), size, size);
+    let (mesh, cam) = sphere_scene(&mut r, size);
     let y = size as f32 / 2.0;
     for aa in [AaMode::None, AaMode::All] {
         let params = ShadingParams {
