@@ -667,6 +667,12 @@ impl Renderer {
         )
     }
 
+    /// Whether the adapter is a software rasterizer (wgpu's [`wgpu::DeviceType::Cpu`]:
+    /// lavapipe, llvmpipe, SwiftShader, WARP).
+    pub fn is_software(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
     /// How long instance, adapter and device creation (and the renderer's setup) took.
     pub fn init_time(&self) -> Duration {
         self.init_time

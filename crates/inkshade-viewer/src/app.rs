@@ -24,7 +24,8 @@ use crate::pipeline::{Event, FrameRequest, Job, ModelInfo, Pipeline, Purpose};
 use crate::snapshot::write_atomic;
 use crate::stats::Stats;
 
-/// Frames in the pipeline at once: one in the lines thread, one in the render thread.
+/// Frames in the pipeline at once with one render worker: one in the lines thread, one in the
+/// render worker. Each further worker adds one (see `Viewer::max_in_flight`).
 const MAX_IN_FLIGHT: u32 = 2;
 /// Degrees turned per frame with `spin`.
 const SPIN_DEG: f32 = 2.0;
@@ -60,6 +61,13 @@ fn validate(opts: &ViewerOptions) -> Result<(), ViewerError> {
     {
         return Err(ViewerError::Options(format!(
             "screenshot size {sw}x{sh}: each side must be 1 to 16384 pixels"
+        )));
+    }
+    if let Some(n) = opts.renderers
+        && !(1..=2).contains(&n)
+    {
+        return Err(ViewerError::Options(format!(
+            "renderers {n}: use 1 or 2 (or leave it out: 2 on a software rasterizer, 1 on a GPU)"
         )));
     }
     if opts.frames == Some(0) {
@@ -145,7 +153,11 @@ struct Viewer {
     /// 3D view size in physical pixels, from the last layout.
     view_px: (u32, u32),
     seq: u64,
+    /// The newest frame on screen (frames from two render workers can finish out of order).
+    shown_seq: u64,
     in_flight: u32,
+    /// [`MAX_IN_FLIGHT`] plus one per render worker after the first.
+    max_in_flight: u32,
     dirty: bool,
     messages: Vec<Message>,
     stats: Stats,
@@ -252,7 +264,7 @@ impl Viewer {
             None,
             Some(gfx.max_texture_side()),
         );
-        let pipeline = Pipeline::start(opts.backend, move || {
+        let pipeline = Pipeline::start(opts.backend, opts.renderers, move || {
             if let Some(p) = &proxy {
                 // Fails only when the event loop is gone, and then nobody needs waking.
                 let _ = p.send_event(Wake);
@@ -279,7 +291,9 @@ impl Viewer {
             loading: Some(opts.model.clone()),
             view_px: (0, 0),
             seq: 0,
+            shown_seq: 0,
             in_flight: 0,
+            max_in_flight: MAX_IN_FLIGHT,
             dirty: true,
             messages: Vec::new(),
             stats: Stats::new(),
@@ -326,7 +340,17 @@ impl Viewer {
     fn drain_events(&mut self) -> Result<(), ViewerError> {
         while let Ok(event) = self.pipeline.events.try_recv() {
             match event {
-                Event::Ready(adapter) => self.info(format!("renderer: {adapter}")),
+                Event::Ready { adapter, workers } => {
+                    self.max_in_flight = MAX_IN_FLIGHT + workers.saturating_sub(1);
+                    self.stats.workers = workers;
+                    let split = if workers > 1 {
+                        format!("; {workers} devices drawing alternate frames")
+                    } else {
+                        String::new()
+                    };
+                    self.info(format!("renderer: {adapter}{split}"));
+                }
+                Event::Notice(text) => self.info(text),
                 Event::Fatal(e) => self.fail(format!("the renderer cannot start: {e}"))?,
                 Event::ModelLoaded(info) => {
                     self.loading = None;
@@ -359,10 +383,17 @@ impl Viewer {
                     self.in_flight = self.in_flight.saturating_sub(1);
                     match result {
                         Ok(done) => {
-                            self.stats.frame(done.info);
                             if let Some(image) = &done.image {
                                 self.frames_done += 1;
-                                self.gfx.comp.upload_view(image);
+                                // An older frame than the one shown (the other worker was
+                                // faster) is dropped, and not counted as shown.
+                                if done.seq > self.shown_seq {
+                                    self.shown_seq = done.seq;
+                                    self.stats.frame(done.info);
+                                    self.gfx.comp.upload_view(image);
+                                }
+                            } else {
+                                self.stats.frame(done.info);
                             }
                             if let Some(path) = &done.saved {
                                 self.info(format!("saved {}", path.display()));
@@ -455,7 +486,7 @@ impl Viewer {
         }
     }
 
-    /// Sends view frames while fewer than [`MAX_IN_FLIGHT`] are in the pipeline and something
+    /// Sends view frames while fewer than `max_in_flight` are in the pipeline and something
     /// changed (or the view spins, or smoke mode wants more frames).
     fn request_frames(&mut self, opts: &ViewerOptions) {
         if self.model.is_none() {
@@ -472,7 +503,7 @@ impl Viewer {
         let want = opts.frames.unwrap_or(0);
         let smoking = self.smoke == Some(Smoke::Frames);
         let continuous = opts.spin || smoking;
-        while self.in_flight < MAX_IN_FLIGHT && (self.dirty || continuous) {
+        while self.in_flight < self.max_in_flight && (self.dirty || continuous) {
             if smoking && self.frames_done + self.in_flight >= want {
                 break;
             }

@@ -6,9 +6,10 @@
 //! wheel; `F` frames the model, `R` resets the view, `Tab` hides the panel. Lines are recomputed
 //! from the current camera every frame (the paper's object-space silhouettes, Eq. 6).
 //!
-//! Work is split over three threads so that each stage overlaps the others: the UI thread
-//! (events, egui, presenting), a lines thread (silhouette extraction, chaining, stroke widths and
-//! tessellation for frame `k + 1`) and a render thread (the GPU frame `k`, read back). See
+//! Work is split over threads so that each stage overlaps the others: the UI thread (events,
+//! egui, presenting), a lines thread (silhouette extraction, chaining, stroke widths and
+//! tessellation for frame `k + 1`) and a render worker (the GPU frame `k`, read back). On a
+//! software rasterizer two render workers, each with its own device, take frames in turn. See
 //! `pipeline.rs`.
 //!
 //! ```no_run
@@ -77,6 +78,11 @@ pub struct ViewerOptions {
     /// The wgpu backend, for both the window and the renderer. Default:
     /// [`BackendChoice::Auto`].
     pub backend: BackendChoice,
+    /// Render workers, each with its own device, drawing alternate frames: 1 or 2. `None`
+    /// picks 2 on a software rasterizer (lavapipe, llvmpipe), where one frame's rasterizing
+    /// then overlaps the next frame's single-threaded vertex work, and 1 on a GPU. Two workers
+    /// hold two copies of the mesh. Default: `None`.
+    pub renderers: Option<u32>,
 }
 
 impl Default for ViewerOptions {
@@ -96,6 +102,7 @@ impl Default for ViewerOptions {
             size: (1280, 800),
             panel: true,
             backend: BackendChoice::Auto,
+            renderers: None,
         }
     }
 }

@@ -37,6 +37,9 @@ pub(crate) struct Stats {
     ui: Duration,
     ui_frames: u32,
     last: FrameInfo,
+    /// Render workers taking frames in turn (their frames overlap, so `render` can exceed the
+    /// time between frames).
+    pub workers: u32,
     /// The last completed second's summary.
     pub summary: Summary,
 }
@@ -58,6 +61,8 @@ pub(crate) struct Summary {
     pub ui_ms: f64,
     /// Window frames per second.
     pub ui_fps: f64,
+    /// Render workers taking frames in turn.
+    pub workers: u32,
     /// The newest frame's counts.
     pub last: FrameInfo,
 }
@@ -74,6 +79,7 @@ impl Stats {
             ui: Duration::ZERO,
             ui_frames: 0,
             last: FrameInfo::default(),
+            workers: 1,
             summary: Summary::default(),
         }
     }
@@ -131,6 +137,7 @@ impl Stats {
             readback_ms: per(self.readback, self.frames),
             ui_ms: per(self.ui, self.ui_frames),
             ui_fps: f64::from(self.ui_frames) / secs,
+            workers: self.workers,
             last: self.last,
         };
         self.summary = s;
@@ -150,13 +157,15 @@ impl Summary {
     pub fn line(&self) -> String {
         format!(
             "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms incl. read-back \
-             {:4.1} ms, ui {:5.1} ms at {:4.1} fps)  msaa {}  triangles {} ({} sent)  line edges {}  strokes {}  \
-             stroke triangles {}",
+             {:4.1} ms on {} worker{}, ui {:5.1} ms at {:4.1} fps)  msaa {}  triangles {} ({} sent)  \
+             line edges {}  strokes {}  stroke triangles {}",
             self.fps,
             self.frame_ms,
             self.lines_ms,
             self.render_ms,
             self.readback_ms,
+            self.workers,
+            if self.workers == 1 { "" } else { "s" },
             self.ui_ms,
             self.ui_fps,
             if self.last.msaa { "on" } else { "off" },
@@ -197,6 +206,7 @@ mod tests {
         assert!((sum.ui_ms - 4.0).abs() < 1e-9);
         assert_eq!(sum.last.triangles, 7);
         assert!(sum.line().contains("triangles 7"));
+        assert!(sum.line().contains("on 1 worker,"), "{}", sum.line());
         // The next window starts empty.
         let next = s.tick(t0 + Duration::from_secs(4)).unwrap();
         assert_eq!(next.fps, 0.0);

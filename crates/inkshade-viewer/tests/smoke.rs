@@ -1,5 +1,6 @@
 //! Smoke test of the viewer under Xvfb: open the window, render a few spinning frames, save a
-//! screenshot and exit; and a broken model must end smoke mode with an error, never a panic.
+//! screenshot and exit; the same with one render worker gives the same picture; and a broken
+//! model must end smoke mode with an error, never a panic.
 //!
 //! winit needs the main thread, so this test has its own `main` (`harness = false`) and re-runs
 //! its own binary under `xvfb-run`, with `INKSHADE_SMOKE_CHILD` telling the child what to do.
@@ -14,13 +15,16 @@ use inkshade_viewer::{ViewerOptions, run};
 const CHILD: &str = "INKSHADE_SMOKE_CHILD";
 const SHOT: (u32, u32) = (320, 240);
 
-/// In the child: `SHOT_PATH|MODEL` runs smoke mode on MODEL.
+/// In the child: `SHOT_PATH|MODEL[|RENDERERS]` runs smoke mode on MODEL.
 fn child(spec: &str) -> ExitCode {
-    let Some((shot, model)) = spec.split_once('|') else {
+    let mut parts = spec.split('|');
+    let (Some(shot), Some(model)) = (parts.next(), parts.next()) else {
         eprintln!("bad {CHILD} value `{spec}`");
         return ExitCode::FAILURE;
     };
+    let renderers = parts.next().and_then(|n| n.parse().ok());
     let opts = ViewerOptions {
+        renderers,
         model: model.to_owned(),
         frames: Some(6),
         spin: true,
@@ -37,6 +41,17 @@ fn child(spec: &str) -> ExitCode {
             ExitCode::from(3)
         }
     }
+}
+
+/// What the stats line must say about render workers with the default options: two on a
+/// software rasterizer (lavapipe, llvmpipe), one on a GPU; `None` when no adapter opens here.
+fn expected_workers() -> Option<&'static str> {
+    let r = inkshade_gpu::Renderer::new(&inkshade_gpu::GpuOptions::default()).ok()?;
+    Some(if r.is_software() {
+        " on 2 workers,"
+    } else {
+        " on 1 worker,"
+    })
 }
 
 fn on_path(exe: &str) -> bool {
@@ -87,7 +102,8 @@ fn run_child(spec: &str, dir: &Path, limit: Duration) -> (Option<i32>, String) {
     (status.and_then(|s| s.code()), err)
 }
 
-fn check_png(path: &Path) -> Result<(), String> {
+/// The RGBA pixels of a screenshot, which must be [`SHOT`] in size.
+fn read_png(path: &Path) -> Result<Vec<[u8; 4]>, String> {
     let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut reader = png::Decoder::new(std::io::BufReader::new(file))
         .read_info()
@@ -100,10 +116,14 @@ fn check_png(path: &Path) -> Result<(), String> {
             info.width, info.height
         ));
     }
-    let px: Vec<[u8; 4]> = buf[..info.buffer_size()]
+    Ok(buf[..info.buffer_size()]
         .chunks_exact(4)
         .map(|p| [p[0], p[1], p[2], p[3]])
-        .collect();
+        .collect())
+}
+
+fn check_png(path: &Path) -> Result<(), String> {
+    let px = read_png(path)?;
     // The background is white; the model must cover a real part of the image, with more than
     // one tone (toon shading), and lines draw dark pixels.
     let background = px.iter().filter(|p| p[..3] == [255, 255, 255]).count();
@@ -148,11 +168,46 @@ fn main() -> ExitCode {
         failures.push(format!("screenshot {}: {e}\n{err}", shot.display()));
     } else if !err.contains("fps") {
         failures.push(format!("--stats printed nothing:\n{err}"));
+    } else if let Some(want) = expected_workers()
+        && !err.contains(want)
+    {
+        failures.push(format!("expected `{want}` in the stats:\n{err}"));
     } else {
         eprintln!("ok: smoke screenshot {} checks out", shot.display());
     }
 
-    // 2. A broken file: a clean error naming it, no panic, no screenshot.
+    // 2. One render worker: the same frames, the same screenshot (the default uses two on a
+    //    software rasterizer, which take frames in turn).
+    let shot1 = dir.join("knot-one-worker.png");
+    let (code, err1) = run_child(
+        &format!("{}|knot|1", shot1.display()),
+        &dir,
+        Duration::from_secs(240),
+    );
+    match (code, read_png(&shot), read_png(&shot1)) {
+        (Some(0), Ok(a), Ok(b)) => {
+            let worst = a
+                .iter()
+                .zip(&b)
+                .flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| x.abs_diff(*y)))
+                .max()
+                .unwrap_or(0);
+            if worst > 2 {
+                failures.push(format!(
+                    "one and two render workers differ by up to {worst} levels:\n{err1}"
+                ));
+            } else {
+                eprintln!("ok: one render worker gives the same screenshot (within {worst})");
+            }
+        }
+        (code, a, b) => failures.push(format!(
+            "one render worker: exit {code:?}, screenshots {:?} / {:?}:\n{err1}",
+            a.err(),
+            b.err()
+        )),
+    }
+
+    // 3. A broken file: a clean error naming it, no panic, no screenshot.
     let broken = dir.join("broken.obj");
     std::fs::write(&broken, "v 0 0 0\nf 1 2 9\nnot obj at all\n").expect("write fixture");
     let shot2 = dir.join("never.png");
@@ -170,7 +225,7 @@ fn main() -> ExitCode {
 
     let _ = std::fs::remove_dir_all(&dir);
     if failures.is_empty() {
-        eprintln!("viewer smoke test: 2 checks passed");
+        eprintln!("viewer smoke test: 3 checks passed");
         ExitCode::SUCCESS
     } else {
         for f in &failures {

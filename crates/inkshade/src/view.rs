@@ -35,6 +35,11 @@ pub struct ViewCmd {
     /// Print frame time, triangles, line edges and strokes once a second.
     #[arg(long)]
     pub stats: bool,
+    /// Render devices drawing alternate frames: 1 or 2. Default: 2 on a software rasterizer
+    /// (lavapipe, llvmpipe), where one frame's rasterizing then overlaps the next frame's
+    /// single-threaded vertex work, and 1 on a GPU. Two hold two copies of the mesh.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=2))]
+    pub renderers: Option<u32>,
     /// The starting style and camera (`--size` is the screenshot size).
     #[command(flatten)]
     pub render: RenderArgs,
@@ -60,6 +65,7 @@ pub fn run(cmd: &ViewCmd) -> Result<()> {
         size: cmd.window,
         panel: true,
         backend: gpu_options(cmd.render.backend).backend.unwrap_or_default(),
+        renderers: cmd.renderers,
     })?;
     Ok(())
 }
