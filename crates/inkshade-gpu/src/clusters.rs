@@ -16,10 +16,15 @@
 //! their planes ([`planes`], [`EyeSide`]), and the renderer sends a copy of the indices that
 //! remain, in their order: the bunny sends about 31,000 of its 69,451 triangles, armadillo-loop1
 //! 635,660 of 1,383,776 (975,904 with whole clusters only).
+//!
+//! A dense mesh seen small has many triangles that cover no pixel centre at all: they make no
+//! fragment, yet cost their set-up. On a software rasterizer, single-sampled frames also drop
+//! those ([`Coverage`]): armadillo-loop1 at 960x720 then sends about a tenth of its front
+//! faces.
 
 use std::ops::Range;
 
-use glam::{Vec3, Vec4};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use inkshade_core::camera::Camera;
 use rayon::prelude::*;
 
@@ -243,7 +248,12 @@ impl EyeSide {
     }
 
     /// Appends to `out` the indices of `cluster`'s triangles that the GPU may draw when it
-    /// culls back faces (`front`) or front faces (`!front`), in their order.
+    /// culls back faces (`front`) or front faces (`!front`), in their order. With `coverage`,
+    /// triangles that cover no pixel centre are left out too.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the renderer's one call site passes the mesh's parts"
+    )]
     pub fn append(
         &self,
         cluster: &Cluster,
@@ -251,6 +261,7 @@ impl EyeSide {
         front: bool,
         indices: &[u32],
         planes: &[Vec4],
+        coverage: Option<&Coverage>,
         out: &mut Vec<u32>,
     ) {
         let first = cluster.first as usize;
@@ -258,9 +269,17 @@ impl EyeSide {
         let Some(tris) = indices.get(first..end) else {
             return;
         };
+        let covers = |t: &[u32]| coverage.is_none_or(|c| c.may_cover(t));
         match (facing, front) {
             (Facing::Back, true) | (Facing::Front, false) => {}
-            (Facing::Front, true) | (Facing::Back, false) => out.extend_from_slice(tris),
+            (Facing::Front, true) | (Facing::Back, false) => match coverage {
+                None => out.extend_from_slice(tris),
+                Some(_) => {
+                    for t in tris.chunks_exact(3).filter(|t| covers(t)) {
+                        out.extend_from_slice(t);
+                    }
+                }
+            },
             (Facing::Mixed, _) => {
                 let (v, slack) = self.bounds(cluster);
                 let t0 = first / 3;
@@ -268,12 +287,106 @@ impl EyeSide {
                     // NaN (a degenerate triangle, or no plane) compares false: kept.
                     let side = planes.get(t0 + k).map_or(f32::NAN, |p| p.dot(v));
                     let drop = if front { side < -slack } else { side > slack };
-                    if !drop {
+                    if !drop && covers(t) {
                         out.extend_from_slice(t);
                     }
                 }
             }
         }
+    }
+}
+
+/// Which triangles may cover a pixel centre of a single-sampled frame: the only points where a
+/// rasterizer makes fragments without MSAA. A triangle that covers none makes no fragment and
+/// writes no depth, so leaving it out changes no pixel; on a software rasterizer it saves the
+/// triangle's vertex work and set-up, which for sub-pixel triangles is nearly all of its cost.
+///
+/// The vertices are projected once per frame as the GPU does (`view_proj`, the perspective
+/// divide, the viewport transform). The GPU snaps them to a sub-pixel grid (1/256 pixel on
+/// lavapipe) and rounds differently, so every test keeps [`Coverage::MARGIN`] of slack on the
+/// side that keeps triangles: a centre closer than that to a triangle counts as covered.
+/// Vertices behind the eye or not finite make their triangles kept.
+#[derive(Debug, Default)]
+pub(crate) struct Coverage {
+    /// Each vertex in framebuffer pixels (`x` right, `y` down), NaN where unknown.
+    screen: Vec<Vec2>,
+    /// The frame's size in pixels.
+    size: Vec2,
+}
+
+impl Coverage {
+    /// Slack in pixels: 4 of lavapipe's 1/256-pixel snapping steps.
+    pub const MARGIN: f32 = 1.0 / 64.0;
+    /// Triangles with more candidate centres in their bounding box than this are kept
+    /// without testing (they almost always cover one, and the test would cost more).
+    const MAX_CANDIDATES: f32 = 16.0;
+
+    /// Projects `positions` for a `width` x `height` frame seen through `view_proj`, reusing
+    /// the buffer.
+    pub fn project(&mut self, view_proj: Mat4, positions: &[Vec3], (width, height): (u32, u32)) {
+        let size = Vec2::new(width as f32, height as f32);
+        self.size = size;
+        self.screen.clear();
+        positions
+            .par_iter()
+            .map(|p| {
+                let clip = view_proj * p.extend(1.0);
+                if clip.w > 0.0 && clip.is_finite() {
+                    let ndc = clip.truncate().truncate() / clip.w;
+                    Vec2::new((ndc.x + 1.0) * 0.5 * size.x, (1.0 - ndc.y) * 0.5 * size.y)
+                } else {
+                    Vec2::NAN
+                }
+            })
+            .collect_into_vec(&mut self.screen);
+    }
+
+    /// Whether triangle `t` (three vertex indices) may cover a pixel centre inside the frame.
+    /// False only when it certainly covers none.
+    pub fn may_cover(&self, t: &[u32]) -> bool {
+        let corner = |k: usize| {
+            t.get(k)
+                .and_then(|&i| self.screen.get(i as usize))
+                .copied()
+                .unwrap_or(Vec2::NAN)
+        };
+        let [a, b, c] = [corner(0), corner(1), corner(2)];
+        if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+            return true;
+        }
+        let m = Self::MARGIN;
+        // Pixel centres k + 0.5 in the bounding box (grown by the margin), inside the frame.
+        let lo = (a.min(b).min(c) - m - 0.5).ceil().max(Vec2::ZERO);
+        let hi = (a.max(b).max(c) + m - 0.5).floor().min(self.size - 1.0);
+        let n = hi - lo + 1.0;
+        if n.x < 1.0 || n.y < 1.0 {
+            return false;
+        }
+        // Finite from here on: the corners are.
+        if n.x * n.y > Self::MAX_CANDIDATES {
+            return true;
+        }
+        let area = (b - a).perp_dot(c - a);
+        if area == 0.0 {
+            // Degenerate here, but snapping may give it an area: kept.
+            return true;
+        }
+        // Each edge's function, scaled to a signed distance that is positive inside.
+        let s = area.signum();
+        let edges = [(a, b), (b, c), (c, a)].map(|(p, q)| {
+            let d = q - p;
+            (p, d, s / d.length())
+        });
+        let outside = |p: Vec2| edges.iter().any(|&(o, d, k)| d.perp_dot(p - o) * k < -m);
+        for y in 0..n.y as u32 {
+            for x in 0..n.x as u32 {
+                let p = lo + Vec2::new(x as f32, y as f32) + 0.5;
+                if !outside(p) {
+                    return true;
+                }
+            }
+        }
+        false
     }
 }
 
@@ -363,6 +476,64 @@ mod tests {
         (q[1] - q[0]).perp_dot(q[2] - q[0])
     }
 
+    /// A [`Coverage`] over a 4x4-pixel frame with these vertices (in pixels).
+    fn coverage(screen: &[[f32; 2]]) -> Coverage {
+        Coverage {
+            screen: screen.iter().map(|&p| Vec2::from(p)).collect(),
+            size: Vec2::splat(4.0),
+        }
+    }
+
+    #[test]
+    fn only_triangles_clear_of_every_pixel_centre_are_dropped() {
+        let m = Coverage::MARGIN;
+        let cases: [(&str, [[f32; 2]; 3], bool); 9] = [
+            (
+                "between centres",
+                [[1.6, 1.6], [2.4, 1.6], [1.6, 2.4]],
+                false,
+            ),
+            (
+                "around a centre",
+                [[1.2, 1.2], [2.0, 1.3], [1.3, 2.0]],
+                true,
+            ),
+            (
+                "clockwise around it",
+                [[1.2, 1.2], [1.3, 2.0], [2.0, 1.3]],
+                true,
+            ),
+            // The bounding box holds the centre (1.5, 1.5), the triangle does not.
+            ("box only", [[1.0, 1.0], [1.9, 1.0], [1.0, 1.9]], false),
+            (
+                "edge just short",
+                [[1.5 + 2.0 * m, 1.0], [1.5 + 2.0 * m, 2.0], [2.2, 1.5]],
+                false,
+            ),
+            (
+                "edge within the margin",
+                [[1.5 + 0.5 * m, 1.0], [1.5 + 0.5 * m, 2.0], [2.2, 1.5]],
+                true,
+            ),
+            (
+                "outside the frame",
+                [[4.6, 1.0], [5.0, 1.0], [4.6, 3.0]],
+                false,
+            ),
+            ("a sliver", [[0.0, 0.5], [4.0, 0.5], [2.0, 0.5]], true),
+            ("big", [[-10.0, -10.0], [30.0, -10.0], [-10.0, 30.0]], true),
+        ];
+        for (what, tri, want) in cases {
+            let c = coverage(&tri);
+            assert_eq!(c.may_cover(&[0, 1, 2]), want, "{what}");
+        }
+        // Unknown corners (behind the eye, or a bad index) keep the triangle.
+        let c = coverage(&[[1.6, 1.6], [2.4, 1.6], [f32::NAN, 2.4]]);
+        assert!(c.may_cover(&[0, 1, 2]));
+        let c = coverage(&[[1.6, 1.6], [2.4, 1.6], [1.6, 2.4]]);
+        assert!(c.may_cover(&[0, 1, 7]));
+    }
+
     #[test]
     fn the_eye_test_keeps_every_triangle_the_gpu_draws() {
         // A bumpy closed blob of many small triangles, in clusters; from many sides, for
@@ -388,7 +559,7 @@ mod tests {
                     let (mut sent, mut wanted) = (0, 0);
                     for c in &clusters {
                         let before = kept.len();
-                        side.append(c, c.facing(&cam), front, &idx, &planes, &mut kept);
+                        side.append(c, c.facing(&cam), front, &idx, &planes, None, &mut kept);
                         sent += (kept.len() - before) / 3;
                         let tris = &idx[c.first as usize..(c.first + c.count) as usize];
                         for t in tris.chunks_exact(3) {

@@ -59,6 +59,8 @@ pub struct GpuMesh {
     pub(crate) cpu_indices: Vec<u32>,
     /// Each triangle's plane (see [`crate::clusters::planes`]), in index order.
     pub(crate) planes: Vec<glam::Vec4>,
+    /// The vertex positions, for [`crate::clusters::Coverage`].
+    pub(crate) cpu_positions: Vec<Vec3>,
     bounds: Option<Aabb>,
     sphere: Option<(Vec3, f32)>,
     triangles: usize,
@@ -572,6 +574,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         clusters,
         cpu_indices: indices,
         planes,
+        cpu_positions: positions,
         bounds: mesh.bounds(),
         sphere: mesh.bounding_sphere(),
         triangles: mesh.triangle_count(),

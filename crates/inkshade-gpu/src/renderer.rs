@@ -408,6 +408,11 @@ pub struct Renderer {
     culled: Vec<u32>,
     /// The GPU buffer they are copied into, and its size in bytes.
     culled_buffer: Option<(wgpu::Buffer, u64)>,
+    /// The projected vertices of the last culled frame (see [`clusters::Coverage`]).
+    coverage: clusters::Coverage,
+    /// Whether single-sampled culled frames leave out triangles that cover no pixel centre:
+    /// on by default on a software rasterizer (see [`Renderer::set_coverage_culling`]).
+    coverage_culling: bool,
 }
 
 /// The wgpu backends a [`BackendChoice`] allows (`Auto`: `WGPU_BACKEND` if set, else all).
@@ -625,6 +630,7 @@ impl Renderer {
                 .flags
                 .contains(wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE);
         let gl = adapter.get_info().backend == wgpu::Backend::Gl;
+        let software = adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         Renderer {
             adapter,
             device,
@@ -649,6 +655,8 @@ impl Renderer {
             last_redraw: Vec::new(),
             last_drawn: [0; 2],
             culled: Vec::new(),
+            coverage: clusters::Coverage::default(),
+            coverage_culling: software,
             culled_buffer: None,
         }
     }
@@ -671,6 +679,16 @@ impl Renderer {
     /// lavapipe, llvmpipe, SwiftShader, WARP).
     pub fn is_software(&self) -> bool {
         self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
+    /// Whether single-sampled frames that cull back faces also leave out the triangles that
+    /// cover no pixel centre (they make no fragment, so no pixel changes; see
+    /// `clusters::Coverage`). It costs a projection of every vertex per frame on the CPU and
+    /// saves the GPU those triangles' set-up: the default is on for a software rasterizer
+    /// ([`Renderer::is_software`]), where that set-up runs on one CPU thread, and off for a
+    /// GPU. Turning it off is for comparing.
+    pub fn set_coverage_culling(&mut self, on: bool) {
+        self.coverage_culling = on;
     }
 
     /// How long instance, adapter and device creation (and the renderer's setup) took.
@@ -1151,6 +1169,14 @@ impl Renderer {
         };
         let facing_of = |i: usize| facing.get(i).copied().unwrap_or(Facing::Mixed);
         let side = EyeSide::new(camera);
+        // Without MSAA, fragments come only from pixel centres: triangles that cover none are
+        // left out as well (see `clusters::Coverage`).
+        let mut coverage = std::mem::take(&mut self.coverage);
+        let pixels = cull == Cull::Back && samples == 1 && self.coverage_culling;
+        if pixels {
+            coverage.project(camera.view_proj(), &mesh.cpu_positions, (width, height));
+        }
+        let coverage_ref = pixels.then_some(&coverage);
         // A culled frame sends a copy of the triangles the GPU may draw, in their order:
         // whole clusters that face the eye, and the triangles of mixed clusters that may (see
         // `EyeSide`). Per draw, its range in the copy. `front`: the main draw (back faces
@@ -1174,6 +1200,7 @@ impl Renderer {
                                 front,
                                 &mesh.cpu_indices,
                                 &mesh.planes,
+                                coverage_ref,
                                 out,
                             );
                         }
@@ -1275,6 +1302,7 @@ impl Renderer {
             mesh.indices.clone()
         };
         self.culled = culled;
+        self.coverage = coverage;
         self.last_drawn = sent;
         let key = |textured: bool, cull: Cull| PipelineKey {
             samples,

@@ -600,6 +600,74 @@ fn bad_values_are_refused() {
     assert!(matches!(r.upload(&broken), Err(GpuError::InvalidMesh(_))));
 }
 
+/// Leaving out the triangles that cover no pixel centre changes no pixel of a single-sampled
+/// frame, and on a dense mesh seen small it leaves out most of them; with MSAA (samples off the
+/// pixel centre) nothing is left out.
+#[test]
+fn coverage_culling_changes_no_pixel() {
+    let Some(mut r) = renderer() else { return };
+    // 180,000 triangles, and a knot, framed into small frames: most triangles are sub-pixel.
+    let sphere = procedural::uv_sphere(300, 300);
+    let knot = procedural::torus_knot(2, 3, 600, 48);
+    for (name, mesh) in [("sphere", sphere), ("knot", knot)] {
+        let prepared =
+            inkshade_core::topology::prepare(mesh, &Default::default()).expect("prepare");
+        let mut gpu = r.upload(&prepared.mesh).expect("upload");
+        gpu.set_closed(prepared.report.is_closed());
+        let bounds = gpu.bounds().expect("bounds");
+        for (w, h, yaw, ortho, aa) in [
+            (160, 120, 20.0, false, AaMode::None),
+            (97, 203, 140.0, true, AaMode::Analytic),
+            (320, 240, 75.0, false, AaMode::All),
+        ] {
+            let params = CameraParams {
+                yaw_deg: yaw,
+                pitch_deg: 25.0,
+                ortho,
+                ..Default::default()
+            };
+            let cam = Camera::frame(bounds, &params, w, h);
+            let p = ShadingParams {
+                aa,
+                ..ShadingParams::default()
+            };
+            let opts = FrameOptions {
+                width: w,
+                height: h,
+                background: [0.0; 4],
+                ..Default::default()
+            };
+            let mut shot = |on: bool| {
+                r.set_coverage_culling(on);
+                let img = r.render(&gpu, &cam, &p, &opts).expect("render");
+                (img, r.last_drawn_triangles()[0], r.last_sample_count())
+            };
+            let (all, sent_all, samples) = shot(false);
+            let (some, sent_some, _) = shot(true);
+            let what = format!("{name} {w}x{h} yaw {yaw} ortho {ortho} {aa:?}");
+            let differ = all
+                .rgba8
+                .chunks_exact(4)
+                .zip(some.rgba8.chunks_exact(4))
+                .filter(|(x, y)| x != y)
+                .count();
+            assert_eq!(differ, 0, "{what}: {differ} pixels changed");
+            assert!(
+                all.rgba8.chunks_exact(4).any(|p| p[3] == 255),
+                "{what}: empty"
+            );
+            if samples > 1 {
+                assert_eq!(sent_some, sent_all, "{what}: nothing left out with MSAA");
+            } else {
+                assert!(
+                    sent_some * 2 < sent_all,
+                    "{what}: {sent_some} of {sent_all} triangles still sent"
+                );
+            }
+        }
+    }
+}
+
 /// Back-face culling of a closed mesh changes no pixel from outside (up to multisamples on
 /// silhouette edges), and is not used once the camera is inside the mesh (where only back
 /// faces are in view).
