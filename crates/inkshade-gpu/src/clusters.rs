@@ -319,7 +319,9 @@ impl Coverage {
     pub const MARGIN: f32 = 1.0 / 64.0;
     /// Triangles with more candidate centres in their bounding box than this are kept
     /// without testing (they almost always cover one, and the test would cost more).
-    const MAX_CANDIDATES: f32 = 16.0;
+    const MAX_CANDIDATES: i64 = 16;
+    /// Triangles larger than this, in square pixels, are kept without testing.
+    const KEEP_AREA: f32 = 1.5;
 
     /// Projects `positions` for a `width` x `height` frame seen through `view_proj`, reusing
     /// the buffer.
@@ -355,33 +357,59 @@ impl Coverage {
             return true;
         }
         let m = Self::MARGIN;
-        // Pixel centres k + 0.5 in the bounding box (grown by the margin), inside the frame.
-        let lo = (a.min(b).min(c) - m - 0.5).ceil().max(Vec2::ZERO);
-        let hi = (a.max(b).max(c) + m - 0.5).floor().min(self.size - 1.0);
-        let n = hi - lo + 1.0;
-        if n.x < 1.0 || n.y < 1.0 {
+        let area = (b - a).perp_dot(c - a);
+        // Twice the area in square pixels. Keeping is always safe: a triangle of more than
+        // KEEP_AREA nearly always covers a centre, so it is kept untested.
+        if area.abs() > 2.0 * Self::KEEP_AREA {
+            return true;
+        }
+        // Pixel centres k + 0.5 in the bounding box (grown by the margin), inside the frame:
+        // columns lo.x..=hi.x, rows lo.y..=hi.y. Integer conversions instead of ceil and floor
+        // (library calls without SSE 4.1), valid because the range is clamped to the frame.
+        let first = |v: f32| {
+            if v > 0.0 {
+                let t = v as i64;
+                t + i64::from((t as f32) < v)
+            } else {
+                0
+            }
+        };
+        let last = |v: f32, size: f32| {
+            if v >= 0.0 {
+                (v as i64).min(size as i64 - 1)
+            } else {
+                -1
+            }
+        };
+        let (lo, hi) = (a.min(b).min(c) - m - 0.5, a.max(b).max(c) + m - 0.5);
+        let (x0, y0) = (first(lo.x), first(lo.y));
+        let (nx, ny) = (
+            last(hi.x, self.size.x) - x0 + 1,
+            last(hi.y, self.size.y) - y0 + 1,
+        );
+        if nx < 1 || ny < 1 {
             return false;
         }
-        // Finite from here on: the corners are.
-        if n.x * n.y > Self::MAX_CANDIDATES {
+        if nx * ny > Self::MAX_CANDIDATES || area == 0.0 {
+            // Many centres to try; or degenerate here, but snapping may give it an area.
             return true;
         }
-        let area = (b - a).perp_dot(c - a);
-        if area == 0.0 {
-            // Degenerate here, but snapping may give it an area: kept.
-            return true;
-        }
-        // Each edge's function, scaled to a signed distance that is positive inside.
+        // A centre p is outside edge (o, d) by more than the margin where the edge function
+        // e = d × (p - o), positive inside, has e < 0 and e² > m² |d|² (no square roots).
         let s = area.signum();
-        let edges = [(a, b), (b, c), (c, a)].map(|(p, q)| {
-            let d = q - p;
-            (p, d, s / d.length())
+        let edges = [(a, b), (b, c), (c, a)].map(|(o, q)| {
+            let d = (q - o) * s;
+            (o, d, m * m * d.length_squared())
         });
-        let outside = |p: Vec2| edges.iter().any(|&(o, d, k)| d.perp_dot(p - o) * k < -m);
-        for y in 0..n.y as u32 {
-            for x in 0..n.x as u32 {
-                let p = lo + Vec2::new(x as f32, y as f32) + 0.5;
-                if !outside(p) {
+        let outside = |p: Vec2| {
+            edges.iter().any(|&(o, d, limit)| {
+                let e = d.perp_dot(p - o);
+                e < 0.0 && e * e > limit
+            })
+        };
+        for y in y0..y0 + ny {
+            for x in x0..x0 + nx {
+                if !outside(Vec2::new(x as f32 + 0.5, y as f32 + 0.5)) {
                     return true;
                 }
             }

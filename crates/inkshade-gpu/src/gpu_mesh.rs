@@ -157,6 +157,36 @@ struct Geometry {
     flat: bool,
 }
 
+/// Renumbers `vertices` in the order `indices` first uses them (and rewrites `indices` to
+/// match); vertices no triangle uses go last. With the triangles in Morton order, consecutive
+/// triangles then read vertices that lie together in memory: the GPU's vertex fetch and the
+/// per-frame coverage test (`clusters::Coverage`) stop missing the cache on every corner, as
+/// they did in a scanned model's file order.
+fn first_use_order(vertices: Vec<Vertex>, indices: &mut [u32]) -> Vec<Vertex> {
+    const UNSEEN: u32 = u32::MAX;
+    let mut new_of = vec![UNSEEN; vertices.len()];
+    let mut next = 0u32;
+    for i in indices.iter_mut() {
+        // Indices were validated against the vertex count; one that is not stays as it is.
+        if let Some(slot) = new_of.get_mut(*i as usize) {
+            if *slot == UNSEEN {
+                *slot = next;
+                next += 1;
+            }
+            *i = *slot;
+        }
+    }
+    for slot in new_of.iter_mut().filter(|s| **s == UNSEEN) {
+        *slot = next;
+        next += 1;
+    }
+    let mut out = vec![Vertex::zeroed(); vertices.len()];
+    for (v, &n) in vertices.into_iter().zip(&new_of) {
+        out[n as usize] = v;
+    }
+    out
+}
+
 /// Builds interleaved vertices and material-sorted indices on the CPU.
 fn build_geometry(mesh: &Mesh) -> Geometry {
     let uv = |i: usize| -> Vec2 {
@@ -237,10 +267,11 @@ fn build_geometry(mesh: &Mesh) -> Geometry {
                 .into_par_iter()
                 .map(|i| vertex(i, normals.get(i).copied().unwrap_or(Vec3::Z)))
                 .collect();
-            let indices: Vec<u32> = order
+            let mut indices: Vec<u32> = order
                 .par_iter()
                 .flat_map_iter(|&t| mesh.indices[t as usize])
                 .collect();
+            let vertices = first_use_order(vertices, &mut indices);
             Geometry {
                 vertices,
                 indices,
@@ -592,6 +623,31 @@ mod tests {
     use super::*;
 
     #[test]
+    fn vertices_are_renumbered_in_first_use_order() {
+        let vertex = |k: u32| Vertex {
+            position: [k as f32, 0.0, 0.0],
+            normal: [0.0, 0.0, 1.0],
+            uv: [0.0; 2],
+            color: [1.0; 4],
+        };
+        // Vertex 2 is never used.
+        let old: Vec<Vertex> = (0..6).map(vertex).collect();
+        let old_indices = [5, 3, 0, 0, 3, 4, 1, 5, 4];
+        let mut indices = old_indices;
+        let new = first_use_order(old.clone(), &mut indices);
+        assert_eq!(indices, [0, 1, 2, 2, 1, 3, 4, 0, 3]);
+        // Every corner still reads the same vertex.
+        for (&o, &n) in old_indices.iter().zip(&indices) {
+            assert_eq!(new[n as usize].position, old[o as usize].position);
+        }
+        // The unused vertex goes last; nothing is lost.
+        assert_eq!(new[5].position, [2.0, 0.0, 0.0]);
+        let mut xs: Vec<f32> = new.iter().map(|v| v.position[0]).collect();
+        xs.sort_by(f32::total_cmp);
+        assert_eq!(xs, [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
+    }
+
+    #[test]
     fn mip_chain_sizes_and_linear_light_average() {
         // 5x3: levels 5x3, 2x1, 1x1.
         let base: Vec<u8> = (0..5 * 3).flat_map(|_| [255, 0, 128, 255]).collect();
@@ -638,6 +694,17 @@ mod tests {
         assert!(!flat);
         assert_eq!(v.len(), 4);
         assert_eq!(ranges, vec![(0, 0..3), (1, 3..9)]);
+        // Vertices are renumbered in first-use order: compare the mesh's own indices.
+        let i: Vec<u32> = i
+            .iter()
+            .map(|&k| {
+                let p = Vec3::from(v[k as usize].position);
+                m.positions
+                    .iter()
+                    .position(|q| *q == p)
+                    .expect("a mesh vertex") as u32
+            })
+            .collect();
         assert_eq!(&i[0..3], &[0, 2, 3]);
         // Material 1's two triangles, in Morton order of their centroids.
         let mut group: Vec<&[u32]> = i[3..9].chunks(3).collect();
@@ -714,11 +781,15 @@ mod tests {
             after < 1.0,
             "Morton order misses {after} per triangle (was {before})"
         );
-        // The same triangles, each once.
+        // The same triangles, each once (in the mesh's vertex numbering: the grid point).
+        let mesh_index = |k: u32| {
+            let p = geometry.vertices[k as usize].position;
+            p[1] as u32 * (n + 1) + p[0] as u32
+        };
         let mut a: Vec<[u32; 3]> = geometry
             .indices
             .chunks(3)
-            .map(|c| [c[0], c[1], c[2]])
+            .map(|c| [mesh_index(c[0]), mesh_index(c[1]), mesh_index(c[2])])
             .collect();
         let mut b = scrambled;
         a.sort();

@@ -102,8 +102,11 @@ impl Image {
 /// Wall-clock time of the stages of the last frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameTimings {
-    /// Uniform writes and render-target (re)allocation.
+    /// Uniform writes and render-target (re)allocation, and `cull`.
     pub upload: Duration,
+    /// Choosing the triangles to send (part of `upload`): which clusters face the eye, the
+    /// per-triangle facing and pixel-coverage tests, and the copy of the indices that remain.
+    pub cull: Duration,
     /// Encoding, submitting and waiting for the frame's passes and the copy of the image into
     /// the readback buffer (one submission).
     pub render: Duration,
@@ -1162,6 +1165,7 @@ impl Renderer {
         let all = || -> Vec<Vec<std::ops::Range<u32>>> {
             mesh.draws.iter().map(|d| vec![d.indices.clone()]).collect()
         };
+        let t_cull = Instant::now();
         // How each cluster faces the eye, once per frame (only needed when culling).
         let facing: Vec<Facing> = match cull {
             Cull::Back => mesh.clusters.iter().map(|c| c.facing(camera)).collect(),
@@ -1304,6 +1308,7 @@ impl Renderer {
         self.culled = culled;
         self.coverage = coverage;
         self.last_drawn = sent;
+        let cull_time = t_cull.elapsed();
         let key = |textured: bool, cull: Cull| PipelineKey {
             samples,
             evaluate: params.evaluate,
@@ -1426,6 +1431,7 @@ impl Renderer {
         let image = read_mapped(targets, rx, !opaque)?;
         self.last_timings = FrameTimings {
             upload,
+            cull: cull_time,
             render,
             readback: t2.elapsed(),
         };

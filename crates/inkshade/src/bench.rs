@@ -57,6 +57,8 @@ struct Row {
     upload_ms: f64,
     first_frame_ms: f64,
     steady_render_ms: f64,
+    /// Choosing the triangles to send (see `FrameTimings::cull`).
+    steady_cull_ms: f64,
     steady_readback_ms: f64,
     steady_frame_ms: f64,
     /// Whether the steady frames culled back faces, and the triangles they sent to the GPU
@@ -194,11 +196,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let (image, first) = frame(&mut renderer, &mut scene)?;
         row.first_frame_ms = ms(first);
         let (mut render, mut readback, mut total) = (vec![], vec![], vec![]);
+        let mut cull = vec![];
         let (mut extract, mut chain, mut tess) = (vec![], vec![], vec![]);
         for _ in 0..args.frames.max(1) {
             let (_, t) = frame(&mut renderer, &mut scene)?;
             let timings = renderer.last_timings();
             render.push(ms(timings.render));
+            cull.push(ms(timings.cull));
             readback.push(ms(timings.readback));
             total.push(ms(t));
             let s = scene.line_stats();
@@ -209,6 +213,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         row.culled = renderer.last_culled();
         row.triangles_sent = renderer.last_drawn_triangles().iter().sum();
         row.steady_render_ms = median(render);
+        row.steady_cull_ms = median(cull);
         row.steady_readback_ms = median(readback);
         row.steady_frame_ms = median(total);
         let t_png = Instant::now();
@@ -248,8 +253,11 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             println!("  upload          {:8.1} ms", row.upload_ms);
             println!("  first frame     {:8.1} ms", row.first_frame_ms);
             println!(
-                "  steady frame    {:8.1} ms (render {:.1}, readback {:.1})",
-                row.steady_frame_ms, row.steady_render_ms, row.steady_readback_ms
+                "  steady frame    {:8.1} ms (cull {:.1}, render {:.1}, readback {:.1})",
+                row.steady_frame_ms,
+                row.steady_cull_ms,
+                row.steady_render_ms,
+                row.steady_readback_ms
             );
             println!(
                 "  triangles sent  {} of {} ({})",
