@@ -2,7 +2,7 @@
 //! shaded image.
 //!
 //! Two passes after the mesh pass:
-//! 1. strokes into an offscreen `Rgba16Float` layer cleared to zero, with **max** blending, so
+//! 1. strokes into an offscreen `Rgba16Float` layer of zeros, with **max** blending, so
 //!    where stroke pieces overlap (round joins, crossings) coverage counts once and a
 //!    transparent line colour never darkens at joins; visibility is tested per fragment at the
 //!    stroke's centre line against the scene depth (see `stroke.wgsl`);
@@ -11,6 +11,12 @@
 //!    triangle, and not the stroke triangles again): each pixel of those tiles once, with few
 //!    triangles. A software rasterizer pays per triangle on one thread, and the bunny's strokes
 //!    are about 7,400 triangles (two per segment) but under 1,000 tile runs.
+//!
+//! The layer is not cleared whole each frame: the stroke pass first writes zeros over the
+//! previous frame's tile quads, which hold every pixel that frame drew, so the layer is all
+//! zeros again where it matters (a full clear of a 960x720 `Rgba16Float` layer is 5.5 MB of
+//! stores, about 3% of the bunny's frame in the viewer). A new layer, or one whose last frame
+//! is unknown, is cleared whole.
 
 use std::collections::HashMap;
 
@@ -77,6 +83,14 @@ pub(crate) struct StrokeLayer {
     indices: Option<(wgpu::Buffer, u64)>,
     /// The composite's quads: two triangles per run of touched tiles, pixel coordinates.
     tiles: Option<(wgpu::Buffer, u64)>,
+    /// The previous frame's quads (the buffers swap each frame).
+    prev_tiles: Option<(wgpu::Buffer, u64)>,
+    /// Vertices in `prev_tiles` when the layer holds exactly that frame's strokes (zero
+    /// elsewhere); `None` when the layer must be cleared whole.
+    prev_count: Option<u32>,
+    /// Writes zeros over quads (`fs_zero` in composite.wgsl), and its layout (the uniform).
+    zero: wgpu::RenderPipeline,
+    zero_layout: wgpu::BindGroupLayout,
     /// The coverage layer, at one size.
     layer: Option<(u32, u32, wgpu::TextureView)>,
 }
@@ -214,6 +228,56 @@ impl StrokeLayer {
             multiview_mask: None,
             cache: None,
         });
+        let zero_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("inkshade layer clear layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let zero_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("inkshade layer clear"),
+            bind_group_layouts: &[Some(&zero_layout)],
+            immediate_size: 0,
+        });
+        let zero = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("inkshade layer clear"),
+            layout: Some(&zero_pl),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<[f32; 2]>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_zero"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: LAYER_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("inkshade stroke uniform"),
             size: std::mem::size_of::<StrokeUniform>() as u64,
@@ -228,6 +292,10 @@ impl StrokeLayer {
             vertices: None,
             indices: None,
             tiles: None,
+            prev_tiles: None,
+            prev_count: None,
+            zero,
+            zero_layout,
             layer: None,
         }
     }
@@ -401,6 +469,10 @@ impl StrokeLayer {
             wgpu::BufferUsages::INDEX,
         );
         let quads = tile_quads(strokes, width, height);
+        // Last frame's quads move to `prev_tiles`; until this frame's pass is recorded the
+        // layer's contents count as unknown.
+        std::mem::swap(&mut self.tiles, &mut self.prev_tiles);
+        let prev_count = self.prev_count.take();
         Self::upload(
             device,
             queue,
@@ -408,7 +480,8 @@ impl StrokeLayer {
             &quads,
             wgpu::BufferUsages::VERTEX,
         );
-        if !matches!(&self.layer, Some((w, h, ..)) if *w == width && *h == height) {
+        let new_layer = !matches!(&self.layer, Some((w, h, ..)) if *w == width && *h == height);
+        if new_layer {
             let texture = |label, format, usage| {
                 device
                     .create_texture(&wgpu::TextureDescriptor {
@@ -434,6 +507,7 @@ impl StrokeLayer {
             );
             self.layer = Some((width, height, layer));
         }
+
         // The pipeline first: it borrows `self` mutably (a cached entry may be created).
         self.pipeline(device, samples);
         let uniform = self.uniform.as_entire_binding();
@@ -460,6 +534,22 @@ impl StrokeLayer {
         else {
             return;
         };
+        // Zeros over the previous frame's quads where the layer holds exactly those, else a
+        // full clear.
+        let dirty = match (new_layer, prev_count, &self.prev_tiles) {
+            (false, Some(n), Some((buf, _))) => Some((buf, n)),
+            _ => None,
+        };
+        let zero_bg = dirty.map(|_| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("inkshade layer clear bind group"),
+                layout: &self.zero_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.uniform.as_entire_binding(),
+                }],
+            })
+        });
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("inkshade stroke pass"),
@@ -468,7 +558,10 @@ impl StrokeLayer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        load: match dirty {
+                            Some(_) => wgpu::LoadOp::Load,
+                            None => wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        },
                         store: wgpu::StoreOp::Store,
                     },
                 })],
@@ -477,6 +570,14 @@ impl StrokeLayer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
+            if let (Some((buf, n)), Some(bg)) = (dirty, &zero_bg)
+                && n > 0
+            {
+                pass.set_pipeline(&self.zero);
+                pass.set_bind_group(0, bg, &[]);
+                pass.set_vertex_buffer(0, buf.slice(..));
+                pass.draw(0..n, 0..1);
+            }
             pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &stroke_bg, &[]);
             pass.set_vertex_buffer(0, vb.slice(..));
@@ -517,6 +618,9 @@ impl StrokeLayer {
         pass.set_bind_group(0, &composite_bg, &[]);
         pass.set_vertex_buffer(0, tiles.slice(..));
         pass.draw(0..quads.len() as u32, 0..1);
+        drop(pass);
+        // The layer now holds this frame's strokes, all inside its quads.
+        self.prev_count = Some(quads.len() as u32);
     }
 }
 

@@ -288,3 +288,80 @@ fn strokes_are_hidden_by_the_surface() {
         }
     }
 }
+
+/// The stroke layer is cleared only where the previous frame drew: a frame after others, of
+/// other strokes and sizes, equals the same frame from a fresh renderer, pixel for pixel.
+#[test]
+fn the_stroke_layer_keeps_nothing_of_earlier_frames() {
+    use inkshade_gpu::StrokeDepth;
+    let (Some(mut r), Some(mut fresh)) = (renderer(), renderer()) else {
+        return;
+    };
+    let size = 96;
+    let (mesh, cam) = sphere_scene(&mut r, size);
+    let (fresh_mesh, _) = sphere_scene(&mut fresh, size);
+    let opts = FrameOptions {
+        width: size,
+        height: size,
+        ..Default::default()
+    };
+    let params = ShadingParams::default();
+    let draw = |r: &mut inkshade_gpu::Renderer,
+                mesh: &inkshade_gpu::GpuMesh,
+                opts: &FrameOptions,
+                cam: &Camera,
+                strokes: &inkshade_core::stroke::StrokeMesh| {
+        r.render_lines(
+            mesh,
+            cam,
+            &params,
+            opts,
+            Some(strokes),
+            StrokeDepth::default(),
+        )
+    };
+    // In the 16-pixel tile row (48..64) of an earlier stroke at row 50: the composite reads
+    // that tile again, so a stroke left there would show.
+    let last = line_across(size, 58.0, 0.0);
+    let want = match draw(&mut fresh, &fresh_mesh, &opts, &cam, &last) {
+        Ok(img) => img,
+        Err(e) if fresh.adapter_summary().contains("Gl,") => {
+            eprintln!("SKIP: the stroke layer does not run on the GL backend: {e}");
+            return;
+        }
+        Err(e) => panic!("render: {e}"),
+    };
+    // Other strokes, no strokes, and another size first.
+    let small = FrameOptions {
+        width: 64,
+        height: 48,
+        ..opts
+    };
+    let small_cam = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 48);
+    let empty = inkshade_core::stroke::StrokeMesh::default();
+    for (o, c, s) in [
+        (&opts, &cam, line_across(size, 20.0, 0.0)),
+        (&opts, &cam, empty.clone()),
+        (&opts, &cam, line_across(size, 40.0, 0.0)),
+        (&small, &small_cam, line_across(64, 10.0, 0.0)),
+        (&opts, &cam, line_across(size, 50.0, 0.0)),
+    ] {
+        draw(&mut r, &mesh, o, c, &s).expect("an earlier frame");
+    }
+    let got = draw(&mut r, &mesh, &opts, &cam, &last).expect("the last frame");
+    let differ = want
+        .rgba8
+        .chunks_exact(4)
+        .zip(got.rgba8.chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differ, 0, "{differ} pixels keep earlier strokes");
+    // The test can fail: the earlier strokes would show at row 50.
+    let at = |img: &inkshade_gpu::Image, y: u32| img.pixel(2, y).expect("pixel");
+    assert!(at(&got, 58)[0] < 40, "the last stroke is drawn");
+    assert!(
+        at(&got, 50)[0] > 200,
+        "no stroke at row 50: {:?}",
+        at(&got, 50)
+    );
+}

@@ -28,3 +28,10 @@ fn vs_main(@location(0) pos: vec2<f32>) -> @builtin(position) vec4<f32> {
 fn fs_main(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     return textureLoad(layer, vec2<i32>(floor(pos.xy)), 0);
 }
+
+// Clears the layer where the previous frame's quads drew (no blending, see strokes.rs): the
+// rest of the layer is still zero, so a full clear is not needed.
+@fragment
+fn fs_zero() -> @location(0) vec4<f32> {
+    return vec4<f32>(0.0);
+}
