@@ -14,7 +14,7 @@
 //! On a bumpy scanned surface most clusters are [`Facing::Mixed`] (the bunny's 64-triangle
 //! patches sent about 75% of its triangles). Their triangles are then tested one by one against
 //! their planes ([`planes`], [`EyeSide`]), and the renderer sends a copy of the indices that
-//! remain, in their order: the bunny sends about 31,000 of its 69,451 triangles, armadillo-loop1
+//! remain, in their order: the bunny sends about 39,000 of its 69,451 triangles, armadillo-loop1
 //! 635,660 of 1,383,776 (975,904 with whole clusters only).
 //!
 //! A dense mesh seen small has many triangles that cover no pixel centre at all: they make no
