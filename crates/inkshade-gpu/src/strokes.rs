@@ -147,6 +147,54 @@ pub(crate) fn tile_quads(strokes: &StrokeMesh, width: u32, height: u32) -> Vec<[
     quads
 }
 
+/// A pipeline that draws tile quads with composite.wgsl's `vs_main` (pixel-coordinate
+/// `Float32x2` vertices) and the fragment entry point `entry` into a `format` target, blended
+/// by `blend` (`None` replaces). `label` names it and its layout, whose one group is `group`.
+fn quad_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    (label, group): (&str, &wgpu::BindGroupLayout),
+    (entry, format, blend): (&str, wgpu::TextureFormat, Option<wgpu::BlendState>),
+) -> wgpu::RenderPipeline {
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(group)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<[f32; 2]>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 impl StrokeLayer {
     pub(crate) fn new(device: &wgpu::Device) -> Self {
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -178,11 +226,6 @@ impl StrokeLayer {
             label: Some("composite.wgsl"),
             source: wgpu::ShaderSource::Wgsl(COMPOSITE_WGSL.into()),
         });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("inkshade composite"),
-            bind_group_layouts: &[Some(&composite_layout)],
-            immediate_size: 0,
-        });
         let over = wgpu::BlendState {
             color: wgpu::BlendComponent {
                 src_factor: wgpu::BlendFactor::One,
@@ -195,39 +238,13 @@ impl StrokeLayer {
                 operation: wgpu::BlendOperation::Add,
             },
         };
-        let composite = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("inkshade composite"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<[f32; 2]>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            // The tile quads do not overlap: each pixel is composited once.
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: COLOR_FORMAT,
-                    blend: Some(over),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        // The tile quads do not overlap: each pixel is composited once.
+        let composite = quad_pipeline(
+            device,
+            &module,
+            ("inkshade composite", &composite_layout),
+            ("fs_main", COLOR_FORMAT, Some(over)),
+        );
         let zero_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("inkshade layer clear layout"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -241,43 +258,12 @@ impl StrokeLayer {
                 count: None,
             }],
         });
-        let zero_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("inkshade layer clear"),
-            bind_group_layouts: &[Some(&zero_layout)],
-            immediate_size: 0,
-        });
-        let zero = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("inkshade layer clear"),
-            layout: Some(&zero_pl),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<[f32; 2]>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_zero"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: LAYER_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let zero = quad_pipeline(
+            device,
+            &module,
+            ("inkshade layer clear", &zero_layout),
+            ("fs_zero", LAYER_FORMAT, None),
+        );
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("inkshade stroke uniform"),
             size: std::mem::size_of::<StrokeUniform>() as u64,
