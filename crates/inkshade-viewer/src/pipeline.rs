@@ -18,8 +18,8 @@
 //! phases (about 8 ms of the bunny's frame, and the scheduler sometimes leaves both
 //! rasterizer threads on one core). With two devices, each with its own queue thread and
 //! rasterizer threads, frames alternate between them and one frame's rasterizing overlaps the
-//! next frame's vertex work; on the 2-core test machine that took the bunny from about 23 to
-//! 29 fps and Armadillo from about 12 to 15. A GPU gets one worker (its own hardware already
+//! next frame's vertex work; on the 2-core test machine that took the bunny from 24-26 to
+//! 29-30 fps and Armadillo from about 12 to 15. A GPU gets one worker (its own hardware already
 //! overlaps, and a second copy of a big mesh would cost video memory). Frames can then finish
 //! out of order; the UI shows only frames newer than the one on screen.
 //!
