@@ -164,6 +164,8 @@ struct Viewer {
     frames_done: u32,
     smoke: Option<Smoke>,
     smoke_done: bool,
+    /// `--stats`: the window's messages also go to stderr.
+    print_messages: bool,
     next_repaint: Option<Instant>,
     /// The view spins (`--spin`): always moving.
     spinning: bool,
@@ -254,7 +256,7 @@ impl Viewer {
                 .create_window(attrs)
                 .map_err(|e| ViewerError::Window(e.to_string()))?,
         );
-        let gfx = Gfx::new(event_loop, window.clone(), opts.backend)?;
+        let gfx = Gfx::new(event_loop, window.clone(), opts.backend, opts.present)?;
         let egui_ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
@@ -299,6 +301,7 @@ impl Viewer {
             stats: Stats::new(),
             frames_done: 0,
             smoke: opts.frames.map(|_| Smoke::Frames),
+            print_messages: opts.stats,
             smoke_done: false,
             next_repaint: None,
             spinning: opts.spin,
@@ -311,6 +314,9 @@ impl Viewer {
     }
 
     fn info(&mut self, text: String) {
+        if self.print_messages {
+            eprintln!("inkshade view: {text}");
+        }
         self.push(false, text);
     }
 
@@ -382,8 +388,8 @@ impl Viewer {
                 Event::Frame(result) => {
                     self.in_flight = self.in_flight.saturating_sub(1);
                     match result {
-                        Ok(done) => {
-                            if let Some(image) = &done.image {
+                        Ok(mut done) => {
+                            if let Some(image) = done.image.take() {
                                 self.frames_done += 1;
                                 // An older frame than the one shown (the other worker was
                                 // faster) is dropped, and not counted as shown.

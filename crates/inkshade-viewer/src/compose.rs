@@ -16,6 +16,8 @@
 
 use inkshade_gpu::Image;
 
+use crate::cpu_compose::{PxRect, Sources, ViewPlace, compose, intersect};
+
 /// The texture holding the latest 3D frame.
 struct ViewTexture {
     texture: wgpu::Texture,
@@ -370,6 +372,38 @@ pub(crate) struct Compositor {
     swizzled: Vec<u8>,
     /// The cached UI layers of the fast path (`None` where the frames cannot take it).
     layers: Option<Layers>,
+    /// The software present path's state (`None` when drawing into wgpu frames).
+    cpu: Option<CpuSide>,
+}
+
+/// What the software present path keeps on the CPU (see `cpu_compose.rs`).
+#[derive(Default)]
+struct CpuSide {
+    /// The latest 3D frame.
+    view: Option<Image>,
+    /// Bumped whenever `view` changes.
+    view_serial: u64,
+    /// The `under` layer's pixels, read back when it changes (`0xAARRGGBB`).
+    under: Vec<u32>,
+    /// Bumped whenever `under` is read back.
+    under_serial: u64,
+    /// The `above` layer's pixels (premultiplied `0xAARRGGBB`).
+    above: Vec<u32>,
+    /// Bumped whenever `above` is read back.
+    above_serial: u64,
+    /// What the window's buffer holds, `None` when unknown.
+    shown: Option<Shown>,
+}
+
+/// What was composed into the window's buffer last time.
+#[derive(Clone, Debug, PartialEq)]
+struct Shown {
+    size: [u32; 2],
+    view_serial: u64,
+    place: Option<ViewPlace>,
+    above: Vec<PxRect>,
+    under_serial: u64,
+    above_serial: u64,
 }
 
 /// Whether frames of `format` and `usage` can take the fast path of [`Layers`].
@@ -410,7 +444,17 @@ impl Compositor {
             },
             swizzled: Vec::new(),
             layers,
+            cpu: None,
         }
+    }
+
+    /// A compositor for the software present path ([`Compositor::compose_cpu`]): egui's
+    /// layers are drawn on `device` into `Bgra8Unorm` textures and read back when they
+    /// change; the view and the window's picture stay on the CPU.
+    pub fn new_cpu(device: wgpu::Device, queue: wgpu::Queue) -> Compositor {
+        let mut comp = Compositor::new(device, queue, wgpu::TextureFormat::Bgra8Unorm, true);
+        comp.cpu = Some(CpuSide::default());
+        comp
     }
 
     /// The device it draws with.
@@ -450,14 +494,20 @@ impl Compositor {
 
     /// Whether a 3D frame has been uploaded ([`ViewCallback`] draws the latest).
     pub fn has_view(&self) -> bool {
-        self.view.is_some()
+        self.view.is_some() || self.cpu.as_ref().is_some_and(|c| c.view.is_some())
     }
 
-    /// Uploads a 3D frame, (re)creating the texture when the size changed. A malformed image
-    /// is ignored (the previous frame stays on show).
-    pub fn upload_view(&mut self, image: &Image) {
+    /// Takes a 3D frame: uploads it, (re)creating the texture when the size changed, or on
+    /// the software present path keeps it. A malformed image is ignored (the previous frame
+    /// stays on show).
+    pub fn upload_view(&mut self, image: Image) {
         let (w, h) = (image.width, image.height);
         if w == 0 || h == 0 || image.rgba8.len() != w as usize * h as usize * 4 {
+            return;
+        }
+        if let Some(cpu) = self.cpu.as_mut() {
+            cpu.view = Some(image);
+            cpu.view_serial += 1;
             return;
         }
         let same = self
@@ -589,6 +639,164 @@ impl Compositor {
             .submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
     }
 
+    /// The software present path: refreshes egui's layers (and their CPU copies) for a window
+    /// of `size`, takes the window's buffer from `buffer` (the buffer, `size[0] * size[1]`
+    /// pixels, and whether it still holds what was composed last time) and composes the
+    /// rectangles that changed into it. Returns the buffer and the rectangles to present (the
+    /// whole window when nothing changed: the redraw may be an exposure).
+    ///
+    /// # Errors
+    /// When this is not a [`Compositor::new_cpu`] compositor, when a layer cannot be read
+    /// back, or what `buffer` returns.
+    #[allow(clippy::too_many_arguments)]
+    pub fn compose_cpu<B, F>(
+        &mut self,
+        jobs: &[egui::ClippedPrimitive],
+        ppp: f32,
+        fill: wgpu::Color,
+        textures_changed: bool,
+        size: [u32; 2],
+        buffer: F,
+    ) -> Result<(B, Vec<PxRect>), String>
+    where
+        B: std::ops::DerefMut<Target = [u32]>,
+        F: FnOnce() -> Result<(B, bool), String>,
+    {
+        let (Some(cpu), Some(layers)) = (self.cpu.as_mut(), self.layers.as_mut()) else {
+            return Err("the window is not set up for software presenting".to_owned());
+        };
+        let pixels = size[0] as usize * size[1] as usize;
+        let split = jobs
+            .iter()
+            .position(|j| matches!(j.primitive, egui::epaint::Primitive::Callback(_)));
+        let (under_jobs, callback, above_jobs) = match split {
+            Some(k) => (&jobs[..k], jobs.get(k), jobs.get(k + 1..).unwrap_or(&[])),
+            None => (jobs, None, &[][..]),
+        };
+        let format = self.format;
+        let (under, _) = layers
+            .under
+            .texture(&self.device, format, &layers.over_layout, size);
+        let drawn = refresh(
+            &mut layers.under,
+            &mut self.egui,
+            &self.device,
+            &self.queue,
+            &under,
+            under_jobs,
+            ppp,
+            fill,
+            textures_changed,
+        );
+        if drawn || cpu.under.len() != pixels {
+            cpu.under = read_layer(&self.device, &self.queue, &under).inspect_err(|_| {
+                layers.under.key = None;
+            })?;
+            cpu.under_serial += 1;
+        }
+        let rects = touched_rects(above_jobs, ppp, size);
+        if !rects.is_empty() {
+            let (above, _) = layers
+                .above
+                .texture(&self.device, format, &layers.over_layout, size);
+            let drawn = refresh(
+                &mut layers.above,
+                &mut self.egui,
+                &self.device,
+                &self.queue,
+                &above,
+                above_jobs,
+                ppp,
+                wgpu::Color::TRANSPARENT,
+                textures_changed,
+            );
+            if drawn || cpu.above.len() != pixels {
+                cpu.above = read_layer(&self.device, &self.queue, &above).inspect_err(|_| {
+                    layers.above.key = None;
+                })?;
+                cpu.above_serial += 1;
+            }
+        }
+        let place = match callback.map(|c| (&c.primitive, c.clip_rect)) {
+            Some((egui::epaint::Primitive::Callback(cb), clip)) if cpu.view.is_some() => {
+                Some(view_place(cb.rect, clip, ppp, size))
+            }
+            _ => None,
+        };
+        let now = Shown {
+            size,
+            view_serial: cpu.view_serial,
+            place,
+            above: rects.clone(),
+            under_serial: cpu.under_serial,
+            above_serial: cpu.above_serial,
+        };
+        let unchanged = cpu.shown.as_ref() == Some(&now);
+        let shown = cpu.shown.take();
+        let (mut out, kept) = buffer()?;
+        let window = [0, 0, size[0], size[1]];
+        if unchanged && kept {
+            // Nothing to compose; present it all again all the same (the X server may have
+            // lost the window's pixels: a redraw here can come from an exposure).
+            cpu.shown = shown;
+            return Ok((out, vec![window]));
+        }
+        let dirty = match shown {
+            Some(s)
+                if kept
+                    && s.size == size
+                    && s.under_serial == now.under_serial
+                    && s.place == place =>
+            {
+                // The view where it changed, and where the layer above was (to erase it).
+                let mut d: Vec<PxRect> = Vec::new();
+                if s.view_serial != now.view_serial {
+                    d.extend(place.and_then(|p| p.visible()));
+                }
+                d.extend(s.above);
+                d
+            }
+            _ => vec![window],
+        };
+        let src = Sources {
+            size,
+            under: &cpu.under,
+            view: cpu.view.as_ref().zip(place),
+            above: (!rects.is_empty()).then_some((&cpu.above[..], &rects[..])),
+        };
+        compose(&mut out, &src, &dirty);
+        let mut damage: Vec<PxRect> = dirty
+            .iter()
+            .chain(&rects)
+            .filter_map(|&r| intersect(r, window))
+            .collect();
+        // Rectangles inside others (the overlay inside the view) need no present of their own.
+        let inside = |a: PxRect, b: PxRect| intersect(a, b) == Some(a);
+        let mut k = 0;
+        while k < damage.len() {
+            let r = damage[k];
+            let covered = damage
+                .iter()
+                .enumerate()
+                .any(|(j, &o)| j != k && inside(r, o) && (r != o || j < k));
+            if covered {
+                damage.remove(k);
+            } else {
+                k += 1;
+            }
+        }
+        cpu.shown = Some(now);
+        Ok((out, damage))
+    }
+
+    /// Forgets what the window's buffer holds (after a failed present): the next
+    /// [`Compositor::compose_cpu`] redraws it all.
+    pub fn forget_shown(&mut self) {
+        if let Some(cpu) = self.cpu.as_mut() {
+            cpu.shown = None;
+        }
+    }
+
     /// The fast path's copies into `frame`, refreshing the layers whose primitives changed.
     /// Returns the primitives egui still has to draw into the frame (the view's callback when
     /// the view could not be copied, else nothing), and the `above` layer's bind group and
@@ -669,7 +877,8 @@ impl Compositor {
 }
 
 /// Renders `jobs` into `texture` (cleared to `fill`) unless `layer` already holds them, in a
-/// submission of its own: egui's buffers hold one list of primitives at a time.
+/// submission of its own: egui's buffers hold one list of primitives at a time. Returns
+/// whether it rendered.
 #[allow(clippy::too_many_arguments)]
 fn refresh(
     layer: &mut Layer,
@@ -681,10 +890,10 @@ fn refresh(
     ppp: f32,
     fill: wgpu::Color,
     textures_changed: bool,
-) {
+) -> bool {
     let key = primitives_key(jobs, layer.size, ppp);
     if !textures_changed && layer.key == Some(key) {
-        return;
+        return false;
     }
     let screen = egui_wgpu::ScreenDescriptor {
         size_in_pixels: layer.size,
@@ -700,6 +909,97 @@ fn refresh(
     drop(rp);
     queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
     layer.key = Some(key);
+    true
+}
+
+/// Reads `texture` (4 bytes a texel) back as little-endian `u32`s, row after row.
+///
+/// # Errors
+/// When the device cannot map the read-back buffer.
+fn read_layer(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+) -> Result<Vec<u32>, String> {
+    let (w, h) = (texture.width(), texture.height());
+    let row = w * 4;
+    let padded =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("inkshade ui layer read-back"),
+        size: u64::from(padded) * u64::from(h),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("inkshade ui layer read-back"),
+    });
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(h),
+            },
+        },
+        texture.size(),
+    );
+    queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        // The receiver outlives the poll below; a failed send only means nobody waits.
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| format!("reading the UI back: {e}"))?;
+    match rx.try_recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(format!("reading the UI back: {e}")),
+        Err(e) => {
+            return Err(format!(
+                "reading the UI back: the map did not complete: {e}"
+            ));
+        }
+    }
+    let mut pixels = Vec::with_capacity(w as usize * h as usize);
+    {
+        let data = buffer
+            .get_mapped_range(..)
+            .map_err(|e| format!("reading the UI back: {e}"))?;
+        for chunk in data.chunks(padded as usize).take(h as usize) {
+            let texels = chunk.get(..row as usize).unwrap_or(chunk);
+            pixels.extend(
+                texels
+                    .chunks_exact(4)
+                    .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            );
+        }
+    }
+    buffer.unmap();
+    Ok(pixels)
+}
+
+/// Where egui's callback at `rect`, clipped to `clip`, puts the view in a `size` window.
+fn view_place(rect: egui::Rect, clip: egui::Rect, ppp: f32, size: [u32; 2]) -> ViewPlace {
+    let info = egui::PaintCallbackInfo {
+        viewport: rect,
+        clip_rect: clip,
+        pixels_per_point: ppp,
+        screen_size_px: size,
+    };
+    let v = info.viewport_in_pixels();
+    let c = info.clip_rect_in_pixels();
+    let clamp = |v: i32, max: u32| (v.max(0) as u32).min(max);
+    let (x0, y0) = (clamp(c.left_px, size[0]), clamp(c.top_px, size[1]));
+    let x1 = clamp(c.left_px.saturating_add(c.width_px), size[0]);
+    let y1 = clamp(c.top_px.saturating_add(c.height_px), size[1]);
+    ViewPlace {
+        viewport: [v.left_px, v.top_px, v.width_px, v.height_px],
+        clip: [x0, y0, x1.saturating_sub(x0), y1.saturating_sub(y0)],
+    }
 }
 
 /// Where the 3D view can be copied into the frame for egui's callback at `rect` (clipped to
@@ -1098,6 +1398,119 @@ mod tests {
         (max, pixels)
     }
 
+    /// The software path's `0x00RRGGBB` pixels as the BGRA bytes [`read`] gives.
+    fn soft_bytes(pixels: &[u32]) -> Vec<u8> {
+        pixels
+            .iter()
+            .flat_map(|p| {
+                let [b, g, r, _] = p.to_le_bytes();
+                [b, g, r, 255]
+            })
+            .collect()
+    }
+
+    /// One frame of the software path into `window`; `kept`: the buffer still holds the
+    /// last frame. Returns the rectangles to present.
+    fn soft_draw(
+        comp: &mut Compositor,
+        jobs: &[egui::ClippedPrimitive],
+        textures: &egui::TexturesDelta,
+        ppp: f32,
+        window: &mut [u32],
+        kept: bool,
+    ) -> Vec<[u32; 4]> {
+        let mut t = textures.clone();
+        let changed = comp.update_textures(&mut t);
+        let fill = clear_color(Color32::from_gray(27), false);
+        let composed = comp
+            .compose_cpu(jobs, ppp, fill, changed, [W, H], || Ok((window, kept)))
+            .expect("the software path composes");
+        comp.free_textures(&mut t);
+        composed.1
+    }
+
+    #[test]
+    fn the_software_path_shows_what_the_fast_path_shows() {
+        let Some((device, queue)) = device() else {
+            return;
+        };
+        let mut fast = Compositor::new(device.clone(), queue.clone(), FORMAT, true);
+        let mut soft = Compositor::new_cpu(device, queue);
+        let ctx = egui::Context::default();
+        let (_, mut atlas, _) = ui_frame(&ctx, 0.3);
+        for comp in [&mut fast, &mut soft] {
+            let mut t = atlas.clone();
+            comp.update_textures(&mut t);
+            comp.free_textures(&mut t);
+        }
+        atlas.clear();
+        let (jobs, mut textures, ppp) = ui_frame(&ctx, 0.3);
+        let (vw, vh) = view_size(&jobs, ppp);
+        let mut window = vec![0u32; (W * H) as usize];
+        let whole = vec![[0, 0, W, H]];
+        let same = |fast: &mut Compositor,
+                    window: &[u32],
+                    jobs: &[egui::ClippedPrimitive],
+                    textures: &egui::TexturesDelta,
+                    what: &str| {
+            let want = draw(fast, jobs, textures, ppp);
+            let (max, pixels) = compare(&soft_bytes(window), &want);
+            // The GPU's blender may round the overlay's blend one step differently.
+            assert!(
+                max <= 2,
+                "{what}: bytes differ by up to {max} ({pixels} pixels)"
+            );
+        };
+
+        for comp in [&mut fast, &mut soft] {
+            comp.upload_view(pattern(vw, vh, 0));
+        }
+        let damage = soft_draw(&mut soft, &jobs, &textures, ppp, &mut window, false);
+        assert_eq!(damage, whole, "the first frame is drawn whole");
+        same(&mut fast, &window, &jobs, &textures, "first frame");
+        textures.clear();
+
+        // Nothing changed: nothing is composed, and it is all presented again.
+        let none = egui::TexturesDelta::default();
+        let first = window.clone();
+        window[0] = 0x00ab_cdef;
+        let damage = soft_draw(&mut soft, &jobs, &none, ppp, &mut window, true);
+        assert_eq!((damage, window[0]), (whole.clone(), 0x00ab_cdef));
+        window[0] = first[0];
+
+        // A new view redraws the view's rectangle only (the overlay lies inside it).
+        for comp in [&mut fast, &mut soft] {
+            comp.upload_view(pattern(vw, vh, 90));
+        }
+        let damage = soft_draw(&mut soft, &jobs, &none, ppp, &mut window, true);
+        let area: u32 = damage.iter().map(|r| r[2] * r[3]).sum();
+        assert!(
+            damage.iter().all(|r| r[0] >= W - vw) && area <= vw * vh,
+            "damage {damage:?} for a {vw}x{vh} view"
+        );
+        same(&mut fast, &window, &jobs, &none, "new view");
+
+        // A buffer that lost its contents is drawn whole again.
+        window.fill(0);
+        let damage = soft_draw(&mut soft, &jobs, &none, ppp, &mut window, false);
+        assert_eq!(damage, whole);
+        same(&mut fast, &window, &jobs, &none, "lost buffer");
+
+        // A changed panel redraws everything.
+        let (jobs, mut textures, _) = ui_frame(&ctx, 0.9);
+        let damage = soft_draw(&mut soft, &jobs, &textures, ppp, &mut window, true);
+        assert_eq!(damage, whole);
+        same(&mut fast, &window, &jobs, &textures, "moved slider");
+        textures.clear();
+
+        // A view of another size (a resize in flight) is scaled as the callback scales it.
+        for comp in [&mut fast, &mut soft] {
+            comp.upload_view(pattern(vw / 2, vh / 2, 7));
+        }
+        soft_draw(&mut soft, &jobs, &none, ppp, &mut window, true);
+        same(&mut fast, &window, &jobs, &none, "small view");
+    }
+
     #[test]
     fn the_fast_path_shows_what_egui_would_draw() {
         let Some((device, queue)) = device() else {
@@ -1135,13 +1548,13 @@ mod tests {
             a
         };
         for comp in [&mut fast, &mut full] {
-            comp.upload_view(&pattern(vw, vh, 0));
+            comp.upload_view(pattern(vw, vh, 0));
         }
         let first = check(&mut fast, &mut full, &jobs, &textures, "first frame");
         textures.clear();
         // The cached layers are reused, and a new view shows through them.
         for comp in [&mut fast, &mut full] {
-            comp.upload_view(&pattern(vw, vh, 90));
+            comp.upload_view(pattern(vw, vh, 90));
         }
         let second = check(
             &mut fast,
@@ -1158,7 +1571,7 @@ mod tests {
         assert!(compare(&second, &third).1 > 10, "the slider did not move");
         // A view of another size (a resize in flight) is drawn by the callback instead.
         for comp in [&mut fast, &mut full] {
-            comp.upload_view(&pattern(vw / 2, vh / 2, 7));
+            comp.upload_view(pattern(vw / 2, vh / 2, 7));
         }
         check(
             &mut fast,

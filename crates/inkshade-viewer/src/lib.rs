@@ -26,6 +26,7 @@
 mod app;
 mod command;
 mod compose;
+mod cpu_compose;
 mod error;
 mod gfx;
 mod model;
@@ -83,6 +84,28 @@ pub struct ViewerOptions {
     /// then overlaps the next frame's single-threaded vertex work, and 1 on a GPU. Two workers
     /// hold two copies of the mesh. Default: `None`.
     pub renderers: Option<u32>,
+    /// How the window is presented. Default: [`Present::Auto`].
+    pub present: Present,
+}
+
+/// How the viewer's window gets its pixels on screen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Present {
+    /// [`Present::Software`] when the best adapter is a software rasterizer (lavapipe,
+    /// llvmpipe), else [`Present::Surface`]; a software path that cannot start falls back to
+    /// the surface.
+    #[default]
+    Auto,
+    /// The wgpu surface: the window's device copies the view and egui's cached layers into
+    /// the swapchain and presents it.
+    Surface,
+    /// softbuffer: egui's layers are drawn on the window's device and read back when they
+    /// change, and each frame is composed on the CPU, straight into a buffer that the X
+    /// server reads through MIT-SHM (or a Wayland shared-memory buffer), presenting only the
+    /// rectangles that changed. On a software rasterizer this skips two full-window copies
+    /// and lavapipe's socket upload; measured on the 2-core test machine it cut about 7 ms of
+    /// CPU from each frame.
+    Software,
 }
 
 impl Default for ViewerOptions {
@@ -103,6 +126,7 @@ impl Default for ViewerOptions {
             panel: true,
             backend: BackendChoice::Auto,
             renderers: None,
+            present: Present::Auto,
         }
     }
 }

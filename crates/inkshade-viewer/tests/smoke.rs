@@ -1,6 +1,7 @@
 //! Smoke test of the viewer under Xvfb: open the window, render a few spinning frames, save a
-//! screenshot and exit; the same with one render worker gives the same picture; and a broken
-//! model must end smoke mode with an error, never a panic.
+//! screenshot and exit; the same with one render worker, presenting through the wgpu surface,
+//! gives the same picture (the default presents through softbuffer on a software rasterizer);
+//! and a broken model must end smoke mode with an error, never a panic.
 //!
 //! winit needs the main thread, so this test has its own `main` (`harness = false`) and re-runs
 //! its own binary under `xvfb-run`, with `INKSHADE_SMOKE_CHILD` telling the child what to do.
@@ -10,12 +11,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
 
-use inkshade_viewer::{ViewerOptions, run};
+use inkshade_viewer::{Present, ViewerOptions, run};
 
 const CHILD: &str = "INKSHADE_SMOKE_CHILD";
 const SHOT: (u32, u32) = (320, 240);
 
-/// In the child: `SHOT_PATH|MODEL[|RENDERERS]` runs smoke mode on MODEL.
+/// In the child: `SHOT_PATH|MODEL[|RENDERERS[|PRESENT]]` runs smoke mode on MODEL; PRESENT is
+/// `surface` or `software`.
 fn child(spec: &str) -> ExitCode {
     let mut parts = spec.split('|');
     let (Some(shot), Some(model)) = (parts.next(), parts.next()) else {
@@ -23,8 +25,14 @@ fn child(spec: &str) -> ExitCode {
         return ExitCode::FAILURE;
     };
     let renderers = parts.next().and_then(|n| n.parse().ok());
+    let present = match parts.next() {
+        Some("surface") => Present::Surface,
+        Some("software") => Present::Software,
+        _ => Present::Auto,
+    };
     let opts = ViewerOptions {
         renderers,
+        present,
         model: model.to_owned(),
         frames: Some(6),
         spin: true,
@@ -43,14 +51,15 @@ fn child(spec: &str) -> ExitCode {
     }
 }
 
-/// What the stats line must say about render workers with the default options: two on a
-/// software rasterizer (lavapipe, llvmpipe), one on a GPU; `None` when no adapter opens here.
-fn expected_workers() -> Option<&'static str> {
+/// What the stats must say with the default options, about render workers (two on a
+/// software rasterizer, lavapipe or llvmpipe, one on a GPU) and about presenting (softbuffer
+/// on a software rasterizer); `None` when no adapter opens here.
+fn expected_stats() -> Option<[&'static str; 2]> {
     let r = inkshade_gpu::Renderer::new(&inkshade_gpu::GpuOptions::default()).ok()?;
     Some(if r.is_software() {
-        " on 2 workers,"
+        [" on 2 workers,", "presented by softbuffer"]
     } else {
-        " on 1 worker,"
+        [" on 1 worker,", "window: "]
     })
 }
 
@@ -168,19 +177,20 @@ fn main() -> ExitCode {
         failures.push(format!("screenshot {}: {e}\n{err}", shot.display()));
     } else if !err.contains("fps") {
         failures.push(format!("--stats printed nothing:\n{err}"));
-    } else if let Some(want) = expected_workers()
-        && !err.contains(want)
+    } else if let Some(want) = expected_stats()
+        && let Some(missing) = want.iter().find(|w| !err.contains(**w))
     {
-        failures.push(format!("expected `{want}` in the stats:\n{err}"));
+        failures.push(format!("expected `{missing}` in the stats:\n{err}"));
     } else {
         eprintln!("ok: smoke screenshot {} checks out", shot.display());
     }
 
-    // 2. One render worker: the same frames, the same screenshot (the default uses two on a
-    //    software rasterizer, which take frames in turn).
+    // 2. One render worker and the wgpu surface: the same frames, the same screenshot (the
+    //    default uses two workers on a software rasterizer, which take frames in turn, and
+    //    presents through softbuffer).
     let shot1 = dir.join("knot-one-worker.png");
     let (code, err1) = run_child(
-        &format!("{}|knot|1", shot1.display()),
+        &format!("{}|knot|1|surface", shot1.display()),
         &dir,
         Duration::from_secs(240),
     );
@@ -196,8 +206,13 @@ fn main() -> ExitCode {
                 failures.push(format!(
                     "one and two render workers differ by up to {worst} levels:\n{err1}"
                 ));
+            } else if err1.contains("softbuffer") {
+                failures.push(format!("`surface` presented through softbuffer:\n{err1}"));
             } else {
-                eprintln!("ok: one render worker gives the same screenshot (within {worst})");
+                eprintln!(
+                    "ok: one render worker on the wgpu surface gives the same screenshot \
+                     (within {worst})"
+                );
             }
         }
         (code, a, b) => failures.push(format!(

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use clap::Args;
+use clap::{Args, ValueEnum};
 
 use crate::render::gpu_options;
 use crate::render_args::RenderArgs;
@@ -40,9 +40,34 @@ pub struct ViewCmd {
     /// single-threaded vertex work, and 1 on a GPU. Two hold two copies of the mesh.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=2))]
     pub renderers: Option<u32>,
+    /// How the window is presented.
+    #[arg(long, value_enum, default_value_t = PresentArg::Auto)]
+    pub present: PresentArg,
     /// The starting style and camera (`--size` is the screenshot size).
     #[command(flatten)]
     pub render: RenderArgs,
+}
+
+/// `--present`: how the viewer's window gets its pixels on screen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PresentArg {
+    /// `software` on a software rasterizer (lavapipe, llvmpipe), `surface` on a GPU.
+    Auto,
+    /// The wgpu surface.
+    Surface,
+    /// Composed on the CPU and presented by softbuffer (MIT-SHM on X11): on a software
+    /// rasterizer it saves two full-window copies a frame.
+    Software,
+}
+
+impl From<PresentArg> for inkshade_viewer::Present {
+    fn from(p: PresentArg) -> Self {
+        match p {
+            PresentArg::Auto => Self::Auto,
+            PresentArg::Surface => Self::Surface,
+            PresentArg::Software => Self::Software,
+        }
+    }
 }
 
 /// Runs `inkshade view`.
@@ -66,6 +91,7 @@ pub fn run(cmd: &ViewCmd) -> Result<()> {
         panel: true,
         backend: gpu_options(cmd.render.backend).backend.unwrap_or_default(),
         renderers: cmd.renderers,
+        present: cmd.present.into(),
     })?;
     Ok(())
 }
