@@ -397,6 +397,8 @@ impl Viewer {
                                     self.shown_seq = done.seq;
                                     self.stats.frame(done.info);
                                     self.gfx.comp.upload_view(image);
+                                } else {
+                                    self.stats.dropped();
                                 }
                             } else {
                                 self.stats.frame(done.info);

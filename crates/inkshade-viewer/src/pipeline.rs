@@ -23,13 +23,19 @@
 //! overlaps, and a second copy of a big mesh would cost video memory). Frames can then finish
 //! out of order; the UI shows only frames newer than the one on screen.
 //!
+//! **Pacing.** Left alone, the two workers drifted into step: both started a frame within a
+//! few milliseconds, shared the cores, and finished in either order, and the UI dropped 10-15%
+//! of the bunny's frames as late. A worker therefore waits, before it starts a frame, until the
+//! other worker's older frame has had half a mean frame time to itself ([`Pace`]); the two stay
+//! half a frame apart and finish in order.
+//!
 //! Every `Job::Frame` produces exactly one `Event::Frame` (success or failure) so the UI can
 //! count frames in flight.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -434,6 +440,72 @@ impl Outbox {
     }
 }
 
+/// Keeps two render workers half a frame apart (see the [module documentation](self)).
+#[derive(Default)]
+struct Pace {
+    state: Mutex<PaceState>,
+    /// Signalled when a worker finishes a frame.
+    finished: Condvar,
+}
+
+#[derive(Default)]
+struct PaceState {
+    /// Per worker: the frame it draws and when it started.
+    busy: [Option<(u64, Instant)>; 2],
+    /// A running mean of the time a frame takes, `None` until one was drawn.
+    mean: Option<Duration>,
+}
+
+/// How long a worker must still wait before it starts frame `seq`, while the other worker
+/// draws `other` (its frame and start time): until an older frame has had half a mean frame
+/// time (`mean`) to itself. Zero when the other is idle, draws a newer frame, or no frame
+/// time is known yet.
+fn head_start_left(
+    other: Option<(u64, Instant)>,
+    seq: u64,
+    mean: Option<Duration>,
+    now: Instant,
+) -> Duration {
+    match (other, mean) {
+        (Some((older, started)), Some(mean)) if older < seq => {
+            (started + mean / 2).saturating_duration_since(now)
+        }
+        _ => Duration::ZERO,
+    }
+}
+
+impl Pace {
+    fn lock(&self) -> std::sync::MutexGuard<'_, PaceState> {
+        // The state is plain data, valid whatever a panicking holder left.
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Waits until worker `me` (0 or 1) may start frame `seq`, and records that it has.
+    fn start(&self, me: usize, seq: u64) {
+        let mut st = self.lock();
+        loop {
+            let left = head_start_left(st.busy[1 - me], seq, st.mean, Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            st = match self.finished.wait_timeout(st, left) {
+                Ok((g, _)) => g,
+                Err(e) => e.into_inner().0,
+            };
+        }
+        st.busy[me] = Some((seq, Instant::now()));
+    }
+
+    /// Records that worker `me` finished its frame, which took `took`.
+    fn finish(&self, me: usize, took: Duration) {
+        let mut st = self.lock();
+        st.busy[me] = None;
+        st.mean = Some(st.mean.map_or(took, |m| m.mul_f64(0.8) + took.mul_f64(0.2)));
+        drop(st);
+        self.finished.notify_all();
+    }
+}
+
 /// A worker's part in the pipeline.
 enum Role {
     /// Reports models and failures; never retires.
@@ -474,6 +546,7 @@ fn render_thread(
     }];
     let mut second = None;
     let mut notice = None;
+    let pace = Arc::new(Pace::default());
     if want >= 2 {
         match Renderer::new(&options) {
             Ok(r) => {
@@ -484,9 +557,10 @@ fn render_thread(
                     first: first_tx.clone(),
                 };
                 let o = out.clone();
+                let p = pace.clone();
                 match std::thread::Builder::new()
                     .name("inkshade-render2".into())
-                    .spawn(move || serve(r, rx, &o, role))
+                    .spawn(move || serve(r, rx, &o, role, Some((&p, 1))))
                 {
                     Ok(handle) => {
                         list.push(Worker { stages: tx, alive });
@@ -516,14 +590,22 @@ fn render_thread(
     if let Some(n) = notice {
         out.send(Event::Notice(n));
     }
-    serve(renderer, first_rx, &out, Role::First);
+    let paced = second.is_some().then_some((&*pace, 0));
+    serve(renderer, first_rx, &out, Role::First, paced);
     if let Some(h) = second {
         let _ = h.join();
     }
 }
 
 /// A render worker's loop: uploads models and draws frames until the stage channel closes.
-fn serve(renderer: Renderer, stages: Receiver<Stage>, out: &Outbox, role: Role) {
+/// `pace`: the pacing shared with the other worker, and this worker's index in it.
+fn serve(
+    renderer: Renderer,
+    stages: Receiver<Stage>,
+    out: &Outbox,
+    role: Role,
+    pace: Option<(&Pace, usize)>,
+) {
     let mut renderer = Some(renderer);
     let mut mesh: Option<GpuMesh> = None;
     while let Ok(stage) = stages.recv() {
@@ -572,7 +654,18 @@ fn serve(renderer: Renderer, stages: Receiver<Stage>, out: &Outbox, role: Role) 
             }
             Stage::Failed(e) => Event::ModelFailed(e),
             Stage::FrameFailed(seq, e) => Event::Frame(Err((seq, e))),
-            Stage::Frame(done) => Event::Frame(draw(r, mesh.as_ref(), *done, &out.recycle)),
+            Stage::Frame(done) => {
+                let seq = done.req.seq;
+                if let Some((p, me)) = pace {
+                    p.start(me, seq);
+                }
+                let t0 = Instant::now();
+                let result = draw(r, mesh.as_ref(), *done, &out.recycle);
+                if let Some((p, me)) = pace {
+                    p.finish(me, t0.elapsed());
+                }
+                Event::Frame(result)
+            }
         };
         if !out.send(event) {
             return;
@@ -764,6 +857,44 @@ mod tests {
         assert!(route(&ws, frame(1), &mut turn));
         assert!(route(&ws, frame(2), &mut turn));
         assert_eq!(received(&rxs), ["1 2"]);
+    }
+
+    #[test]
+    fn an_older_frame_gets_half_a_frame_time_to_itself() {
+        let t0 = Instant::now();
+        let ms = Duration::from_millis;
+        let mean = Some(ms(40));
+        // The other worker started frame 7 at t0: frame 8 waits until t0 + 20 ms.
+        assert_eq!(head_start_left(Some((7, t0)), 8, mean, t0), ms(20));
+        assert_eq!(head_start_left(Some((7, t0)), 8, mean, t0 + ms(15)), ms(5));
+        assert_eq!(head_start_left(Some((7, t0)), 8, mean, t0 + ms(30)), ms(0));
+        // No wait behind a newer frame, an idle worker, or before any frame time is known.
+        assert_eq!(head_start_left(Some((9, t0)), 8, mean, t0), ms(0));
+        assert_eq!(head_start_left(None, 8, mean, t0), ms(0));
+        assert_eq!(head_start_left(Some((7, t0)), 8, None, t0), ms(0));
+    }
+
+    #[test]
+    fn a_paced_worker_starts_when_the_other_finishes() {
+        let pace = Arc::new(Pace::default());
+        // A mean frame time of 10 s: only the other worker's finish can end the wait soon.
+        pace.start(0, 1);
+        pace.finish(0, Duration::from_secs(10));
+        pace.start(0, 2);
+        let p = pace.clone();
+        let waiter = std::thread::spawn(move || {
+            let t = Instant::now();
+            p.start(1, 3);
+            t.elapsed()
+        });
+        std::thread::sleep(Duration::from_millis(50));
+        pace.finish(0, Duration::from_secs(10));
+        let waited = waiter.join().expect("the waiter finishes");
+        assert!(
+            waited >= Duration::from_millis(40) && waited < Duration::from_secs(4),
+            "waited {waited:?}"
+        );
+        assert_eq!(pace.lock().busy[1].map(|b| b.0), Some(3));
     }
 
     #[test]

@@ -36,6 +36,7 @@ pub(crate) struct Stats {
     readback: Duration,
     ui: Duration,
     ui_frames: u32,
+    dropped: u32,
     last: FrameInfo,
     /// Render workers taking frames in turn (their frames overlap, so `render` can exceed the
     /// time between frames).
@@ -63,6 +64,9 @@ pub(crate) struct Summary {
     pub ui_fps: f64,
     /// Render workers taking frames in turn.
     pub workers: u32,
+    /// Frames per second that arrived after a newer one was shown (another worker was
+    /// faster), and were dropped.
+    pub dropped_fps: f64,
     /// The newest frame's counts.
     pub last: FrameInfo,
 }
@@ -78,6 +82,7 @@ impl Stats {
             readback: Duration::ZERO,
             ui: Duration::ZERO,
             ui_frames: 0,
+            dropped: 0,
             last: FrameInfo::default(),
             workers: 1,
             summary: Summary::default(),
@@ -93,6 +98,11 @@ impl Stats {
         self.last = info;
     }
 
+    /// Records a 3D frame that came after a newer one and was not shown.
+    pub fn dropped(&mut self) {
+        self.dropped += 1;
+    }
+
     /// Records one UI frame's time.
     pub fn ui(&mut self, t: Duration) {
         self.ui += t;
@@ -106,7 +116,7 @@ impl Stats {
 
     /// Closes the current window however short it is (at exit), if it saw a frame.
     pub fn finish(&mut self, now: Instant) -> Option<Summary> {
-        if self.frames == 0 && self.ui_frames == 0 {
+        if self.frames == 0 && self.ui_frames == 0 && self.dropped == 0 {
             return None;
         }
         self.close(now, Duration::from_nanos(1))
@@ -138,12 +148,14 @@ impl Stats {
             ui_ms: per(self.ui, self.ui_frames),
             ui_fps: f64::from(self.ui_frames) / secs,
             workers: self.workers,
+            dropped_fps: f64::from(self.dropped) / secs,
             last: self.last,
         };
         self.summary = s;
         self.window_start = now;
         self.frames = 0;
         self.ui_frames = 0;
+        self.dropped = 0;
         self.lines = Duration::ZERO;
         self.render = Duration::ZERO;
         self.readback = Duration::ZERO;
@@ -155,10 +167,15 @@ impl Stats {
 impl Summary {
     /// The one-line report `--stats` prints.
     pub fn line(&self) -> String {
+        let dropped = if self.dropped_fps > 0.0 {
+            format!(", {:.1}/s late and dropped", self.dropped_fps)
+        } else {
+            String::new()
+        };
         format!(
             "fps {:5.1}  frame {:6.1} ms  (lines {:5.1} ms, render {:5.1} ms incl. read-back \
-             {:4.1} ms on {} worker{}, ui {:5.1} ms at {:4.1} fps)  msaa {}  triangles {} ({} sent)  \
-             line edges {}  strokes {}  stroke triangles {}",
+             {:4.1} ms on {} worker{}{dropped}, ui {:5.1} ms at {:4.1} fps)  msaa {}  \
+             triangles {} ({} sent)  line edges {}  strokes {}  stroke triangles {}",
             self.fps,
             self.frame_ms,
             self.lines_ms,
@@ -207,6 +224,7 @@ mod tests {
         assert_eq!(sum.last.triangles, 7);
         assert!(sum.line().contains("triangles 7"));
         assert!(sum.line().contains("on 1 worker,"), "{}", sum.line());
+        assert!(!sum.line().contains("dropped"), "{}", sum.line());
         // The next window starts empty.
         let next = s.tick(t0 + Duration::from_secs(4)).unwrap();
         assert_eq!(next.fps, 0.0);
@@ -216,5 +234,25 @@ mod tests {
         s.frame(FrameInfo::default());
         let last = s.finish(t0 + Duration::from_millis(4500)).unwrap();
         assert!((last.fps - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn dropped_frames_are_counted_apart() {
+        let mut s = Stats::new();
+        let t0 = s.window_start;
+        s.frame(FrameInfo::default());
+        s.dropped();
+        s.dropped();
+        let sum = s.tick(t0 + Duration::from_secs(2)).unwrap();
+        assert!((sum.fps - 0.5).abs() < 1e-9);
+        assert!((sum.dropped_fps - 1.0).abs() < 1e-9);
+        assert!(
+            sum.line().contains("1.0/s late and dropped"),
+            "{}",
+            sum.line()
+        );
+        // A window with only a dropped frame still reports at exit.
+        s.dropped();
+        assert!(s.finish(t0 + Duration::from_secs(3)).is_some());
     }
 }
