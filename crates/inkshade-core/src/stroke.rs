@@ -78,7 +78,11 @@ pub struct StrokeStyle {
     /// Floor on the width in pixels after tapering (thinner lines would vanish). Default: `0.5`.
     pub min_width_px: f32,
     /// Anti-aliasing fringe: how far, in pixels, the geometry extends beyond the half width.
-    /// Default: `1.0`.
+    /// Coverage ([`StrokeVertex::coverage`]) ramps over one pixel centred on the stroke's edge,
+    /// so it is zero from half a pixel beyond the half width: `0.5`, the default, is the
+    /// smallest fringe that loses no covered pixel, and anything more only adds fragments of
+    /// zero coverage (on a software rasterizer, with the few-pixel segments of fine meshes, a
+    /// fringe of `1.0` drew about half again as many). Default: `0.5`.
     pub aa_px: f32,
 }
 
@@ -91,7 +95,7 @@ impl Default for StrokeStyle {
             constant: false,
             color: Vec4::new(0.0, 0.0, 0.0, 1.0),
             min_width_px: 0.5,
-            aa_px: 1.0,
+            aa_px: 0.5,
         }
     }
 }
@@ -498,7 +502,7 @@ impl StrokeTessellator {
         let aa = if style.aa_px.is_finite() {
             style.aa_px.clamp(0.0, 64.0)
         } else {
-            1.0
+            0.5
         };
         let color = style
             .color

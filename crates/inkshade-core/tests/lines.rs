@@ -784,7 +784,8 @@ fn tessellated_strokes_cover_their_capsules() {
         }
         assert!(worst < 1e-4, "{pts:?}: coverage off by {worst}");
     }
-    // The geometry reaches exactly the half width plus the 1 px fringe around the ends.
+    // The geometry reaches exactly the half width plus the half-pixel fringe around the ends,
+    // where the coverage ramp ends (the grid above checks that nothing covered is left out).
     let mut m = StrokeMesh::default();
     StrokeTessellator::new().tessellate(
         &[sp(0.0, 0.0, 4.0), sp(20.0, 0.0, 4.0)],
@@ -799,7 +800,7 @@ fn tessellated_strokes_cover_their_capsules() {
         .fold((Vec2::MAX, Vec2::MIN), |(lo, hi), v| {
             (lo.min(v.pos), hi.max(v.pos))
         });
-    assert_eq!((lo, hi), (Vec2::new(-3.0, -3.0), Vec2::new(23.0, 3.0)));
+    assert_eq!((lo, hi), (Vec2::new(-2.5, -2.5), Vec2::new(22.5, 2.5)));
     // A taper thins the ends to the floor.
     let tapered = StrokeStyle {
         taper_px: 10.0,
