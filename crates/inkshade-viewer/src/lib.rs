@@ -104,8 +104,8 @@ pub enum Present {
     /// change, and each frame is composed on the CPU, straight into a buffer that the X
     /// server reads through MIT-SHM (or a Wayland shared-memory buffer), presenting only the
     /// rectangles that changed. On a software rasterizer this skips two full-window copies
-    /// and lavapipe's socket upload; measured on the 2-core test machine it cut about 7 ms of
-    /// CPU from each frame.
+    /// and lavapipe's upload over the X socket: on the 2-core test machine the bunny at
+    /// 1280x720 went from a median of 28.3 to 32.9 fps.
     Software,
 }
 
