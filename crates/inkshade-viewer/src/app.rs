@@ -166,6 +166,8 @@ struct Viewer {
     smoke_done: bool,
     /// `--stats`: the window's messages also go to stderr.
     print_messages: bool,
+    /// The "no room for the view" message was shown (once per run).
+    no_room_said: bool,
     next_repaint: Option<Instant>,
     /// The view spins (`--spin`): always moving.
     spinning: bool,
@@ -302,6 +304,7 @@ impl Viewer {
             frames_done: 0,
             smoke: opts.frames.map(|_| Smoke::Frames),
             print_messages: opts.stats,
+            no_room_said: false,
             smoke_done: false,
             next_repaint: None,
             spinning: opts.spin,
@@ -500,16 +503,29 @@ impl Viewer {
         if self.model.is_none() {
             return;
         }
-        let (w, h) = self.view_px;
+        let (mut w, mut h) = self.view_px;
+        let smoking = self.smoke == Some(Smoke::Frames);
         if w == 0 || h == 0 {
-            return;
+            if !self.no_room_said {
+                self.no_room_said = true;
+                self.info(
+                    "the side panel leaves no room for the 3D view: widen the window or press \
+                     Tab to hide the panel"
+                        .to_owned(),
+                );
+            }
+            if !smoking {
+                return;
+            }
+            // Smoke mode must still end: its frames are drawn at 1x1 and the screenshot at
+            // its own size.
+            (w, h) = (w.max(1), h.max(1));
         }
         if self.reduced_shown && !self.moving(Instant::now()) {
             // The camera stopped: redraw at full quality.
             self.dirty = true;
         }
         let want = opts.frames.unwrap_or(0);
-        let smoking = self.smoke == Some(Smoke::Frames);
         let continuous = opts.spin || smoking;
         while self.in_flight < self.max_in_flight && (self.dirty || continuous) {
             if smoking && self.frames_done + self.in_flight >= want {

@@ -1,7 +1,8 @@
 //! Smoke test of the viewer under Xvfb: open the window, render a few spinning frames, save a
 //! screenshot and exit; the same with one render worker, presenting through the wgpu surface,
 //! gives the same picture (the default presents through softbuffer on a software rasterizer);
-//! and a broken model must end smoke mode with an error, never a panic.
+//! a window too small for the view still ends; and a broken model must end smoke mode with an
+//! error, never a panic.
 //!
 //! winit needs the main thread, so this test has its own `main` (`harness = false`) and re-runs
 //! its own binary under `xvfb-run`, with `INKSHADE_SMOKE_CHILD` telling the child what to do.
@@ -16,8 +17,8 @@ use inkshade_viewer::{Present, ViewerOptions, run};
 const CHILD: &str = "INKSHADE_SMOKE_CHILD";
 const SHOT: (u32, u32) = (320, 240);
 
-/// In the child: `SHOT_PATH|MODEL[|RENDERERS[|PRESENT]]` runs smoke mode on MODEL; PRESENT is
-/// `surface` or `software`.
+/// In the child: `SHOT_PATH|MODEL[|RENDERERS[|PRESENT[|WxH]]]` runs smoke mode on MODEL;
+/// PRESENT is `surface` or `software` (anything else: the default), WxH the window size.
 fn child(spec: &str) -> ExitCode {
     let mut parts = spec.split('|');
     let (Some(shot), Some(model)) = (parts.next(), parts.next()) else {
@@ -30,6 +31,11 @@ fn child(spec: &str) -> ExitCode {
         Some("software") => Present::Software,
         _ => Present::Auto,
     };
+    let size = parts
+        .next()
+        .and_then(|s| s.split_once('x'))
+        .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+        .unwrap_or((640, 480));
     let opts = ViewerOptions {
         renderers,
         present,
@@ -39,7 +45,7 @@ fn child(spec: &str) -> ExitCode {
         stats: true,
         screenshot: Some(PathBuf::from(shot)),
         screenshot_size: Some(SHOT),
-        size: (640, 480),
+        size,
         ..ViewerOptions::default()
     };
     match run(opts) {
@@ -222,7 +228,26 @@ fn main() -> ExitCode {
         )),
     }
 
-    // 3. A broken file: a clean error naming it, no panic, no screenshot.
+    // 3. A window too small for the 3D view beside the panel: smoke mode still ends, with the
+    //    screenshot, and says why the view is empty.
+    let tiny = dir.join("tiny-window.png");
+    let (code, err) = run_child(
+        &format!("{}|knot|||64x64", tiny.display()),
+        &dir,
+        Duration::from_secs(240),
+    );
+    if code != Some(0) || !err.contains("no room for the 3D view") {
+        failures.push(format!("a 64x64 window: exit {code:?}, stderr:\n{err}"));
+    } else if let Err(e) = check_png(&tiny) {
+        failures.push(format!(
+            "a 64x64 window: screenshot {}: {e}",
+            tiny.display()
+        ));
+    } else {
+        eprintln!("ok: a window with no room for the view still ends smoke mode");
+    }
+
+    // 4. A broken file: a clean error naming it, no panic, no screenshot.
     let broken = dir.join("broken.obj");
     std::fs::write(&broken, "v 0 0 0\nf 1 2 9\nnot obj at all\n").expect("write fixture");
     let shot2 = dir.join("never.png");
@@ -240,7 +265,7 @@ fn main() -> ExitCode {
 
     let _ = std::fs::remove_dir_all(&dir);
     if failures.is_empty() {
-        eprintln!("viewer smoke test: 3 checks passed");
+        eprintln!("viewer smoke test: 4 checks passed");
         ExitCode::SUCCESS
     } else {
         for f in &failures {
