@@ -1336,36 +1336,12 @@ mod tests {
         })
     }
 
+    /// The texture's bytes, row after row (through the software path's [`read_layer`]).
     fn read(device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Vec<u8> {
-        let row = W * 4;
-        let padded = row.div_ceil(256) * 256;
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("test readback"),
-            size: u64::from(padded * H),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = device.create_command_encoder(&Default::default());
-        encoder.copy_texture_to_buffer(
-            texture.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(H),
-                },
-            },
-            texture.size(),
-        );
-        queue.submit([encoder.finish()]);
-        buffer.map_async(wgpu::MapMode::Read, .., |r| r.expect("map"));
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .expect("poll");
-        let data = buffer.get_mapped_range(..).expect("mapped");
-        data.chunks(padded as usize)
-            .flat_map(|r| r[..row as usize].to_vec())
+        read_layer(device, queue, texture)
+            .expect("the frame reads back")
+            .iter()
+            .flat_map(|p| p.to_le_bytes())
             .collect()
     }
 

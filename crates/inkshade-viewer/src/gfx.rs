@@ -49,6 +49,26 @@ fn is_software(info: &wgpu::AdapterInfo) -> bool {
     inkshade_gpu::adapter_rank(info).0 == 3
 }
 
+/// The adapters of `backend`, best first ([`inkshade_gpu::adapter_rank`]).
+fn ranked_adapters(instance: &wgpu::Instance, backend: BackendChoice) -> Vec<wgpu::Adapter> {
+    let mut adapters =
+        pollster::block_on(instance.enumerate_adapters(inkshade_gpu::backends(backend)));
+    adapters.sort_by_key(|a| inkshade_gpu::adapter_rank(&a.get_info()));
+    adapters
+}
+
+/// Opens the window's device on `adapter`; the error names the adapter.
+fn open_device(adapter: &wgpu::Adapter) -> Result<(wgpu::Device, wgpu::Queue), String> {
+    pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("inkshade viewer window"),
+        ..Default::default()
+    }))
+    .map_err(|e| {
+        let info = adapter.get_info();
+        format!("{} ({:?}): {e}", info.name, info.backend)
+    })
+}
+
 /// A non-zero side for softbuffer.
 fn side(v: u32) -> NonZeroU32 {
     NonZeroU32::new(v).unwrap_or(NonZeroU32::MIN)
@@ -62,9 +82,7 @@ fn soft_gfx(
     backend: BackendChoice,
     forced: bool,
 ) -> Result<Option<Gfx>, String> {
-    let mut adapters =
-        pollster::block_on(instance.enumerate_adapters(inkshade_gpu::backends(backend)));
-    adapters.sort_by_key(|a| inkshade_gpu::adapter_rank(&a.get_info()));
+    let adapters = ranked_adapters(instance, backend);
     match adapters.first() {
         None => return Err("no wgpu adapter to draw the UI with".to_owned()),
         Some(a) if !forced && !is_software(&a.get_info()) => return Ok(None),
@@ -82,11 +100,7 @@ fn soft_gfx(
     let mut tried = Vec::new();
     for adapter in adapters {
         let info = adapter.get_info();
-        let device = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("inkshade viewer window"),
-            ..Default::default()
-        }));
-        match device {
+        match open_device(&adapter) {
             Ok((device, queue)) => {
                 return Ok(Some(Gfx {
                     window: window.clone(),
@@ -102,7 +116,7 @@ fn soft_gfx(
                     ),
                 }));
             }
-            Err(e) => tried.push(format!("{} ({:?}): {e}", info.name, info.backend)),
+            Err(e) => tried.push(e),
         }
     }
     Err(format!(
@@ -143,21 +157,15 @@ impl Gfx {
         let surface = instance
             .create_surface(window.clone())
             .map_err(|e| surface_err(e.to_string()))?;
-        let mut adapters =
-            pollster::block_on(instance.enumerate_adapters(inkshade_gpu::backends(backend)));
+        let mut adapters = ranked_adapters(&instance, backend);
         adapters.retain(|a| a.is_surface_supported(&surface));
-        adapters.sort_by_key(|a| inkshade_gpu::adapter_rank(&a.get_info()));
         let mut tried = Vec::new();
         for adapter in adapters {
             let info = adapter.get_info();
-            let device = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-                label: Some("inkshade viewer window"),
-                ..Default::default()
-            }));
-            let (device, queue) = match device {
+            let (device, queue) = match open_device(&adapter) {
                 Ok(dq) => dq,
                 Err(e) => {
-                    tried.push(format!("{} ({:?}): {e}", info.name, info.backend));
+                    tried.push(e);
                     continue;
                 }
             };
