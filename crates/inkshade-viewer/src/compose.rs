@@ -1345,6 +1345,20 @@ mod tests {
             .collect()
     }
 
+    /// Runs `f` with a copy of `textures` applied to `comp` (and whether any changed), then
+    /// frees what the delta frees, as one window frame does.
+    fn with_textures<R>(
+        comp: &mut Compositor,
+        textures: &egui::TexturesDelta,
+        f: impl FnOnce(&mut Compositor, bool) -> R,
+    ) -> R {
+        let mut t = textures.clone();
+        let changed = comp.update_textures(&mut t);
+        let r = f(comp, changed);
+        comp.free_textures(&mut t);
+        r
+    }
+
     /// Draws `jobs` with `comp` into a fresh target and reads it back.
     fn draw(
         comp: &mut Compositor,
@@ -1352,14 +1366,12 @@ mod tests {
         textures: &egui::TexturesDelta,
         ppp: f32,
     ) -> Vec<u8> {
-        let mut t = textures.clone();
-        let changed = comp.update_textures(&mut t);
-        let frame = target(comp.device());
-        let fill = clear_color(Color32::from_gray(27), false);
-        comp.draw(&frame, jobs, ppp, fill, changed);
-        let pixels = read(comp.device(), comp.queue(), &frame);
-        comp.free_textures(&mut t);
-        pixels
+        with_textures(comp, textures, |comp, changed| {
+            let frame = target(comp.device());
+            let fill = clear_color(Color32::from_gray(27), false);
+            comp.draw(&frame, jobs, ppp, fill, changed);
+            read(comp.device(), comp.queue(), &frame)
+        })
     }
 
     /// The largest difference of any byte, and how many pixels differ at all.
@@ -1395,14 +1407,12 @@ mod tests {
         window: &mut [u32],
         kept: bool,
     ) -> Vec<[u32; 4]> {
-        let mut t = textures.clone();
-        let changed = comp.update_textures(&mut t);
-        let fill = clear_color(Color32::from_gray(27), false);
-        let composed = comp
-            .compose_cpu(jobs, ppp, fill, changed, [W, H], || Ok((window, kept)))
-            .expect("the software path composes");
-        comp.free_textures(&mut t);
-        composed.1
+        with_textures(comp, textures, |comp, changed| {
+            let fill = clear_color(Color32::from_gray(27), false);
+            comp.compose_cpu(jobs, ppp, fill, changed, [W, H], || Ok((window, kept)))
+                .expect("the software path composes")
+                .1
+        })
     }
 
     #[test]
@@ -1415,9 +1425,7 @@ mod tests {
         let ctx = egui::Context::default();
         let (_, mut atlas, _) = ui_frame(&ctx, 0.3);
         for comp in [&mut fast, &mut soft] {
-            let mut t = atlas.clone();
-            comp.update_textures(&mut t);
-            comp.free_textures(&mut t);
+            with_textures(comp, &atlas, |_, _| ());
         }
         atlas.clear();
         let (jobs, mut textures, ppp) = ui_frame(&ctx, 0.3);
@@ -1499,9 +1507,7 @@ mod tests {
         // The first frame lays the panel out and brings the font atlas; both take it.
         let (_, mut atlas, _) = ui_frame(&ctx, 0.3);
         for comp in [&mut fast, &mut full] {
-            let mut t = atlas.clone();
-            comp.update_textures(&mut t);
-            comp.free_textures(&mut t);
+            with_textures(comp, &atlas, |_, _| ());
         }
         // Both took copies; egui asserts (in debug builds) that no delta is dropped unapplied.
         atlas.clear();
