@@ -10,8 +10,11 @@ use glam::{Vec2, Vec3, Vec4};
 
 use crate::mesh::{Material, Mesh};
 
+pub use names::{MAX_NAME_CHARS, display_name};
+
 mod gltf;
 pub mod image;
+mod names;
 mod obj;
 pub mod output;
 mod ply;
