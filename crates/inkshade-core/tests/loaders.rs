@@ -227,7 +227,7 @@ fn obj_with_mtl_kd_and_textures() {
     assert_eq!(red.base_color, Vec4::new(1.0, 0.0, 0.0, 0.5));
     let tex = red.texture.as_ref().expect("texture decoded");
     assert_eq!((tex.width, tex.height), (2, 2));
-    assert_eq!(tex.rgba8, texels);
+    assert_eq!(&tex.rgba8[..], texels);
     let blue = &m.materials[m.material_ids[1] as usize];
     assert_eq!(blue.base_color, Vec4::new(0.0, 0.0, 1.0, 1.0));
     assert!(blue.texture.is_none());
@@ -435,6 +435,29 @@ fn stl_binary_with_solid_header() {
         e.message.contains("should be 184 bytes") && e.message.contains("183"),
         "{e}"
     );
+}
+
+#[test]
+fn stl_binary_with_trailing_bytes_loads_the_declared_triangles() {
+    let tris = [
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        [[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+    ];
+    for header in [&b"binary"[..], &b"solid but binary"[..]] {
+        let mut data = stl_binary(header, &tris);
+        data.extend_from_slice(&[0xAB; 37]);
+        let l = load_bytes(&data, Path::new("a.stl"), Format::Stl).unwrap();
+        assert_eq!(l.format, "STL binary");
+        assert_eq!(l.mesh.indices, vec![[0, 1, 2], [3, 4, 5]]);
+        assert_eq!(l.mesh.positions[4], Vec3::new(1.0, 1.0, 0.0));
+        assert!(
+            l.warnings
+                .iter()
+                .any(|w| w.contains("37 bytes longer") && !w.contains("truncated")),
+            "{:?}",
+            l.warnings
+        );
+    }
 }
 
 #[test]

@@ -26,7 +26,7 @@ pub(crate) fn is_binary(data: &[u8]) -> bool {
 /// Parses an STL file held in `data`; `path` names it in messages.
 pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     if is_binary(data) {
-        return load_binary(data, path);
+        return load_binary(data, path, 0);
     }
     let text = data
         .iter()
@@ -48,6 +48,13 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     match data.get(80..84) {
         Some(&[a, b, c, d]) => {
             let count = u64::from(u32::from_le_bytes([a, b, c, d]));
+            let need = 84 + 50 * count;
+            if need < data.len() as u64 && count > 0 {
+                // Some exporters append bytes after the last triangle; other readers load the
+                // declared triangles, and so do we. (Four ASCII bytes read as a count exceed
+                // 151 million triangles, so an ASCII file never gets here by accident.)
+                return load_binary(data, path, count as usize);
+            }
             Err(LoadError::new(
                 path,
                 Location::Byte(80),
@@ -71,8 +78,20 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     }
 }
 
-fn load_binary(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
-    let facets = data.get(84..).unwrap_or(&[]);
+/// Reads a binary STL's triangles: all the file holds when `declared` is 0, otherwise the
+/// `declared` ones, with a warning about the bytes after them.
+fn load_binary(data: &[u8], path: &Path, declared: usize) -> Result<Loaded, LoadError> {
+    let mut warnings = Vec::new();
+    let mut facets = data.get(84..).unwrap_or(&[]);
+    if declared > 0 {
+        let end = declared.saturating_mul(50).min(facets.len());
+        let extra = facets.len() - end;
+        facets = &facets[..end];
+        warnings.push(format!(
+            "the file is {extra} bytes longer than its {declared} declared triangles need; the \
+             extra bytes after the last triangle were ignored"
+        ));
+    }
     let count = facets.len() / 50;
     let mut positions = Vec::with_capacity(count * 3);
     let f = |b: &[u8], o: usize| f32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
@@ -92,7 +111,7 @@ fn load_binary(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
         indices,
         ..Mesh::default()
     };
-    finish(path, mesh, "STL binary".to_owned(), Vec::new(), 0)
+    finish(path, mesh, "STL binary".to_owned(), warnings, 0)
 }
 
 fn load_ascii(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
