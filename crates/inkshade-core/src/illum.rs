@@ -311,6 +311,18 @@ fn check_color(name: &str, c: Vec3) -> Result<(), String> {
     Ok(())
 }
 
+/// `v` scaled to unit length, computed in `f64` so that components far outside `f32`'s
+/// comfortable range (`1e20`, whose square overflows `f32`, or `1e-25`, whose square
+/// underflows) still give their direction. `None` when `v` is zero or not finite.
+pub fn unit_direction(v: Vec3) -> Option<Vec3> {
+    if !v.is_finite() {
+        return None;
+    }
+    let d = v.as_dvec3();
+    let len = d.length();
+    (len > 0.0 && len.is_finite()).then(|| (d / len).as_vec3())
+}
+
 impl ShadingParams {
     /// Checks every value, returning a message that names the bad field and its allowed range.
     ///
@@ -338,7 +350,7 @@ impl ShadingParams {
                 self.shininess
             ));
         }
-        if !self.light.is_finite() || self.light.length_squared() <= 1e-12 {
+        if unit_direction(self.light).is_none() {
             return Err(format!(
                 "light is {}; it must be a finite, non-zero direction toward the light",
                 self.light
@@ -375,9 +387,11 @@ impl ShadingParams {
         Ok(())
     }
 
-    /// The unit light direction in `light_space` (`light` normalized; `+Z` if it is zero).
+    /// The unit light direction in `light_space` (`light` normalized by [`unit_direction`],
+    /// so `1e20,1e20,1e20` and `1e-20,1e-20,1e-20` are the same light as `1,1,1`; `+Z` if it
+    /// is zero or not finite, which [`ShadingParams::validate`] refuses).
     pub fn light_dir(&self) -> Vec3 {
-        self.light.try_normalize().unwrap_or(Vec3::Z)
+        unit_direction(self.light).unwrap_or(Vec3::Z)
     }
 
     /// The tone ramp actually used: `bands`, or the paper's single band at `t_h` when empty.
@@ -641,6 +655,26 @@ mod tests {
         // Rim off in the centre.
         let c = shade(&p, Vec3::Z, Vec3::Z, Vec3::Z, Vec3::ONE);
         assert_eq!(c, Vec3::new(0.3, 0.0, 0.0));
+    }
+
+    #[test]
+    fn light_directions_of_any_finite_scale_keep_their_direction() {
+        let want = Vec3::ONE.normalize();
+        for k in [1e-30f32, 1e-20, 1.0, 1e20, 3e38] {
+            let p = ShadingParams {
+                light: Vec3::splat(k),
+                ..ShadingParams::default()
+            };
+            p.validate().unwrap_or_else(|e| panic!("{k}: {e}"));
+            assert!(
+                p.light_dir().distance(want) < 1e-6,
+                "{k}: {}",
+                p.light_dir()
+            );
+        }
+        assert_eq!(unit_direction(Vec3::ZERO), None);
+        assert_eq!(unit_direction(Vec3::new(f32::INFINITY, 0.0, 0.0)), None);
+        assert_eq!(unit_direction(Vec3::new(0.0, 1e-45, 0.0)), Some(Vec3::Y));
     }
 
     #[test]

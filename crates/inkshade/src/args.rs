@@ -51,15 +51,17 @@ pub fn vec3(s: &str) -> Result<Vec3, String> {
     }
 }
 
-/// Parses `X,Y,Z` into a non-zero direction.
+/// Parses `X,Y,Z` into a non-zero direction, kept as written. Whether it is zero is decided
+/// in `f64` ([`inkshade_core::illum::unit_direction`]), so `1e20,1e20,1e20` and
+/// `1e-25,1e-25,1e-25` are the direction `1,1,1`.
 pub fn direction(s: &str) -> Result<Vec3, String> {
     let v = vec3(s)?;
-    if v.length_squared() < 1e-12 {
-        return Err(format!(
+    match inkshade_core::illum::unit_direction(v) {
+        Some(_) => Ok(v),
+        None => Err(format!(
             "direction `{s}` is zero; give a direction such as 0,0,1"
-        ));
+        )),
     }
-    Ok(v)
 }
 
 fn srgb_to_linear(c: f32) -> f32 {
@@ -190,6 +192,8 @@ mod tests {
         assert!(threshold("NaN", true).is_err());
         assert!(threshold("-1.01", true).is_err());
         assert!(direction("0,0,0").is_err());
+        assert!(direction("1e20,1e20,1e20").is_ok());
+        assert!(direction("1e-25,0,0").is_ok());
         assert_eq!(vec3("1, 2,3"), Ok(Vec3::new(1.0, 2.0, 3.0)));
         assert_eq!(widths("1.5,4"), Ok((1.5, Some(4.0))));
         assert!(widths("4,1").is_err());
