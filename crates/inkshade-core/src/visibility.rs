@@ -242,7 +242,11 @@ impl Skip {
         let s = topo.edge_face_start.get(e).copied().unwrap_or(0) as usize;
         let t = topo.edge_face_start.get(e + 1).copied().unwrap_or(0) as usize;
         for &f in topo.edge_faces.get(s..t).unwrap_or(&[]) {
-            if self.n < MAX_SKIP && !self.ids[..self.n].contains(&f) {
+            // An edge of thousands of faces (a non-manifold fan) costs no more than a full set.
+            if self.n == MAX_SKIP {
+                break;
+            }
+            if !self.ids[..self.n].contains(&f) {
                 self.ids[self.n] = f;
                 self.n += 1;
             }

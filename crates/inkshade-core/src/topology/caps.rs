@@ -51,6 +51,11 @@ pub const MAX_HOLE_VERTICES: usize = 1024;
 /// that needs more is not capped.
 const MAX_PAIR_TESTS: usize = 20_000_000;
 
+/// Point and segment tests of the triangulations (the simplicity check is quadratic in a
+/// hole's vertices, ear clipping quadratic to cubic), over all holes: holes are bounded in
+/// size, not in number across components, so a mesh that needs more is not capped.
+const MAX_CLIP_TESTS: usize = 50_000_000;
+
 /// Patches over the holes of an open mesh, which say per frame where back-face culling may
 /// change the image. See the [module documentation](self).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -202,6 +207,7 @@ impl HoleCaps {
         let mut holes: Vec<Hole> = Vec::new();
         let mut per_component = vec![0usize; components];
         let mut seen = vec![false; pos.len()];
+        let mut budget = MAX_CLIP_TESTS;
         for s in 0..pos.len() {
             if next[s] == u32::MAX || seen[s] {
                 continue;
@@ -231,7 +237,11 @@ impl HoleCaps {
             // The patch runs the loop backwards, against the mesh's boundary edges.
             ring.reverse();
             let index = holes.len();
-            let tris = patch(&ring).ok_or(CapRefusal::NotADisc(index))?;
+            let tris = patch(&ring, &mut budget);
+            if budget == 0 {
+                return Err(CapRefusal::TooLarge);
+            }
+            let tris = tris.ok_or(CapRefusal::NotADisc(index))?;
             let lo = ring.iter().fold(ring[0], |a, &p| a.min(p));
             let hi = ring.iter().fold(ring[0], |a, &p| a.max(p));
             holes.push(Hole {
@@ -410,8 +420,9 @@ impl HoleCaps {
 }
 
 /// Triangulates the loop `pts` as seen along its mean (Newell) normal, wound the way the loop
-/// runs; `None` when the loop's projection is degenerate or crosses itself.
-fn patch(pts: &[DVec3]) -> Option<Vec<[DVec3; 3]>> {
+/// runs; `None` when the loop's projection is degenerate or crosses itself, or when the tests
+/// would exceed `budget` (which is then 0; see [`triangulate`]).
+fn patch(pts: &[DVec3], budget: &mut usize) -> Option<Vec<[DVec3; 3]>> {
     let n = pts.len();
     let normal = (0..n)
         .map(|i| pts[i].cross(pts[(i + 1) % n]))
@@ -427,7 +438,7 @@ fn patch(pts: &[DVec3]) -> Option<Vec<[DVec3; 3]>> {
         .iter()
         .map(|p| DVec2::new(p.dot(e1), p.dot(e2)))
         .collect();
-    let tris = triangulate(&q)?;
+    let tris = triangulate(&q, budget)?;
     Some(tris.into_iter().map(|t| t.map(|i| pts[i])).collect())
 }
 
@@ -443,8 +454,9 @@ fn boxes_meet(lo: DVec3, hi: DVec3, t: &[DVec3; 3]) -> bool {
 }
 
 /// Triangulates the counter-clockwise polygon `q` by ear clipping: index triples, each wound
-/// counter-clockwise. `None` when the polygon is degenerate, crosses itself or winds clockwise.
-fn triangulate(q: &[DVec2]) -> Option<Vec<[usize; 3]>> {
+/// counter-clockwise. `None` when the polygon is degenerate, crosses itself or winds clockwise,
+/// or when its tests would exceed `budget`: each test is taken from it, and it is left at 0.
+fn triangulate(q: &[DVec2], budget: &mut usize) -> Option<Vec<[usize; 3]>> {
     let n = q.len();
     if n < 3 {
         return None;
@@ -458,8 +470,21 @@ fn triangulate(q: &[DVec2]) -> Option<Vec<[usize; 3]>> {
     if area2.is_nan() || area2 <= tiny {
         return None;
     }
+    let mut spend = |tests: usize| match budget.checked_sub(tests) {
+        Some(left) if left > 0 => {
+            *budget = left;
+            true
+        }
+        _ => {
+            *budget = 0;
+            false
+        }
+    };
     // Simple: no two edges that are not neighbours meet.
     for i in 0..n {
+        if !spend(n) {
+            return None;
+        }
         let (a, b) = (q[i], q[(i + 1) % n]);
         for j in i + 2..n {
             if i == 0 && j == n - 1 {
@@ -480,6 +505,9 @@ fn triangulate(q: &[DVec2]) -> Option<Vec<[usize; 3]>> {
         k %= m;
         let (ia, ib, ic) = (left[(k + m - 1) % m], left[k], left[(k + 1) % m]);
         let (a, b, c) = (q[ia], q[ib], q[ic]);
+        if !spend(m) {
+            return None;
+        }
         let ear = cross(a, b, c) > tiny
             && left.iter().all(|&j| {
                 j == ia
@@ -672,17 +700,17 @@ mod tests {
         ]
         .map(|(x, y)| DVec2::new(x, y))
         .to_vec();
-        let tris = triangulate(&c).expect("a simple polygon");
+        let tris = triangulate(&c, &mut { MAX_CLIP_TESTS }).expect("a simple polygon");
         assert_eq!(tris.len(), c.len() - 2);
         assert!(tris.iter().all(|t| area(&c, t) > 0.0));
         let total: f64 = tris.iter().map(|t| 0.5 * area(&c, t)).sum();
         assert!((total - 7.0).abs() < 1e-9, "{total}");
         // Clockwise, or crossing itself: refused.
         let cw: Vec<DVec2> = c.iter().rev().copied().collect();
-        assert!(triangulate(&cw).is_none());
+        assert!(triangulate(&cw, &mut { MAX_CLIP_TESTS }).is_none());
         let bowtie =
             [(0.0, 0.0), (1.0, 1.0), (1.0, 0.0), (0.0, 1.0)].map(|(x, y)| DVec2::new(x, y));
-        assert!(triangulate(&bowtie).is_none());
+        assert!(triangulate(&bowtie, &mut { MAX_CLIP_TESTS }).is_none());
         // Collinear edges that do not overlap are fine; a vertex on another edge is not.
         assert!(!segments_meet(
             DVec2::ZERO,

@@ -14,6 +14,12 @@ const MAX_SPLIT_VALENCE: usize = 1024;
 /// render vertex; finer differences are invisible and not worth a duplicate vertex.
 const MERGE_COS: f32 = 0.999_85;
 
+/// A corner's normal is compared with at most this many of its mesh vertex's earlier normals
+/// before it gets a vertex of its own: a vertex whose corners have more distinct normals (a
+/// fan of thousands of faces whose normals cancel out, so that each corner keeps its face's)
+/// then costs `O(corners)` instead of `O(corners²)`, at the price of a few unmerged copies.
+const MAX_MERGE_TRIES: usize = 32;
+
 /// Unit normal of each triangle from its winding (zero for a degenerate triangle or one that
 /// references a vertex out of range).
 pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3> {
@@ -160,6 +166,8 @@ pub(crate) fn generate(
     let mut normals = vec![Vec3::Z; n];
     let mut seen = vec![false; n];
     let mut next = vec![u32::MAX; n];
+    // The end of each vertex's chain, where a new normal is appended.
+    let mut last: Vec<u32> = (0..n as u32).collect();
     let mut source: Vec<u32> = Vec::new();
     let mut assign = vec![0u32; 3 * nf];
     for (i, &c) in slot_corner.iter().enumerate() {
@@ -172,17 +180,21 @@ pub(crate) fn generate(
             continue;
         }
         let mut u = v;
+        let mut tries = 0;
         loop {
             if normals[u as usize].dot(nrm) >= MERGE_COS {
                 assign[i] = u;
                 break;
             }
-            if next[u as usize] == u32::MAX {
+            tries += 1;
+            if next[u as usize] == u32::MAX || tries >= MAX_MERGE_TRIES {
                 let new = normals.len() as u32;
                 normals.push(nrm);
                 next.push(u32::MAX);
                 source.push(v);
-                next[u as usize] = new;
+                let end = &mut last[v as usize];
+                next[*end as usize] = new;
+                *end = new;
                 assign[i] = new;
                 break;
             }

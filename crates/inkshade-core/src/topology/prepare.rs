@@ -1,6 +1,7 @@
 //! [`prepare`]: validation, clean-up, welding, adjacency, orientation and normals in one pass.
 
 use std::fmt;
+use std::sync::atomic::Ordering;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -66,6 +67,10 @@ pub struct PrepareReport {
     /// Triangles dropped as degenerate: a repeated index, two corners welded together, or zero
     /// area.
     pub dropped_degenerate: usize,
+    /// Triangles dropped as exact copies of an earlier one: the same three welded vertices in
+    /// the same cyclic order (the opposite winding is another face and is kept; see
+    /// [`prepare`]).
+    pub dropped_duplicate: usize,
     /// Distinct welded positions that the remaining triangles reference.
     pub welded_vertices: usize,
     /// Mesh vertices that no remaining triangle references (kept, but not welded).
@@ -100,7 +105,8 @@ impl PrepareReport {
     /// outside it, so a renderer may cull them.
     pub fn is_closed(&self) -> bool {
         self.outward
-            && self.input_triangles > self.dropped_invalid + self.dropped_degenerate
+            && self.input_triangles
+                > self.dropped_invalid + self.dropped_degenerate + self.dropped_duplicate
             && self.boundary_edges == 0
             && self.non_manifold_edges == 0
             && self.non_orientable_components == 0
@@ -111,11 +117,15 @@ impl fmt::Display for PrepareReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} triangles ({} invalid and {} degenerate dropped), {} welded vertices, {} edges \
-             ({} boundary, {} non-manifold), {} components, {} faces flipped",
-            self.input_triangles - self.dropped_invalid - self.dropped_degenerate,
+            "{} triangles ({} invalid, {} degenerate and {} duplicate dropped), {} welded \
+             vertices, {} edges ({} boundary, {} non-manifold), {} components, {} faces flipped",
+            self.input_triangles
+                - self.dropped_invalid
+                - self.dropped_degenerate
+                - self.dropped_duplicate,
             self.dropped_invalid,
             self.dropped_degenerate,
+            self.dropped_duplicate,
             self.welded_vertices,
             self.edges,
             self.boundary_edges,
@@ -147,7 +157,7 @@ impl fmt::Display for PrepareReport {
 /// A cleaned mesh, its topology, and what was done.
 #[derive(Clone, Debug)]
 pub struct Prepared {
-    /// The mesh, with invalid and degenerate triangles removed, winding fixed and normals present
+    /// The mesh, with invalid, degenerate and duplicate triangles removed, winding fixed and normals present
     /// (unless disabled in [`PrepareOptions`]).
     pub mesh: Mesh,
     /// The topology of `mesh`.
@@ -400,6 +410,61 @@ fn degenerate(mesh: &Mesh, weld: &[u32], t: &[u32; 3], min_double_area: f64) -> 
     double_area <= min_double_area || double_area <= DEGENERATE_RELATIVE_HEIGHT * longest2
 }
 
+/// The triangles of `wf` (welded, non-degenerate, with adjacency `adj`) that repeat an
+/// earlier one: the same three welded vertices in the same cyclic order. Of each group of
+/// copies the lowest id is kept; the others are returned, sorted.
+///
+/// Copies share all three edges. Where a triangle's first edge has two faces, a copy can only
+/// be the other face, running the edge the same way with the same third corner (one lookup in
+/// `adj.opposite`). Otherwise the edge is non-manifold (a boundary edge has no second face),
+/// and the faces of every such edge are sorted by direction and third corner, `O(k log k)` for
+/// `k` faces: runs of equal keys are exactly the groups of copies, the same at each of their
+/// edges, so every edge keeps the same lowest id.
+fn duplicates(wf: &[[u32; 3]], adj: &adjacency::Adjacency) -> Vec<u32> {
+    let mut out: Vec<u32> = (0..wf.len())
+        .into_par_iter()
+        .filter_map(|t| {
+            let o = adj.opposite[3 * t].load(Ordering::Relaxed);
+            if o == u32::MAX || o & 1 == 0 {
+                return None;
+            }
+            let h = (o >> 1) as usize;
+            let (g, k) = (h / 3, h % 3);
+            (g < t && wf[g][(k + 2) % 3] == wf[t][2]).then_some(t as u32)
+        })
+        .collect();
+    let non_manifold: Vec<u32> = adj
+        .edge_face_start
+        .par_windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[1] - w[0] > 2)
+        .flat_map_iter(|(e, w)| {
+            let mut keyed: Vec<(bool, u32, u32)> = adj.edge_faces[w[0] as usize..w[1] as usize]
+                .iter()
+                .filter_map(|&f| {
+                    let t = wf[f as usize];
+                    let k = adj.face_edges[f as usize]
+                        .iter()
+                        .position(|&x| x as usize == e)?;
+                    Some((t[k] < t[(k + 1) % 3], t[(k + 2) % 3], f))
+                })
+                .collect();
+            keyed.sort_unstable();
+            keyed
+                .windows(2)
+                .filter(|p| (p[0].0, p[0].1) == (p[1].0, p[1].1))
+                .map(|p| p[1].2)
+                .collect::<Vec<u32>>()
+        })
+        .collect();
+    if !non_manifold.is_empty() {
+        out.extend(non_manifold);
+        out.sort_unstable();
+        out.dedup();
+    }
+    out
+}
+
 /// Renumbers welded ids after triangles were dropped so that ids `0..k` are exactly the welded
 /// vertices the remaining triangles reference, in first-seen order, and every other vertex has an
 /// id of its own after them. Returns `k` and the new welded positions.
@@ -443,11 +508,21 @@ fn renumber(
 ///    welded together, an area of at most `1e-15` times the squared bounding-box diagonal, or a
 ///    height of at most `1e-10` times the longest edge
 ///    (`dropped_degenerate`).
-/// 3. Build the edge adjacency over welded vertices and the connected components.
-/// 4. If [`PrepareOptions::fix_orientation`]: flip triangles so each component is consistently
+/// 3. Build the edge adjacency over welded vertices, and drop exact duplicates
+///    (`dropped_duplicate`): a triangle with the same three welded vertices in the same cyclic
+///    order as an earlier one, which only hides under it (and would put one more face on each
+///    of its edges: 100,000 copies of one triangle make three edges of 100,000 faces). The
+///    first copy is kept, with its own material and render vertices. The opposite winding of
+///    a triangle is not a duplicate: a two-sided sheet written as a front and a back face is a
+///    modelling idiom, each side with its own material and normals, and its back faces keep
+///    the sheet's back visible where back faces are culled. Found through the adjacency in
+///    `O(n)`, plus `O(k log k)` per non-manifold edge of `k` faces; the adjacency is rebuilt
+///    only when there are duplicates.
+/// 4. Find the connected components.
+/// 5. If [`PrepareOptions::fix_orientation`]: flip triangles so each component is consistently
 ///    wound (a closed component outward, an open one as the majority of its faces were), then
 ///    compute unit face normals.
-/// 5. If the mesh has no normals and [`PrepareOptions::generate_normals`]: generate
+/// 6. If the mesh has no normals and [`PrepareOptions::generate_normals`]: generate
 ///    angle-weighted normals around welded vertices, split at
 ///    [`PrepareOptions::crease_angle_deg`]; vertices whose corners get different normals are
 ///    duplicated. File normals are kept as they are (normalised; non-finite or zero ones are
@@ -496,13 +571,30 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
             triangles: valid_triangles,
         });
     }
-    let used = if report.dropped_degenerate > 0 {
+    let mut used = if report.dropped_degenerate > 0 {
         referenced(&mesh)
     } else {
         used
     };
-    let (nw_used, welded_positions) =
+    let (mut nw_used, mut welded_positions) =
         renumber(&mut weld, &used, &mesh.positions, welded.positions.len());
+    let mut wf = welded_faces(&mesh.indices, &weld, 0);
+    let mut adj = adjacency::build(&wf, welded_positions.len());
+
+    let duplicates = duplicates(&wf, &adj);
+    if !duplicates.is_empty() {
+        let mut keep = vec![true; mesh.indices.len()];
+        for &t in &duplicates {
+            keep[t as usize] = false;
+        }
+        report.dropped_duplicate = retain_triangles(&mut mesh, &keep);
+        // A copy may have had render vertices of its own, now unreferenced.
+        used = referenced(&mesh);
+        (nw_used, welded_positions) =
+            renumber(&mut weld, &used, &mesh.positions, welded_positions.len());
+        wf = welded_faces(&mesh.indices, &weld, 0);
+        adj = adjacency::build(&wf, welded_positions.len());
+    }
     report.welded_vertices = nw_used;
     report.unreferenced_vertices = used.iter().filter(|&&u| !u).count();
     for (p, _) in mesh
@@ -514,8 +606,6 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
         *p = bmin;
     }
 
-    let mut wf = welded_faces(&mesh.indices, &weld, 0);
-    let mut adj = adjacency::build(&wf, welded_positions.len());
     let orientation = orient::orient(&wf, &adj, &welded_positions, opts.fix_orientation);
     if orientation.flipped > 0 {
         (

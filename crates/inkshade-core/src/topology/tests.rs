@@ -476,6 +476,60 @@ fn welded_corners_make_a_triangle_degenerate_and_material_ids_stay_in_sync() {
 }
 
 #[test]
+fn duplicate_triangles_are_dropped_keeping_the_first() {
+    // The octahedron with face 3 written again (rotated, one corner on a vertex of its own
+    // that welds to the original), face 5 twice more, and face 6 reversed (a back face, kept).
+    // Their edges get three or four faces: the copies are found on non-manifold edges.
+    let mut m = octahedron();
+    m.materials.push(Material {
+        name: "second".into(),
+        ..Material::default()
+    });
+    let n = m.positions.len() as u32;
+    let t3 = m.indices[3];
+    let t5 = m.indices[5];
+    let t6 = m.indices[6];
+    m.positions.push(m.positions[t3[0] as usize]);
+    m.indices.push([t3[1], t3[2], n]);
+    m.indices.push(t5);
+    m.indices.push([t5[2], t5[0], t5[1]]);
+    m.indices.push([t6[0], t6[2], t6[1]]);
+    m.material_ids.extend([1, 1, 1, 1]);
+    let p = prepare(m, &PrepareOptions::default()).unwrap();
+    assert_eq!(p.report.dropped_duplicate, 3, "{}", p.report);
+    assert_eq!(p.report.dropped_degenerate, 0);
+    assert_eq!(p.mesh.indices.len(), 9);
+    assert_eq!(p.mesh.material_ids, vec![0, 0, 0, 0, 0, 0, 0, 0, 1]);
+    assert_eq!(p.report.unreferenced_vertices, 1, "the copy's own vertex");
+    assert_eq!(p.report.welded_vertices, 6);
+    // The back face of face 6 makes its three edges non-manifold.
+    assert_eq!(p.report.non_manifold_edges, 3);
+    check_topology(&p.mesh, &p.topology);
+    assert!(p.report.to_string().contains("3 duplicate dropped"));
+}
+
+#[test]
+fn doubled_triangles_lose_their_copies_through_manifold_edges() {
+    // Two separate triangles, each written twice (one copy rotated): every edge has exactly
+    // two faces running it the same way, so the copies are found through the manifold pairs.
+    let positions = vec![
+        Vec3::ZERO,
+        Vec3::X,
+        Vec3::Y,
+        Vec3::new(3.0, 0.0, 0.0),
+        Vec3::new(4.0, 0.0, 0.0),
+        Vec3::new(3.0, 1.0, 0.0),
+    ];
+    let m = mesh(positions, vec![[0, 1, 2], [3, 4, 5], [2, 0, 1], [3, 4, 5]]);
+    let p = prepare(m, &PrepareOptions::default()).unwrap();
+    assert_eq!(p.report.dropped_duplicate, 2, "{}", p.report);
+    assert_eq!(p.mesh.indices, vec![[0, 1, 2], [3, 4, 5]]);
+    assert_eq!(p.report.boundary_edges, 6);
+    assert_eq!(p.report.non_manifold_edges, 0);
+    check_topology(&p.mesh, &p.topology);
+}
+
+#[test]
 fn all_degenerate_mesh_is_an_error() {
     let m = mesh(
         vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
