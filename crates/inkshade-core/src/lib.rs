@@ -11,6 +11,7 @@ pub mod lines;
 pub mod linework;
 pub mod mesh;
 pub mod procedural;
+pub mod rescale;
 pub mod stability;
 pub mod stroke;
 pub mod style;

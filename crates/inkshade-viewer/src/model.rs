@@ -52,6 +52,20 @@ pub(crate) fn load_model(spec: &str) -> Result<LoadedModel, String> {
             "{spec}: the model has no triangles, so there is nothing to show"
         ));
     }
+    let mut warnings: Vec<String> = warnings
+        .iter()
+        .map(|w| {
+            inkshade_core::io::display_text(w, inkshade_core::io::MAX_MESSAGE_CHARS).into_owned()
+        })
+        .collect();
+    let mut mesh = mesh;
+    if let Some(r) = inkshade_core::rescale::fit_range(&mut mesh) {
+        warnings.push(format!(
+            "the model's size or position is outside what 32-bit geometry handles; it is shown \
+             with its {}",
+            r.describe()
+        ));
+    }
     let prepared = catch_panic(spec, || prepare(mesh, &PrepareOptions::default()))?
         .map_err(|e| format!("{spec}: the mesh cannot be used: {e}"))?;
     if prepared.mesh.bounds().is_none() {

@@ -35,8 +35,8 @@ struct Info {
     has_normals: bool,
     has_uvs: bool,
     has_colors: bool,
-    bbox_min: [f32; 3],
-    bbox_max: [f32; 3],
+    bbox_min: [f64; 3],
+    bbox_max: [f64; 3],
     welded_vertices: usize,
     edges: usize,
     components: usize,
@@ -87,7 +87,11 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         vertices: m.file_vertices,
         triangles: m.file_triangles,
         objects: mesh.objects.len(),
-        object_names: mesh.objects.clone(),
+        object_names: mesh
+            .objects
+            .iter()
+            .map(|n| inkshade_core::io::display_name(n).into_owned())
+            .collect(),
         materials: mesh.materials.len(),
         textured_materials: mesh
             .materials
@@ -97,8 +101,9 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         has_normals: mesh.normals.is_some() && !r.normals_generated,
         has_uvs: mesh.uvs.is_some(),
         has_colors: mesh.colors.is_some(),
-        bbox_min: bounds.map_or([0.0; 3], |b| b.min.to_array()),
-        bbox_max: bounds.map_or([0.0; 3], |b| b.max.to_array()),
+        // In the file's units, also for a model rendered rescaled.
+        bbox_min: bounds.map_or([0.0; 3], |b| m.rescale.to_file(b.min).to_array()),
+        bbox_max: bounds.map_or([0.0; 3], |b| m.rescale.to_file(b.max).to_array()),
         welded_vertices: r.welded_vertices,
         edges: r.edges,
         components: r.components,
@@ -156,7 +161,16 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         yes_no(info.has_uvs),
         yes_no(info.has_colors)
     );
-    println!("bounding box:       [{x0:.4}, {y0:.4}, {z0:.4}] .. [{x1:.4}, {y1:.4}, {z1:.4}]");
+    let c = coordinate_format(info.bbox_min.iter().chain(&info.bbox_max).copied());
+    println!(
+        "bounding box:       [{}, {}, {}] .. [{}, {}, {}]",
+        c(x0),
+        c(y0),
+        c(z0),
+        c(x1),
+        c(y1),
+        c(z1)
+    );
     println!("welded vertices:    {}", info.welded_vertices);
     println!("edges:              {}", info.edges);
     println!("components:         {}", info.components);
@@ -201,4 +215,18 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     println!("load time:          {:.1} ms", info.load_ms);
     println!("topology time:      {:.1} ms", info.topology_ms);
     Ok(())
+}
+
+/// How to print coordinates like `values`: four decimals for ordinary sizes, scientific
+/// notation for very large or very small models (where `0.0000` would hide the model).
+fn coordinate_format(values: impl Iterator<Item = f64>) -> impl Fn(f64) -> String {
+    let big = values.fold(0.0f64, |m, v| m.max(v.abs()));
+    let scientific = big >= 1e9 || (big > 0.0 && big < 1e-3);
+    move |v| {
+        if scientific {
+            format!("{v:.4e}")
+        } else {
+            format!("{v:.4}")
+        }
+    }
 }

@@ -5,6 +5,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use inkshade_core::Builtin;
+use inkshade_core::io::{MAX_MESSAGE_CHARS, display_text};
+use inkshade_core::rescale::{self, Rescale};
 use inkshade_core::topology::{CapRefusal, HoleCaps, PrepareOptions, Prepared, prepare};
 
 /// A model ready to render, with what loading it took and found.
@@ -25,6 +27,9 @@ pub struct Model {
     pub load_time: Duration,
     /// Time to weld, build adjacency, orient and make normals (and patch the holes).
     pub topology_time: Duration,
+    /// How the file's coordinates were changed to render them (see
+    /// [`inkshade_core::rescale`]); the identity for ordinary models.
+    pub rescale: Rescale,
     /// For an open mesh, its hole patches (which let the renderer cull its back faces where
     /// that is exact), or why it has none; `None` for a closed mesh.
     pub caps: Option<Result<HoleCaps, CapRefusal>>,
@@ -59,7 +64,21 @@ pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
         );
     };
     let load_time = start.elapsed();
+    // Warnings quote names from the file: escape and cut them before anything prints them.
+    let mut warnings: Vec<String> = warnings
+        .iter()
+        .map(|w| display_text(w, MAX_MESSAGE_CHARS).into_owned())
+        .collect();
     let (file_triangles, file_vertices) = (mesh.triangle_count(), mesh.vertex_count());
+    let mut mesh = mesh;
+    let rescale = rescale::fit_range(&mut mesh).unwrap_or(Rescale::IDENTITY);
+    if !rescale.is_identity() {
+        warnings.push(format!(
+            "the model's size or position is outside what 32-bit geometry handles; it is \
+             rendered with its {}, and `info` reports the file's units",
+            rescale.describe()
+        ));
+    }
     let start = Instant::now();
     let prepared = catch_panic(spec, || prepare(mesh, opts))?
         .with_context(|| format!("{spec}: the mesh cannot be used"))?;
@@ -79,6 +98,7 @@ pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
         warnings,
         load_time,
         topology_time: start.elapsed(),
+        rescale,
         caps,
     })
 }

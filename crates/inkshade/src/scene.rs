@@ -30,6 +30,16 @@ pub fn camera_for(sphere: (glam::Vec3, f32), view: &View) -> Camera {
     Camera::frame_sphere(sphere.0, sphere.1, &view.camera, view.size.0, view.size.1)
 }
 
+/// `view` with its model-unit values (the camera distance) in the units `model` is rendered
+/// in, which differ from the file's for models of extreme size.
+pub fn view_in_model_units(model: &Model, view: &View) -> View {
+    let mut v = *view;
+    if let Some(d) = v.camera.distance {
+        v.camera.distance = Some(model.rescale.length_to_rendered(f64::from(d)) as f32);
+    }
+    v
+}
+
 /// A model uploaded to a renderer, with its reusable line pipeline.
 pub struct Scene {
     /// The prepared model.
@@ -61,7 +71,7 @@ impl Scene {
 
     /// The camera for `view`.
     pub fn camera(&self, view: &View) -> Camera {
-        camera_for(self.sphere, view)
+        camera_for(self.sphere, &view_in_model_units(&self.model, view))
     }
 
     /// Time the mesh upload took.

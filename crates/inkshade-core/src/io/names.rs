@@ -15,14 +15,25 @@ pub const MAX_NAME_CHARS: usize = 80;
 /// `name` as it may be printed: control characters escaped, cut at [`MAX_NAME_CHARS`]
 /// characters. Borrowed when nothing needed changing.
 pub fn display_name(name: &str) -> Cow<'_, str> {
+    display_text(name, MAX_NAME_CHARS)
+}
+
+/// The most characters of a loader's warning that is printed.
+pub const MAX_MESSAGE_CHARS: usize = 600;
+
+/// `text` with control characters escaped and cut at `max_chars` characters (plus `…`), as
+/// [`display_name`] does for names. Messages that embed text from a file pass through this with
+/// [`MAX_MESSAGE_CHARS`] before they are printed.
+pub fn display_text(text: &str, max_chars: usize) -> Cow<'_, str> {
+    let name = text;
     let clean = name.chars().all(|c| !c.is_control());
-    if clean && name.chars().nth(MAX_NAME_CHARS).is_none() {
+    if clean && name.chars().nth(max_chars).is_none() {
         return Cow::Borrowed(name);
     }
-    let mut out = String::with_capacity(MAX_NAME_CHARS + 8);
+    let mut out = String::with_capacity(max_chars.min(name.len()) + 8);
     let mut shown = 0usize;
     for c in name.chars() {
-        if shown >= MAX_NAME_CHARS {
+        if shown >= max_chars {
             out.push('…');
             break;
         }
