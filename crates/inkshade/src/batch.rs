@@ -120,6 +120,9 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
                 .par_iter()
                 .enumerate()
                 .for_each_with(tx, |tx, (i, spec)| {
+                    if crate::signals::interrupted() {
+                        return;
+                    }
                     let model = load_model(spec, &PrepareOptions::default()).and_then(|mut m| {
                         apply_texture(&mut m, texture.as_deref())?;
                         Ok(m)
@@ -129,6 +132,9 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         });
         rayon::in_place_scope(|pool| {
             for (i, model) in rx.iter() {
+                if crate::signals::interrupted() {
+                    break;
+                }
                 let spec = &specs[i];
                 bar.set_message(spec.clone());
                 let result = model.and_then(|model| {
@@ -159,6 +165,9 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         });
     });
     bar.finish_and_clear();
+    if crate::signals::interrupted() {
+        bail!("interrupted after {written} of {} models", specs.len());
+    }
     let missing: Vec<&PathBuf> = outputs
         .iter()
         .enumerate()

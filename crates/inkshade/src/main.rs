@@ -12,6 +12,7 @@ mod output;
 mod render;
 mod render_args;
 mod scene;
+mod signals;
 mod styles;
 mod svg_out;
 mod turntable;
@@ -29,6 +30,9 @@ use clap::{Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "inkshade", version, about, long_about)]
 struct Cli {
+    /// Replace existing read-only output files (without it they are refused, as `cp` does).
+    #[arg(long, global = true)]
+    force: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -55,7 +59,14 @@ enum Command {
 
 fn main() -> ExitCode {
     malloc::keep_freed_memory();
+    // Before clap, so that `--help | head` also ends quietly; the viewer keeps SIGPIPE ignored.
+    let is_view = std::env::args_os().nth(1).is_some_and(|a| a == "view");
+    if !is_view {
+        signals::quiet_broken_pipe();
+    }
+    signals::install();
     let cli = Cli::parse();
+    output::set_force(cli.force);
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
         Command::Render(cmd) => render::run(cmd),
@@ -67,6 +78,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(_) if signals::interrupted() => {
+            eprintln!("interrupted; outputs not finished were not written");
+            ExitCode::from(signals::EXIT_INTERRUPTED)
+        }
         Err(err) => {
             eprintln!("error: {err:#}");
             ExitCode::FAILURE

@@ -2,8 +2,6 @@
 //! for every frame as the paper requires.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -154,13 +152,6 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     let (mut renderer, _) = gpu.join()?;
     let mut scene = Scene::new(model, &mut renderer)?;
 
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler cannot be installed (e.g. in tests); then Ctrl-C just kills us,
-        // which still leaves no partial file because outputs are renamed into place.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
     let count = (end - first) as u64;
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -185,7 +176,7 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     // the same frames of a full run exactly.
     if style.lines.facing_hysteresis_deg > 0.0 {
         for k in 0..first {
-            if stop.load(Ordering::SeqCst) {
+            if crate::signals::interrupted() {
                 bail!("interrupted before the first frame");
             }
             scene.advance_lines(&style, &view_at(k))?;
@@ -197,7 +188,7 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
         let mut plain = style.clone();
         plain.lines.enabled = false;
         for k in first..end {
-            if stop.load(Ordering::SeqCst) {
+            if crate::signals::interrupted() {
                 bail!("interrupted after {} frames", k - first);
             }
             let v = view_at(k);
@@ -234,7 +225,7 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
             let enc = sc.spawn(move || encoder.run(rx));
             let mut rendered = Ok(());
             for k in first..end {
-                if stop.load(Ordering::SeqCst) {
+                if crate::signals::interrupted() {
                     rendered = Err(anyhow::anyhow!("interrupted: no output was written"));
                     break;
                 }
