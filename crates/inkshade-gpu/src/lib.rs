@@ -22,6 +22,7 @@
 mod clusters;
 mod error;
 mod gpu_mesh;
+mod memory;
 mod renderer;
 mod srgb;
 mod strokes;

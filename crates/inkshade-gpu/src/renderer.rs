@@ -881,10 +881,32 @@ impl Renderer {
             format!("this GPU renders at most {max} pixels per side; ask for a smaller image")
         } else {
             let padded = padded_row(width) as u64 * height as u64;
+            let need = crate::memory::frame_bytes(width, height, self.is_software());
+            // Asked once per size: the targets of the current size exist already.
+            let same = self
+                .targets
+                .as_ref()
+                .is_some_and(|t| t.width == width && t.height == height);
+            let available = if same {
+                None
+            } else {
+                crate::memory::available_bytes()
+            };
             if padded > self.device.limits().max_buffer_size {
                 format!(
                     "the readback needs {padded} bytes but this GPU allows buffers of at most {}",
                     self.device.limits().max_buffer_size
+                )
+            } else if let Some(available) = available.filter(|&a| need > a) {
+                format!(
+                    "its render targets, readback and image need about {}, but only {} of \
+                     memory is available to this process; ask for at most about {} pixels \
+                     (e.g. --size {side}x{side})",
+                    crate::memory::human_bytes(need),
+                    crate::memory::human_bytes(available),
+                    crate::memory::pixels_that_fit(available, self.is_software()),
+                    side = crate::memory::square_side_that_fits(available, self.is_software())
+                        .min(max),
                 )
             } else {
                 return Ok(());
@@ -1091,7 +1113,7 @@ impl Renderer {
             material.texture = Some(Texture {
                 width: 1,
                 height: 1,
-                rgba8: vec![255; 4],
+                rgba8: vec![255; 4].into(),
                 source: "warm-up".to_owned(),
             });
         }
@@ -1486,7 +1508,19 @@ fn read_mapped(
         Err(e) => return Err(map_err(format!("the map did not complete: {e}"))),
     }
     let row = width as usize * 4;
-    let mut rgba8 = Vec::with_capacity(row * height as usize);
+    let bytes = row * height as usize;
+    let mut rgba8 = Vec::new();
+    rgba8
+        .try_reserve_exact(bytes)
+        .map_err(|_| GpuError::InvalidSize {
+            width,
+            height,
+            reason: format!(
+                "the image needs {} of memory for its pixels, which cannot be allocated; ask for a \
+             smaller --size",
+                crate::memory::human_bytes(bytes as u64)
+            ),
+        })?;
     {
         let data = targets
             .readback

@@ -391,7 +391,8 @@ fn two_quads() -> Mesh {
         height: 1,
         rgba8: vec![
             128, 64, 200, 255, 128, 64, 200, 255, 10, 240, 30, 255, 10, 240, 30, 255,
-        ],
+        ]
+        .into(),
         source: "test texture".to_owned(),
     };
     let p = |x: f32, y: f32| Vec3::new(x, y, 0.0);

@@ -133,7 +133,16 @@ pub fn run(args: &CompareArgs) -> Result<()> {
 
     let bg = view.background;
     let bg8 = [bg.x, bg.y, bg.z].map(|c| (inkshade_gpu::linear_to_srgb(c) * 255.0).round() as u8);
-    let mut fig = vec![0u8; fig_w as usize * fig_h as usize * 4];
+    let fig_bytes = fig_w as usize * fig_h as usize * 4;
+    let mut fig = Vec::new();
+    fig.try_reserve_exact(fig_bytes).map_err(|_| {
+        anyhow::anyhow!(
+            "the {fig_w}x{fig_h} figure needs {} MiB of memory, which cannot be allocated; use \
+             a smaller --size or fewer panels",
+            fig_bytes >> 20
+        )
+    })?;
+    fig.resize(fig_bytes, 0u8);
     for px in fig.chunks_exact_mut(4) {
         px.copy_from_slice(&[bg8[0], bg8[1], bg8[2], (bg.w * 255.0).round() as u8]);
     }
