@@ -21,7 +21,9 @@ pub mod visibility;
 
 pub use camera::{Camera, CameraParams};
 pub use illum::{ShadingParams, paper_preset, shade};
-pub use io::{Format, LoadError, Loaded, Location, load, load_bytes};
+pub use io::{
+    Format, LoadError, LoadOptions, Loaded, Location, load, load_bytes, load_bytes_with, load_with,
+};
 pub use mesh::{Aabb, Material, Mesh, Texture};
 pub use procedural::Builtin;
 pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};

@@ -11,14 +11,17 @@ const PAR_TRIANGLES: usize = 1 << 16;
 ///
 /// Texels are stored row by row from the top, 4 bytes each, in sRGB encoding (as the files store
 /// them); the renderer decodes them to linear.
+///
+/// The texels are shared: cloning a texture (every material that uses one image holds a clone)
+/// copies a pointer, not the pixels. Build one from a `Vec<u8>` with `.into()`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     /// Width in texels (at least 1).
     pub width: u32,
     /// Height in texels (at least 1).
     pub height: u32,
-    /// `width * height * 4` bytes of sRGB-encoded RGBA.
-    pub rgba8: Vec<u8>,
+    /// `width * height * 4` bytes of sRGB-encoded RGBA, shared by every clone.
+    pub rgba8: std::sync::Arc<[u8]>,
     /// Where the texture came from (a path or `"embedded"`), for messages.
     pub source: String,
 }

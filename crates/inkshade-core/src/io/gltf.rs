@@ -5,24 +5,54 @@
 //! are decoded here too, with every offset checked, because the crate's `Reader` panics on some
 //! malformed files (an accessor with `count: 0`, a mismatched element type) and its errors are
 //! a bare `None`.
+//!
+//! # Hostile files
+//!
+//! A glTF file is small next to what it can ask for, so the loader works in bounded steps:
+//!
+//! 1. Buffer and image URIs are side files, resolved through the `side` module: only files
+//!    inside the model's folder (a refused buffer is an error, a refused image a warning).
+//!    A buffer is read only up to the length it declares, and messages never quote more of
+//!    it than that.
+//! 2. The node hierarchy is walked once, counting every visited (node, path): a node reached
+//!    through several parents is placed once per path, so `"children": [1, 1]` repeated 40
+//!    levels deep means 2^40 placements. The walk stops with an error after
+//!    [`MAX_NODE_VISITS`] visits, in well under a second.
+//! 3. The expanded size (vertices and triangles over every placement, from the accessors'
+//!    declared counts, checked against their data) is computed before anything is decoded and
+//!    refused beyond [`LoadOptions::max_vertices`] / [`LoadOptions::max_triangles`], so 10,000
+//!    nodes that place one mesh cannot exhaust memory.
+//! 4. Each accessor is decoded once and shared by every placement; each image (keyed by its
+//!    canonical file, its buffer view, or its index for `data:` URIs) is decoded once within
+//!    the texture budget, and its pixels are shared by every material.
 
 use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
 use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use base64::Engine as _;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
-use super::{BAD_INDEX, LoadError, Loaded, Location, finish};
+use super::image::TextureBudget;
+use super::side::{SideFiles, quote_ref};
+use super::{
+    BAD_INDEX, LoadError, LoadOptions, Loaded, Location, RAISE_TRIANGLES, RAISE_VERTICES,
+    display_name, finish,
+};
 use crate::mesh::{Material, Mesh, Texture};
 
 /// Most elements read from an accessor that has no buffer view (all zeros plus sparse values);
 /// a larger count is surely corrupt and would only exhaust memory.
 const MAX_VIEWLESS_COUNT: usize = 1 << 24;
-/// Most mesh instances placed by the node hierarchy (guards against exponential DAGs).
-const MAX_INSTANCES: usize = 100_000;
+/// Most (node, path) visits of the node walk: a hierarchy that expands to more placements is
+/// refused (it is a DAG whose shared children multiply, not a scene anyone exported).
+pub(crate) const MAX_NODE_VISITS: usize = 1_000_000;
+/// Most primitive placements built (mesh instances times their primitives): each costs some
+/// work even when it adds no triangles.
+const MAX_PRIMITIVE_PLACEMENTS: u64 = 1 << 22;
 /// Extensions a file may require that this loader handles: quantized attributes are decoded by
 /// the generic accessor reader; the others only refine materials, whose base colour still
 /// applies.
@@ -37,7 +67,7 @@ const MAX_DEPTH: usize = 256;
 
 /// Parses a glTF or GLB file held in `data`; `path` names it and locates external buffers and
 /// images.
-pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
+pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loaded, LoadError> {
     let is_glb = data.starts_with(b"glTF");
     if is_glb {
         check_glb(data, path)?;
@@ -83,20 +113,8 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
             ),
         ));
     }
-    let dir = path.parent().unwrap_or(Path::new(""));
-    let buffers = resolve_buffers(&doc, blob.as_deref(), dir, path)?;
-    let mut b = Builder {
-        path,
-        dir,
-        buffers: &buffers,
-        mesh: Mesh::default(),
-        warnings: Vec::new(),
-        material_map: HashMap::new(),
-        images: HashMap::new(),
-        skipped_modes: 0,
-        instances: 0,
-        object_set: HashSet::new(),
-    };
+    let side = SideFiles::new(path, opts);
+    let buffers = resolve_buffers(&doc, blob.as_deref(), &side, path)?;
     let roots: Vec<::gltf::Node> = if let Some(scene) = doc.default_scene() {
         scene.nodes().collect()
     } else if doc.scenes().len() > 0 {
@@ -112,9 +130,29 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
             .filter(|n| !children.contains(&n.index()))
             .collect()
     };
-    let mut ancestors = Vec::new();
-    for root in roots {
-        b.node(&root, Mat4::IDENTITY, &mut ancestors)?;
+    let mut warnings = Vec::new();
+    let placements = walk(&doc, &roots, path, &mut warnings)?;
+    let totals = expanded_size(&doc, &placements, path, opts)?;
+    let mut b = Builder {
+        path,
+        side: &side,
+        buffers: &buffers,
+        mesh: Mesh::default(),
+        warnings,
+        material_map: HashMap::new(),
+        images: HashMap::new(),
+        image_files: HashMap::new(),
+        budget: TextureBudget::new(opts.max_texture_bytes),
+        skipped_modes: 0,
+        object_set: HashSet::new(),
+        floats: HashMap::new(),
+        indices: HashMap::new(),
+        decoded: 0,
+        total_vertices: totals.vertices,
+    };
+    b.reserve(&totals)?;
+    for p in &placements {
+        b.place(p)?;
     }
     if b.skipped_modes > 0 {
         b.warnings.push(format!(
@@ -122,15 +160,214 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
             b.skipped_modes
         ));
     }
-    if b.instances > MAX_INSTANCES {
-        b.warnings.push(format!(
-            "the node hierarchy places more than {MAX_INSTANCES} mesh instances; the rest were \
-             skipped"
-        ));
-    }
     let format = if is_glb { "glTF binary (.glb)" } else { "glTF" };
     let Builder { mesh, warnings, .. } = b;
     finish(path, mesh, format.to_owned(), warnings, 0)
+}
+
+/// One mesh placed by the node hierarchy.
+struct Placement<'d> {
+    node: ::gltf::Node<'d>,
+    mesh: ::gltf::Mesh<'d>,
+    world: Mat4,
+}
+
+/// The node walk's state: placements found, visits counted, what was cut.
+struct Walk<'d> {
+    placements: Vec<Placement<'d>>,
+    visits: usize,
+    on_path: Vec<bool>,
+    cycles: usize,
+    too_deep: usize,
+}
+
+impl<'d> Walk<'d> {
+    /// Visits `node` under `parent`; `Err(())` once [`MAX_NODE_VISITS`] is passed.
+    fn visit(&mut self, node: ::gltf::Node<'d>, parent: Mat4, depth: usize) -> Result<(), ()> {
+        self.visits += 1;
+        if self.visits > MAX_NODE_VISITS {
+            return Err(());
+        }
+        let i = node.index();
+        if self.on_path.get(i).copied().unwrap_or(false) {
+            self.cycles += 1;
+            return Ok(());
+        }
+        if depth >= MAX_DEPTH {
+            self.too_deep += 1;
+            return Ok(());
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if let Some(mesh) = node.mesh() {
+            self.placements.push(Placement {
+                node: node.clone(),
+                mesh,
+                world,
+            });
+        }
+        if let Some(flag) = self.on_path.get_mut(i) {
+            *flag = true;
+        }
+        let result = node
+            .children()
+            .try_for_each(|child| self.visit(child, world, depth + 1));
+        if let Some(flag) = self.on_path.get_mut(i) {
+            *flag = false;
+        }
+        result
+    }
+}
+
+/// Walks the node hierarchy from `roots`, counting every (node, path) visited against
+/// [`MAX_NODE_VISITS`]; cycles are cut and nodes deeper than [`MAX_DEPTH`] skipped (one warning
+/// each).
+fn walk<'d>(
+    doc: &'d ::gltf::Document,
+    roots: &[::gltf::Node<'d>],
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Placement<'d>>, LoadError> {
+    let mut w = Walk {
+        placements: Vec::new(),
+        visits: 0,
+        on_path: vec![false; doc.nodes().len()],
+        cycles: 0,
+        too_deep: 0,
+    };
+    for root in roots {
+        if w.visit(root.clone(), Mat4::IDENTITY, 0).is_err() {
+            return Err(LoadError::new(
+                path,
+                Location::None,
+                format!(
+                    "the node hierarchy expands to more than {MAX_NODE_VISITS} node placements \
+                     (a node listed as the child of several parents is placed once for every \
+                     path to it, and here the paths multiply); the file is malformed or \
+                     hostile - re-export it with its instancing flattened"
+                ),
+            ));
+        }
+    }
+    if w.cycles > 0 {
+        warnings.push(format!(
+            "the node hierarchy has cycles (a node is its own ancestor, {} time(s)); the cycles \
+             were cut",
+            w.cycles
+        ));
+    }
+    if w.too_deep > 0 {
+        warnings.push(format!(
+            "the node hierarchy is deeper than {MAX_DEPTH} levels; {} deeper node placement(s) \
+             were skipped",
+            w.too_deep
+        ));
+    }
+    Ok(w.placements)
+}
+
+/// What the placements expand to.
+#[derive(Clone, Copy, Debug, Default)]
+struct Totals {
+    vertices: u64,
+    triangles: u64,
+    primitives: u64,
+}
+
+/// The vertices, triangles and primitives one mesh adds per placement, from its accessors'
+/// declared counts (each checked against the data that holds it, so a lying count is reported
+/// as corrupt rather than as large).
+fn mesh_cost(mesh: &::gltf::Mesh, path: &Path) -> Result<Totals, LoadError> {
+    let mut t = Totals::default();
+    for prim in mesh.primitives() {
+        t.primitives += 1;
+        let mode = prim.mode();
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            continue;
+        }
+        let Some(pos) = prim.get(&Semantic::Positions) else {
+            continue;
+        };
+        let corrupt = |e: String| {
+            LoadError::new(
+                path,
+                Location::None,
+                format!(
+                    "mesh {} primitive {}: {e}; the file is corrupt - re-export it",
+                    mesh.index(),
+                    prim.index()
+                ),
+            )
+        };
+        let n = check_count(&pos).map_err(corrupt)? as u64;
+        let k = match prim.indices() {
+            Some(a) => check_count(&a).map_err(corrupt)? as u64,
+            None => n,
+        };
+        t.vertices = t.vertices.saturating_add(n);
+        t.triangles = t.triangles.saturating_add(match mode {
+            Mode::Triangles => k / 3,
+            _ => k.saturating_sub(2),
+        });
+    }
+    Ok(t)
+}
+
+/// Totals over every placement, refused beyond the budgets: computed per mesh once and
+/// multiplied, before any accessor is decoded.
+fn expanded_size(
+    doc: &::gltf::Document,
+    placements: &[Placement],
+    path: &Path,
+    opts: &LoadOptions,
+) -> Result<Totals, LoadError> {
+    let mut per_mesh: Vec<Option<Totals>> = vec![None; doc.meshes().len()];
+    let mut total = Totals::default();
+    for p in placements {
+        let cost = match per_mesh.get(p.mesh.index()).copied().flatten() {
+            Some(c) => c,
+            None => {
+                let c = mesh_cost(&p.mesh, path)?;
+                if let Some(slot) = per_mesh.get_mut(p.mesh.index()) {
+                    *slot = Some(c);
+                }
+                c
+            }
+        };
+        total.vertices = total.vertices.saturating_add(cost.vertices);
+        total.triangles = total.triangles.saturating_add(cost.triangles);
+        total.primitives = total.primitives.saturating_add(cost.primitives);
+    }
+    let instances = placements.len();
+    let expands = format!(
+        "the node hierarchy places {instances} mesh instance(s) that expand to {} triangles and \
+         {} vertices",
+        total.triangles, total.vertices
+    );
+    let err = |msg: String| LoadError::new(path, Location::None, msg);
+    if total.primitives > MAX_PRIMITIVE_PLACEMENTS {
+        return Err(err(format!(
+            "the node hierarchy places {instances} mesh instance(s) with {} primitives in all, \
+             more than the {MAX_PRIMITIVE_PLACEMENTS} this loader builds; the file is malformed \
+             or hostile - merge its primitives or flatten its instancing",
+            total.primitives
+        )));
+    }
+    if total.triangles > opts.max_triangles {
+        return Err(err(format!(
+            "{expands}, more than the limit of {} triangles; {RAISE_TRIANGLES}",
+            opts.max_triangles
+        )));
+    }
+    if total.vertices > opts.max_vertices {
+        return Err(err(format!(
+            "{expands}, more than the limit of {} vertices; {RAISE_VERTICES}",
+            opts.max_vertices
+        )));
+    }
+    Ok(total)
 }
 
 fn le32(data: &[u8], at: usize) -> Option<u32> {
@@ -268,8 +505,18 @@ fn percent_decode(s: &str) -> Vec<u8> {
     out
 }
 
-/// The bytes a URI names: a `data:` URI's payload or a file relative to `dir`.
-fn uri_bytes(uri: &str, dir: &Path) -> Result<Vec<u8>, String> {
+/// Where a URI's bytes are.
+enum UriSource {
+    /// A `data:` URI's payload.
+    Data(Vec<u8>),
+    /// A file, as a path decoded from the URI (percent-decoding and `file://` undone); relative
+    /// to the model's folder unless absolute.
+    File(String),
+}
+
+/// Decodes a URI: a `data:` payload, or the path of a local file. Remote and other schemes are
+/// refused.
+fn parse_uri(uri: &str) -> Result<UriSource, String> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (header, payload) = rest
             .split_once(',')
@@ -277,74 +524,104 @@ fn uri_bytes(uri: &str, dir: &Path) -> Result<Vec<u8>, String> {
         return if header.ends_with(";base64") {
             base64::engine::general_purpose::STANDARD
                 .decode(payload.trim())
+                .map(UriSource::Data)
                 .map_err(|e| format!("the data: URI holds invalid base64 ({e})"))
         } else {
-            Ok(percent_decode(payload))
+            Ok(UriSource::Data(percent_decode(payload)))
         };
     }
     let lower = uri.to_ascii_lowercase();
     if lower.starts_with("http://") || lower.starts_with("https://") {
         return Err(format!(
-            "'{uri}' is a remote URI; remote URIs are not fetched - download the file and \
-             reference it locally"
+            "'{}' is a remote URI; remote URIs are not fetched - download the file and \
+             reference it locally",
+            display_name(uri)
         ));
     }
-    let local = if let Some(p) = uri.strip_prefix("file://") {
-        p
+    let local = if lower.starts_with("file://") {
+        // `file:///abs`, `file://localhost/abs`; what is left is a path like any other.
+        let rest = &uri["file://".len()..];
+        if rest.to_ascii_lowercase().starts_with("localhost/") {
+            &rest["localhost".len()..]
+        } else {
+            rest
+        }
     } else if uri.contains("://") {
         return Err(format!(
-            "'{uri}' uses an unsupported URI scheme; reference a local file"
+            "'{}' uses an unsupported URI scheme; reference a local file",
+            display_name(uri)
         ));
     } else {
         uri
     };
-    let decoded = String::from_utf8_lossy(&percent_decode(local)).into_owned();
-    let file = dir.join(&decoded);
-    super::read_side_file(&file).map_err(|e| {
-        format!(
-            "cannot read {} ({e}); put it next to the glTF file",
-            file.display()
-        )
-    })
+    Ok(UriSource::File(
+        String::from_utf8_lossy(&percent_decode(local)).into_owned(),
+    ))
 }
 
+/// Reads every buffer's bytes: the GLB `BIN` chunk, a `data:` URI or a side file, cut to the
+/// length the buffer declares.
 fn resolve_buffers<'b>(
     doc: &::gltf::Document,
     blob: Option<&'b [u8]>,
-    dir: &Path,
+    side: &SideFiles,
     path: &Path,
 ) -> Result<Vec<Cow<'b, [u8]>>, LoadError> {
     let mut out = Vec::new();
     for buffer in doc.buffers() {
         let i = buffer.index();
-        let bytes: Cow<'b, [u8]> = match buffer.source() {
+        let declared = buffer.length();
+        let err = |msg: String| LoadError::new(path, Location::None, format!("buffer {i}: {msg}"));
+        let mut bytes: Cow<'b, [u8]> = match buffer.source() {
             ::gltf::buffer::Source::Bin => Cow::Borrowed(blob.ok_or_else(|| {
-                LoadError::new(
-                    path,
-                    Location::None,
-                    format!(
-                        "buffer {i} refers to the GLB binary chunk, but the file has none; the \
-                         file is corrupt - re-export it"
-                    ),
+                err(
+                    "it refers to the GLB binary chunk, but the file has none; the file is \
+                     corrupt - re-export it"
+                        .to_owned(),
                 )
             })?),
-            ::gltf::buffer::Source::Uri(uri) => {
-                Cow::Owned(uri_bytes(uri, dir).map_err(|e| {
-                    LoadError::new(path, Location::None, format!("buffer {i}: {e}"))
-                })?)
-            }
+            ::gltf::buffer::Source::Uri(uri) => match parse_uri(uri).map_err(&err)? {
+                UriSource::Data(d) => Cow::Owned(d),
+                UriSource::File(name) => {
+                    let quoted = quote_ref(uri, &name);
+                    let hint = "put it next to the glTF file";
+                    let file = side
+                        .resolve(side.root(), &name)
+                        .map_err(|e| err(e.describe("buffer file", &quoted, hint)))?;
+                    // Only the declared bytes are read; a longer file is never measured.
+                    let limit = declared as u64;
+                    if limit > side.max_file_bytes() {
+                        return Err(err(format!(
+                            "it declares {declared} bytes, more than the limit of {} bytes for \
+                             one file; raise it with --max-file-bytes N if the file is genuine",
+                            side.max_file_bytes()
+                        )));
+                    }
+                    Cow::Owned(
+                        side.read(&file, Some(limit))
+                            .map_err(|e| err(e.describe("buffer file", &quoted, hint)))?,
+                    )
+                }
+            },
         };
-        if bytes.len() < buffer.length() {
+        if bytes.len() < declared {
             return Err(LoadError::new(
                 path,
                 Location::None,
                 format!(
-                    "buffer {i} declares {} bytes but its data has only {}; the buffer file is \
-                     truncated - copy or export it again",
-                    buffer.length(),
-                    bytes.len()
+                    "buffer {i} is shorter than the {declared} bytes it declares; the buffer \
+                     file is truncated - copy or export it again"
                 ),
             ));
+        }
+        // Keep only the declared bytes: messages about offsets then quote only what the
+        // model declares.
+        match &mut bytes {
+            Cow::Borrowed(b) => {
+                let full: &'b [u8] = b;
+                *b = &full[..declared];
+            }
+            Cow::Owned(v) => v.truncate(declared),
         }
         out.push(bytes);
     }
@@ -554,39 +831,52 @@ fn read_indices(acc: &::gltf::Accessor, buffers: &[Cow<'_, [u8]>]) -> Result<Vec
     Ok(out)
 }
 
+/// Which image data a glTF image is, so that images naming the same data decode once.
+#[derive(Clone, PartialEq, Eq, Hash)]
+enum ImageKey {
+    /// A side file, by canonical path.
+    File(PathBuf),
+    /// An image in a buffer view, by view index.
+    View(usize),
+    /// A `data:` URI, by image index.
+    Data(usize),
+}
+
 struct Builder<'a, 'b> {
     path: &'a Path,
-    dir: &'a Path,
+    side: &'a SideFiles,
     buffers: &'a [Cow<'b, [u8]>],
     mesh: Mesh,
     warnings: Vec<String>,
     material_map: HashMap<Option<usize>, u32>,
+    /// Textures by image index.
     images: HashMap<usize, Option<Texture>>,
+    /// Textures by the data they decode, shared between image indices.
+    image_files: HashMap<ImageKey, Option<Texture>>,
+    budget: TextureBudget,
     skipped_modes: usize,
-    instances: usize,
     object_set: HashSet<String>,
+    /// Decoded float accessors, shared by every placement that uses them.
+    floats: HashMap<usize, Rc<Vec<f32>>>,
+    /// Decoded index accessors, shared likewise.
+    indices: HashMap<usize, Rc<Vec<u32>>>,
+    /// Accessors decoded so far (each once).
+    decoded: usize,
+    /// Vertices the whole model expands to (for reserving optional attributes once).
+    total_vertices: u64,
 }
 
-/// Appends `values` to an optional per-vertex array, creating it (padded with `fill` for the
-/// vertices before) when this is its first primitive, or pads with `fill` when `values` is
-/// `None`.
-fn append<T: Copy>(
-    dst: &mut Option<Vec<T>>,
-    values: Option<Vec<T>>,
-    before: usize,
-    added: usize,
-    fill: T,
-) {
-    match (dst.as_mut(), values) {
-        (Some(d), Some(v)) => d.extend(v),
-        (None, Some(v)) => {
-            let mut d = vec![fill; before];
-            d.extend(v);
-            *dst = Some(d);
-        }
-        (Some(d), None) => d.resize(before + added, fill),
-        (None, None) => {}
-    }
+/// `Vec::try_reserve_exact`, as a message on failure.
+fn try_reserve<T>(v: &mut Vec<T>, additional: u64, what: &str) -> Result<(), String> {
+    usize::try_from(additional)
+        .ok()
+        .and_then(|n| v.try_reserve_exact(n).ok())
+        .ok_or_else(|| {
+            format!(
+                "there is not enough memory for {additional} {what}; free memory or load a \
+                 smaller model"
+            )
+        })
 }
 
 impl Builder<'_, '_> {
@@ -594,47 +884,79 @@ impl Builder<'_, '_> {
         LoadError::new(self.path, Location::None, msg)
     }
 
-    fn node(
-        &mut self,
-        node: &::gltf::Node,
-        parent: Mat4,
-        ancestors: &mut Vec<usize>,
-    ) -> Result<(), LoadError> {
-        if ancestors.contains(&node.index()) {
-            self.warnings.push(format!(
-                "node {} is its own ancestor (a cycle in the hierarchy); the cycle was cut",
-                node.index()
-            ));
-            return Ok(());
-        }
-        if ancestors.len() >= MAX_DEPTH {
-            self.warnings.push(format!(
-                "the node hierarchy is deeper than {MAX_DEPTH} levels; deeper nodes were skipped"
-            ));
-            return Ok(());
-        }
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-        if let Some(mesh) = node.mesh() {
-            self.instances += 1;
-            if self.instances <= MAX_INSTANCES {
-                let name = node
-                    .name()
-                    .or(mesh.name())
-                    .map(str::to_owned)
-                    .unwrap_or_else(|| format!("node {}", node.index()));
-                if self.object_set.insert(name.clone()) {
-                    self.mesh.objects.push(name);
-                }
-                for prim in mesh.primitives() {
-                    self.primitive(&prim, world, mesh.index())?;
-                }
+    /// Reserves the mesh's arrays for everything the placements add, failing with an error
+    /// rather than aborting when memory is short.
+    fn reserve(&mut self, t: &Totals) -> Result<(), LoadError> {
+        let m = &mut self.mesh;
+        try_reserve(&mut m.positions, t.vertices, "vertices")
+            .and_then(|()| try_reserve(&mut m.indices, t.triangles, "triangles"))
+            .and_then(|()| try_reserve(&mut m.material_ids, t.triangles, "triangles"))
+            .map_err(|e| self.error(e))
+    }
+
+    /// Appends `values` to an optional per-vertex array, creating it (padded with `fill` for
+    /// the vertices before, and reserved for the whole model) when this is its first primitive,
+    /// or pads with `fill` when `values` is `None`.
+    fn append<T: Copy>(
+        total: u64,
+        dst: &mut Option<Vec<T>>,
+        values: Option<Vec<T>>,
+        before: usize,
+        added: usize,
+        fill: T,
+    ) -> Result<(), String> {
+        match (dst.as_mut(), values) {
+            (Some(d), Some(v)) => d.extend(v),
+            (None, Some(v)) => {
+                let mut d = Vec::new();
+                try_reserve(&mut d, total.max((before + v.len()) as u64), "vertices")?;
+                d.resize(before, fill);
+                d.extend(v);
+                *dst = Some(d);
             }
+            (Some(d), None) => d.resize(before + added, fill),
+            (None, None) => {}
         }
-        ancestors.push(node.index());
-        for child in node.children() {
-            self.node(&child, world, ancestors)?;
+        Ok(())
+    }
+
+    /// Accessor `acc` as floats, decoded on first use.
+    fn floats(&mut self, acc: &::gltf::Accessor) -> Result<Rc<Vec<f32>>, String> {
+        if let Some(v) = self.floats.get(&acc.index()) {
+            return Ok(Rc::clone(v));
         }
-        ancestors.pop();
+        let v = Rc::new(read_floats(acc, self.buffers)?);
+        self.decoded += 1;
+        self.floats.insert(acc.index(), Rc::clone(&v));
+        Ok(v)
+    }
+
+    /// Accessor `acc` as indices, decoded on first use.
+    fn indices(&mut self, acc: &::gltf::Accessor) -> Result<Rc<Vec<u32>>, String> {
+        if let Some(v) = self.indices.get(&acc.index()) {
+            return Ok(Rc::clone(v));
+        }
+        let v = Rc::new(read_indices(acc, self.buffers)?);
+        self.decoded += 1;
+        self.indices.insert(acc.index(), Rc::clone(&v));
+        Ok(v)
+    }
+
+    /// Adds one placement's mesh.
+    fn place(&mut self, p: &Placement) -> Result<(), LoadError> {
+        let name = p
+            .node
+            .name()
+            .or(p.mesh.name())
+            .map(str::to_owned)
+            .unwrap_or_else(|| format!("node {}", p.node.index()));
+        if !self.object_set.contains(&name) {
+            self.object_set.insert(name.clone());
+            self.mesh.objects.push(name);
+        }
+        for prim in p.mesh.primitives() {
+            self.primitive(&prim, p.world, p.mesh.index())?;
+        }
         Ok(())
     }
 
@@ -664,7 +986,6 @@ impl Builder<'_, '_> {
                 pos_acc.dimensions()
             )));
         }
-        let bufs = self.buffers;
         let path = self.path;
         let wrap = |e: String| {
             LoadError::new(
@@ -673,7 +994,8 @@ impl Builder<'_, '_> {
                 format!("{what}: {e}; the file is corrupt - re-export it"),
             )
         };
-        let raw = read_floats(&pos_acc, bufs).map_err(wrap)?;
+        let no_memory = |e: String| LoadError::new(path, Location::None, format!("{what}: {e}"));
+        let raw = self.floats(&pos_acc).map_err(wrap)?;
         let n = raw.len() / 3;
         let base = self.mesh.positions.len();
         self.mesh.positions.extend(
@@ -685,7 +1007,7 @@ impl Builder<'_, '_> {
         let mut attr_warn = Vec::new();
         let normals = match prim.get(&Semantic::Normals) {
             Some(a) if a.dimensions() == Dimensions::Vec3 && a.count() == n => {
-                Some(read_floats(&a, bufs).map_err(wrap)?)
+                Some(self.floats(&a).map_err(wrap)?)
             }
             Some(_) => {
                 attr_warn.push("NORMAL");
@@ -700,7 +1022,7 @@ impl Builder<'_, '_> {
         });
         let uvs = match prim.get(&Semantic::TexCoords(0)) {
             Some(a) if a.dimensions() == Dimensions::Vec2 && a.count() == n => {
-                Some(read_floats(&a, bufs).map_err(wrap)?)
+                Some(self.floats(&a).map_err(wrap)?)
             }
             Some(_) => {
                 attr_warn.push("TEXCOORD_0");
@@ -719,7 +1041,7 @@ impl Builder<'_, '_> {
                     && a.count() == n =>
             {
                 let k = a.dimensions().multiplicity();
-                let v = read_floats(&a, bufs).map_err(wrap)?;
+                let v = self.floats(&a).map_err(wrap)?;
                 Some(
                     v.chunks_exact(k)
                         .map(|c| Vec4::new(c[0], c[1], c[2], c.get(3).copied().unwrap_or(1.0)))
@@ -738,13 +1060,16 @@ impl Builder<'_, '_> {
                 attr_warn.join(", ")
             ));
         }
-        append(&mut self.mesh.normals, normals, base, n, Vec3::ZERO);
-        append(&mut self.mesh.uvs, uvs, base, n, Vec2::ZERO);
-        append(&mut self.mesh.colors, colors, base, n, Vec4::ONE);
+        let total = self.total_vertices;
+        Self::append(total, &mut self.mesh.normals, normals, base, n, Vec3::ZERO)
+            .map_err(no_memory)?;
+        Self::append(total, &mut self.mesh.uvs, uvs, base, n, Vec2::ZERO).map_err(no_memory)?;
+        Self::append(total, &mut self.mesh.colors, colors, base, n, Vec4::ONE)
+            .map_err(no_memory)?;
 
-        let idx: Vec<u32> = match prim.indices() {
-            Some(a) => read_indices(&a, bufs).map_err(wrap)?,
-            None => (0..n as u32).collect(),
+        let idx: Rc<Vec<u32>> = match prim.indices() {
+            Some(a) => self.indices(&a).map_err(wrap)?,
+            None => Rc::new((0..n as u32).collect()),
         };
         let flip = world.determinant() < 0.0;
         let at = |i: u32| -> u32 {
@@ -807,8 +1132,9 @@ impl Builder<'_, '_> {
                 let texture = pbr.base_color_texture().and_then(|info| {
                     if info.tex_coord() != 0 {
                         self.warnings.push(format!(
-                            "material '{name}': its base colour texture uses TEXCOORD_{}, only \
+                            "material '{}': its base colour texture uses TEXCOORD_{}, only \
                              TEXCOORD_0 is read",
+                            display_name(&name),
                             info.tex_coord()
                         ));
                     }
@@ -828,35 +1154,145 @@ impl Builder<'_, '_> {
         i
     }
 
+    /// The texture of `image`, decoded once per distinct image data within the texture budget;
+    /// `None` (and one warning) when it cannot be read, is refused or does not decode.
     fn image(&mut self, image: &::gltf::Image, material: &str) -> Option<Texture> {
         if let Some(t) = self.images.get(&image.index()) {
             return t.clone();
         }
-        let (bytes, source) = match image.source() {
-            ::gltf::image::Source::View { view, .. } => (
-                view_slice(&view, self.buffers).map(<[u8]>::to_vec),
-                format!("embedded image {}", image.index()),
-            ),
-            ::gltf::image::Source::Uri { uri, .. } => {
-                let source = if uri.starts_with("data:") {
-                    format!("embedded image {}", image.index())
-                } else {
-                    self.dir.join(uri).display().to_string()
-                };
-                (uri_bytes(uri, self.dir), source)
-            }
-        };
-        let texture = bytes.and_then(|b| super::image::decode_texture(&b, &source));
-        let out = match texture {
-            Ok(t) => Some(t),
+        let out = match self.decode_image(image) {
+            Ok(t) => t,
             Err(e) => {
                 self.warnings.push(format!(
-                    "material '{material}': {e}; the material keeps its colour"
+                    "material '{}': {e}; the material keeps its colour",
+                    display_name(material)
                 ));
                 None
             }
         };
         self.images.insert(image.index(), out.clone());
         out
+    }
+
+    /// Finds and decodes `image`'s data. `Ok(None)` for data that already failed under another
+    /// image index (warned about then).
+    fn decode_image(&mut self, image: &::gltf::Image) -> Result<Option<Texture>, String> {
+        let embedded = format!("embedded image {}", image.index());
+        let (key, bytes, source): (ImageKey, Cow<[u8]>, String) = match image.source() {
+            ::gltf::image::Source::View { view, .. } => {
+                let key = ImageKey::View(view.index());
+                if let Some(t) = self.image_files.get(&key) {
+                    return Ok(t.clone());
+                }
+                let bytes = view_slice(&view, self.buffers)
+                    .map_err(|e| format!("texture {embedded}: {e}"))?;
+                (key, Cow::Borrowed(bytes), embedded)
+            }
+            ::gltf::image::Source::Uri { uri, .. } => {
+                match parse_uri(uri).map_err(|e| format!("texture: {e}"))? {
+                    UriSource::Data(d) => (ImageKey::Data(image.index()), Cow::Owned(d), embedded),
+                    UriSource::File(name) => {
+                        let quoted = quote_ref(uri, &name);
+                        let hint = "put it next to the glTF file";
+                        let file = self
+                            .side
+                            .resolve(self.side.root(), &name)
+                            .map_err(|e| e.describe("texture", &quoted, hint))?;
+                        let key = ImageKey::File(file.real.clone());
+                        if let Some(t) = self.image_files.get(&key) {
+                            return Ok(t.clone());
+                        }
+                        match self.side.read(&file, None) {
+                            Ok(b) => (key, Cow::Owned(b), quoted),
+                            Err(e) => {
+                                self.image_files.insert(key, None);
+                                return Err(e.describe("texture", &quoted, hint));
+                            }
+                        }
+                    }
+                }
+            }
+        };
+        let result = self.budget.decode(&bytes, &source);
+        let t = result.as_ref().ok().cloned();
+        self.image_files.insert(key, t.clone());
+        result.map(Some)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A glTF with one triangle mesh (3 vertices, indexed) placed by `nodes` nodes.
+    fn instanced(nodes: usize) -> String {
+        let mut buf = Vec::new();
+        for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+        for i in [0u16, 1, 2, 0] {
+            buf.extend_from_slice(&i.to_le_bytes());
+        }
+        let b64 = base64::engine::general_purpose::STANDARD.encode(&buf);
+        let node_list: Vec<String> = (0..nodes)
+            .map(|i| format!(r#"{{"mesh":0,"translation":[{i},0,0]}}"#))
+            .collect();
+        let roots: Vec<String> = (0..nodes).map(|i| i.to_string()).collect();
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},
+            "buffers":[{{"byteLength":44,"uri":"data:;base64,{b64}"}}],
+            "bufferViews":[{{"buffer":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":6}}],
+            "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+                         {{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+            "nodes":[{}],"scenes":[{{"nodes":[{}]}}],"scene":0}}"#,
+            node_list.join(","),
+            roots.join(",")
+        )
+    }
+
+    #[test]
+    fn instances_share_one_decode_per_accessor() {
+        let json = instanced(5);
+        let doc = ::gltf::Gltf::from_slice(json.as_bytes()).unwrap().document;
+        let opts = LoadOptions::default();
+        let path = Path::new("mem.gltf");
+        let side = SideFiles::new(path, &opts);
+        let buffers = resolve_buffers(&doc, None, &side, path).unwrap();
+        let roots: Vec<_> = doc.default_scene().unwrap().nodes().collect();
+        let mut warnings = Vec::new();
+        let placements = walk(&doc, &roots, path, &mut warnings).unwrap();
+        assert_eq!(placements.len(), 5);
+        let totals = expanded_size(&doc, &placements, path, &opts).unwrap();
+        assert_eq!((totals.vertices, totals.triangles), (15, 5));
+        let mut b = Builder {
+            path,
+            side: &side,
+            buffers: &buffers,
+            mesh: Mesh::default(),
+            warnings,
+            material_map: HashMap::new(),
+            images: HashMap::new(),
+            image_files: HashMap::new(),
+            budget: TextureBudget::new(opts.max_texture_bytes),
+            skipped_modes: 0,
+            object_set: HashSet::new(),
+            floats: HashMap::new(),
+            indices: HashMap::new(),
+            decoded: 0,
+            total_vertices: totals.vertices,
+        };
+        b.reserve(&totals).unwrap();
+        for p in &placements {
+            b.place(p).unwrap();
+        }
+        // POSITION and the indices, each decoded once for five placements.
+        assert_eq!(b.decoded, 2);
+        assert_eq!(b.mesh.positions.len(), 15);
+        assert_eq!(b.mesh.positions[13], Vec3::new(5.0, 0.0, 0.0));
+        assert_eq!(b.mesh.indices.len(), 5);
+        assert_eq!(b.mesh.indices[4], [12, 13, 14]);
+        // Nothing was reserved twice: the arrays were sized once, up front.
+        assert_eq!(b.mesh.positions.capacity(), 15);
     }
 }

@@ -1,18 +1,35 @@
 //! Texture decoding: PNG (`png` crate) and JPEG (`jpeg-decoder`) into RGBA8 [`Texture`]s.
 //!
 //! Loaders call these for OBJ `map_Kd` and glTF `baseColorTexture` images; a texture that fails
-//! to decode becomes a warning and the material keeps its colour.
+//! to decode, or that is refused, becomes a warning and the material keeps its colour.
+//!
+//! A compressed image is tiny next to its pixels: a 261 KB PNG can declare 16384x16384 texels,
+//! a gigabyte once decoded. So the decoded size (`width * height * 4`) is read from the image's
+//! header and checked against a budget *before* anything is decoded: per model, over all its
+//! distinct images, [`LoadOptions::max_texture_bytes`](super::LoadOptions::max_texture_bytes)
+//! (the loaders keep the running total), and never more than [`MAX_TEXTURE_SIZE`] texels in
+//! either direction. The pixels are stored once in an [`Arc`] that every material using the
+//! image shares.
+//!
+//! Messages name the texture but quote nothing of its content (not even its size in texels), so
+//! that a model cannot use them to learn about files it names.
 
 use std::io::Cursor;
 use std::path::Path;
+use std::sync::Arc;
 
+use super::LoadOptions;
 use crate::mesh::Texture;
 
-/// Largest accepted width or height in texels; bigger images are refused (they would need
-/// gigabytes of memory and no GPU samples them anyway).
+/// Largest accepted width or height in texels; bigger images are refused (no GPU samples them).
 pub const MAX_TEXTURE_SIZE: u32 = 16384;
 
-/// Reads and decodes the PNG or JPEG file at `path`.
+/// Bytes the PNG decoder may allocate for its own buffers (rows, text and ICC chunks); the
+/// pixels themselves are budgeted separately.
+const PNG_DECODER_BYTES: usize = 64 << 20;
+
+/// Reads and decodes the PNG or JPEG file at `path`, a file the user named directly (the CLI's
+/// `--texture`), within the default texture budget.
 ///
 /// # Errors
 /// A message saying why the file could not be read or decoded.
@@ -22,20 +39,91 @@ pub fn load_texture_file(path: &Path) -> Result<Texture, String> {
     decode_texture(&bytes, &path.display().to_string())
 }
 
+/// Decodes PNG or JPEG bytes within the default budget,
+/// [`LoadOptions::DEFAULT_MAX_TEXTURE_BYTES`]; see [`decode_texture_within`].
+///
+/// # Errors
+/// As [`decode_texture_within`].
+pub fn decode_texture(bytes: &[u8], source: &str) -> Result<Texture, String> {
+    decode_texture_within(bytes, source, LoadOptions::DEFAULT_MAX_TEXTURE_BYTES)
+}
+
 /// Decodes PNG or JPEG bytes (recognised by their signature) into an RGBA8 texture; `source`
-/// names it in messages and in [`Texture::source`].
+/// names it in messages and in [`Texture::source`]. An image whose decoded RGBA8 pixels
+/// (`width * height * 4` bytes, read from its header) exceed `max_bytes` is refused before it
+/// is decoded.
 ///
 /// PNG palette, grey, grey+alpha and 16-bit images are expanded to 8-bit RGBA; JPEG grey, RGB
 /// and CMYK are converted to RGBA with alpha 255.
 ///
 /// # Errors
-/// A message for an unknown image format, a corrupt image, or one larger than
-/// [`MAX_TEXTURE_SIZE`] in either direction.
-pub fn decode_texture(bytes: &[u8], source: &str) -> Result<Texture, String> {
+/// A message for an unknown image format, a corrupt image, one larger than
+/// [`MAX_TEXTURE_SIZE`] in either direction, or one over `max_bytes`.
+pub fn decode_texture_within(
+    bytes: &[u8],
+    source: &str,
+    max_bytes: u64,
+) -> Result<Texture, String> {
+    decode_limited(bytes, source, max_bytes, max_bytes)
+}
+
+/// The decoded-texture budget of one model load: the per-load total, and what distinct images
+/// have used so far.
+pub(crate) struct TextureBudget {
+    max: u64,
+    used: u64,
+}
+
+impl TextureBudget {
+    /// A fresh budget of `max` bytes.
+    pub(crate) fn new(max: u64) -> Self {
+        Self { max, used: 0 }
+    }
+
+    /// Decodes one distinct image within what is left of the budget, and charges it.
+    pub(crate) fn decode(&mut self, bytes: &[u8], source: &str) -> Result<Texture, String> {
+        let left = self.max.saturating_sub(self.used);
+        let t = decode_limited(bytes, source, left, self.max)?;
+        self.used = self.used.saturating_add(t.rgba8.len() as u64);
+        Ok(t)
+    }
+}
+
+/// Decodes with `left` bytes of a `max`-byte budget available.
+fn decode_limited(bytes: &[u8], source: &str, left: u64, max: u64) -> Result<Texture, String> {
+    let check = |w: u32, h: u32| -> Result<(), String> {
+        if w == 0 || h == 0 {
+            return Err(format!(
+                "texture {source} is empty (its header declares no texels); re-export it"
+            ));
+        }
+        if w > MAX_TEXTURE_SIZE || h > MAX_TEXTURE_SIZE {
+            return Err(format!(
+                "texture {source} is larger than {MAX_TEXTURE_SIZE}x{MAX_TEXTURE_SIZE} texels; \
+                 scale it down"
+            ));
+        }
+        let need = u64::from(w) * u64::from(h) * 4;
+        if need > left {
+            let budget = if left == max {
+                format!("the texture budget of {max} bytes")
+            } else {
+                format!(
+                    "the {left} bytes left of the texture budget ({max} bytes for all of a \
+                     model's textures)"
+                )
+            };
+            return Err(format!(
+                "texture {source} refused: decoded, it would need more than {budget}; scale it \
+                 down, or raise the budget with --max-texture-bytes N"
+            ));
+        }
+        Ok(())
+    };
     let (width, height, rgba8) = if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-        decode_png(bytes).map_err(|e| format!("texture {source}: {e}"))?
+        decode_png(bytes, &check).map_err(|e| e.message(source, "PNG"))?
     } else if bytes.starts_with(&[0xFF, 0xD8]) {
-        decode_jpeg(bytes).map_err(|e| format!("texture {source}: {e}"))?
+        decode_jpeg(bytes, &check).map_err(|e| e.message(source, "JPEG"))?
     } else {
         return Err(format!(
             "texture {source} is neither PNG nor JPEG; convert it to PNG"
@@ -44,76 +132,107 @@ pub fn decode_texture(bytes: &[u8], source: &str) -> Result<Texture, String> {
     Ok(Texture {
         width,
         height,
-        rgba8,
+        rgba8: Arc::from(rgba8),
         source: source.to_owned(),
     })
 }
 
-fn check_size(width: u32, height: u32) -> Result<(), String> {
-    if width == 0 || height == 0 {
-        return Err(format!("the image is empty ({width}x{height})"));
-    }
-    if width > MAX_TEXTURE_SIZE || height > MAX_TEXTURE_SIZE {
-        return Err(format!(
-            "the image is {width}x{height}, larger than {MAX_TEXTURE_SIZE}x{MAX_TEXTURE_SIZE}; \
-             scale it down"
-        ));
-    }
-    Ok(())
+/// Why an image did not decode.
+enum DecodeError {
+    /// Refused by the size checks, with the full message.
+    Refused(String),
+    /// The data is corrupt; the decoder's own words are not quoted (they can hold the file's
+    /// bytes).
+    Corrupt,
+    /// The pixels did not fit in memory.
+    NoMemory,
 }
 
-fn decode_png(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
+impl DecodeError {
+    fn message(self, source: &str, kind: &str) -> String {
+        match self {
+            DecodeError::Refused(m) => m,
+            DecodeError::Corrupt => format!(
+                "texture {source} is not a valid {kind} (corrupt or truncated); re-export it"
+            ),
+            DecodeError::NoMemory => {
+                format!("texture {source} does not fit in memory once decoded; scale it down")
+            }
+        }
+    }
+}
+
+/// A zeroed buffer of `len` bytes, or [`DecodeError::NoMemory`].
+fn zeroed(len: usize) -> Result<Vec<u8>, DecodeError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)
+        .map_err(|_| DecodeError::NoMemory)?;
+    v.resize(len, 0);
+    Ok(v)
+}
+
+type SizeCheck<'a> = dyn Fn(u32, u32) -> Result<(), String> + 'a;
+
+fn decode_png(bytes: &[u8], check: &SizeCheck) -> Result<(u32, u32, Vec<u8>), DecodeError> {
     let mut decoder = png::Decoder::new_with_limits(
         Cursor::new(bytes),
         png::Limits {
-            bytes: (MAX_TEXTURE_SIZE as usize) * (MAX_TEXTURE_SIZE as usize) * 8,
+            bytes: PNG_DECODER_BYTES,
         },
     );
-    {
+    let (hw, hh) = {
         let info = decoder
             .read_header_info()
-            .map_err(|e| format!("corrupt PNG: {e}"))?;
-        check_size(info.width, info.height)?;
-    }
+            .map_err(|_| DecodeError::Corrupt)?;
+        (info.width, info.height)
+    };
+    // The header alone decides: nothing is inflated before this check.
+    check(hw, hh).map_err(DecodeError::Refused)?;
     // EXPAND turns palette and low-bit grey into 8-bit and tRNS into alpha; STRIP_16 drops the
     // low byte of 16-bit samples.
     decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| format!("corrupt PNG: {e}"))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| "the PNG is too large to decode".to_owned())?;
-    let mut buf = vec![0u8; size];
+    let mut reader = decoder.read_info().map_err(|_| DecodeError::Corrupt)?;
+    let size = reader.output_buffer_size().ok_or(DecodeError::NoMemory)?;
+    // At most 4 bytes per texel after EXPAND and STRIP_16; anything else is not an image this
+    // header describes.
+    if size as u64 > u64::from(hw) * u64::from(hh) * 4 {
+        return Err(DecodeError::Corrupt);
+    }
+    let mut buf = zeroed(size)?;
     let frame = reader
         .next_frame(&mut buf)
-        .map_err(|e| format!("corrupt PNG: {e}"))?;
+        .map_err(|_| DecodeError::Corrupt)?;
     let (w, h) = (frame.width, frame.height);
-    check_size(w, h)?;
+    if w == 0 || h == 0 || w > hw || h > hh {
+        return Err(DecodeError::Corrupt);
+    }
     let px = (w as usize) * (h as usize);
-    let data = buf.get(..frame.buffer_size()).unwrap_or(&buf);
     let channels = match frame.color_type {
         png::ColorType::Grayscale => 1,
         png::ColorType::GrayscaleAlpha => 2,
         png::ColorType::Rgb => 3,
         png::ColorType::Rgba => 4,
-        png::ColorType::Indexed => return Err("the PNG palette could not be expanded".into()),
+        png::ColorType::Indexed => return Err(DecodeError::Corrupt),
     };
     if frame.bit_depth != png::BitDepth::Eight {
-        return Err(format!(
-            "unsupported PNG bit depth {:?} after expansion",
-            frame.bit_depth
-        ));
+        return Err(DecodeError::Corrupt);
     }
     // Rows may be padded (line_size); copy texel by texel from each row.
     let line = frame.line_size;
+    let data_len = frame.buffer_size().min(buf.len());
     if line < (w as usize) * channels
-        || data.len() < line * (h as usize - 1) + (w as usize) * channels
+        || data_len < line * (h as usize - 1) + (w as usize) * channels
     {
-        return Err("the PNG data is shorter than its size says".into());
+        return Err(DecodeError::Corrupt);
     }
-    let mut out = Vec::with_capacity(px * 4);
-    for row in data.chunks(line).take(h as usize) {
+    if channels == 4 && line == (w as usize) * 4 {
+        buf.truncate(px * 4);
+        return Ok((w, h, buf));
+    }
+    let mut out = Vec::new();
+    out.try_reserve_exact(px * 4)
+        .map_err(|_| DecodeError::NoMemory)?;
+    for row in buf[..data_len].chunks(line).take(h as usize) {
         for t in row.chunks_exact(channels).take(w as usize) {
             let rgba = match *t {
                 [g] => [g, g, g, 255],
@@ -126,24 +245,24 @@ fn decode_png(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
         }
     }
     if out.len() != px * 4 {
-        return Err("the PNG data is shorter than its size says".into());
+        return Err(DecodeError::Corrupt);
     }
     Ok((w, h, out))
 }
 
-fn decode_jpeg(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
+fn decode_jpeg(bytes: &[u8], check: &SizeCheck) -> Result<(u32, u32, Vec<u8>), DecodeError> {
     let mut decoder = jpeg_decoder::Decoder::new(Cursor::new(bytes));
-    decoder
-        .read_info()
-        .map_err(|e| format!("corrupt JPEG: {e}"))?;
-    let info = decoder
-        .info()
-        .ok_or_else(|| "corrupt JPEG: no image header".to_owned())?;
+    decoder.read_info().map_err(|_| DecodeError::Corrupt)?;
+    let info = decoder.info().ok_or(DecodeError::Corrupt)?;
     let (w, h) = (u32::from(info.width), u32::from(info.height));
-    check_size(w, h)?;
-    let pixels = decoder.decode().map_err(|e| format!("corrupt JPEG: {e}"))?;
+    check(w, h).map_err(DecodeError::Refused)?;
     let px = (w as usize) * (h as usize);
-    let mut out = Vec::with_capacity(px * 4);
+    // The decoder's output is at most 4 bytes per texel (CMYK); refuse anything larger.
+    decoder.set_max_decoding_buffer_size(px * 4);
+    let pixels = decoder.decode().map_err(|_| DecodeError::Corrupt)?;
+    let mut out = Vec::new();
+    out.try_reserve_exact(px * 4)
+        .map_err(|_| DecodeError::NoMemory)?;
     match info.pixel_format {
         jpeg_decoder::PixelFormat::L8 => {
             for &g in pixels.iter().take(px) {
@@ -170,7 +289,7 @@ fn decode_jpeg(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
         }
     }
     if out.len() != px * 4 {
-        return Err("the JPEG data is shorter than its size says".into());
+        return Err(DecodeError::Corrupt);
     }
     Ok((w, h, out))
 }
@@ -214,7 +333,7 @@ mod tests {
             &[10, 200],
         );
         let t = decode_texture(&grey, "g.png").unwrap();
-        assert_eq!(t.rgba8, vec![10, 10, 10, 255, 200, 200, 200, 255]);
+        assert_eq!(&t.rgba8[..], [10, 10, 10, 255, 200, 200, 200, 255]);
         let rgb16 = encode(
             1,
             1,
@@ -223,8 +342,8 @@ mod tests {
             &[1, 2, 3, 4, 5, 6],
         );
         assert_eq!(
-            decode_texture(&rgb16, "c.png").unwrap().rgba8,
-            vec![1, 3, 5, 255]
+            &decode_texture(&rgb16, "c.png").unwrap().rgba8[..],
+            [1, 3, 5, 255]
         );
         let ga = encode(
             1,
@@ -234,8 +353,8 @@ mod tests {
             &[7, 9],
         );
         assert_eq!(
-            decode_texture(&ga, "ga.png").unwrap().rgba8,
-            vec![7, 7, 7, 9]
+            &decode_texture(&ga, "ga.png").unwrap().rgba8[..],
+            [7, 7, 7, 9]
         );
         let pal = encode_with(
             2,
@@ -250,7 +369,7 @@ mod tests {
         );
         let t = decode_texture(&pal, "p.png").unwrap();
         assert_eq!((t.width, t.height), (2, 1));
-        assert_eq!(t.rgba8, vec![255, 0, 0, 128, 0, 0, 0, 255]);
+        assert_eq!(&t.rgba8[..], [255, 0, 0, 128, 0, 0, 0, 255]);
     }
 
     #[test]

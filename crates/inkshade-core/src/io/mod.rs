@@ -2,6 +2,30 @@
 //!
 //! Every loader returns [`LoadError`] on bad input and never panics. Errors name the file, the
 //! place (line or byte offset) and what is wrong, and say what to do.
+//!
+//! # Hostile input
+//!
+//! Models come from anywhere, so the loaders treat them as hostile; [`LoadOptions`] holds the
+//! limits, and [`load`] / [`load_bytes`] use its defaults.
+//!
+//! - **Containment.** A model may read only files inside its own folder or below it (after `..`
+//!   and symbolic links are resolved); see the `side` module. Refused optional files (`.mtl`,
+//!   textures) are warnings, a refused glTF buffer is an error.
+//! - **The model file** must be a regular file (a FIFO would block forever, `/dev/zero` never
+//!   ends) no larger than [`LoadOptions::max_file_bytes`], checked before it is read.
+//! - **Memory is bounded by the input or a budget.** Counts read from a file are checked against
+//!   the bytes that hold them before anything is allocated for them. Where a small file can
+//!   legitimately expand (glTF instancing: one mesh placed by many nodes), the expanded size is
+//!   computed from the declared counts first and refused beyond
+//!   [`LoadOptions::max_triangles`] / [`LoadOptions::max_vertices`]; decoded textures are
+//!   budgeted by [`LoadOptions::max_texture_bytes`] from their headers, before decoding. Each
+//!   accessor and each image file is decoded once and shared.
+//! - **Bounded work.** The glTF node walk counts every node it visits (a node reached through
+//!   several parents once per path), so a hierarchy whose paths multiply stops with an error
+//!   instead of running for ever.
+//!
+//! Messages quote references as the model wrote them, cut and escaped by [`display_name`], and
+//! never quote a side file's bytes or its size beyond what the model itself declares.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -10,7 +34,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use crate::mesh::{Material, Mesh};
 
-pub use names::{MAX_NAME_CHARS, display_name};
+pub use names::{MAX_MESSAGE_CHARS, MAX_NAME_CHARS, display_name, display_text};
 
 mod gltf;
 pub mod image;
@@ -18,6 +42,7 @@ mod names;
 mod obj;
 pub mod output;
 mod ply;
+mod side;
 mod stl;
 
 /// Where in a file a problem was found.
@@ -176,15 +201,90 @@ fn trim_start_ascii(data: &[u8]) -> &[u8] {
     data.get(n..).unwrap_or(&[])
 }
 
-/// Loads the model at `path`, choosing the loader from the extension (and, where the extension
-/// is missing or unknown, from the file's first bytes).
+/// Limits and permissions for loading one model: what a model may read besides itself, and
+/// how much memory it may make the loader use. [`Default`] gives the safe settings that
+/// [`load`] and [`load_bytes`] use; change single fields on a default value:
 ///
-/// Side files (`.mtl`, `.bin`, textures) are resolved relative to `path`'s directory.
+/// ```
+/// let mut opts = inkshade_core::io::LoadOptions::default();
+/// opts.max_triangles = 200_000_000;
+/// assert!(!opts.allow_outside_refs);
+/// ```
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct LoadOptions {
+    /// Let the model read side files (`.mtl`, `.bin`, textures) outside its own folder:
+    /// absolute paths, `..`, symbolic links that lead out. Default `false`: such references
+    /// are refused ("... refused: it lies outside the model's folder; pass
+    /// --allow-outside-refs to read it"). Side files must be regular files either way.
+    pub allow_outside_refs: bool,
+    /// The largest model file, and the largest side file, read, in bytes (checked from the
+    /// file's metadata before reading). Default [`LoadOptions::DEFAULT_MAX_FILE_BYTES`], 4 GiB.
+    pub max_file_bytes: u64,
+    /// The most triangles a model may expand to (after glTF instancing, after polygons are
+    /// split into triangles). Default [`LoadOptions::DEFAULT_MAX_TRIANGLES`], 40 million: more
+    /// than the largest common scans (Lucy has 28 million), and about 0.7 GB of mesh.
+    pub max_triangles: u64,
+    /// The most vertices a model may expand to (glTF after instancing; OBJ positions, texture
+    /// coordinates and normals each; PLY's vertex element). Default
+    /// [`LoadOptions::DEFAULT_MAX_VERTICES`], 40 million (up to about 2 GB with every
+    /// attribute).
+    pub max_vertices: u64,
+    /// The most bytes of decoded RGBA8 texture a model may use, over all its distinct images
+    /// (each image counts `width * height * 4`, checked from its header before decoding).
+    /// Default [`LoadOptions::DEFAULT_MAX_TEXTURE_BYTES`], 512 MiB: eight 4096x4096 textures.
+    pub max_texture_bytes: u64,
+}
+
+impl LoadOptions {
+    /// Default [`LoadOptions::max_file_bytes`]: 4 GiB.
+    pub const DEFAULT_MAX_FILE_BYTES: u64 = 4 << 30;
+    /// Default [`LoadOptions::max_triangles`]: 40 million.
+    pub const DEFAULT_MAX_TRIANGLES: u64 = 40_000_000;
+    /// Default [`LoadOptions::max_vertices`]: 40 million.
+    pub const DEFAULT_MAX_VERTICES: u64 = 40_000_000;
+    /// Default [`LoadOptions::max_texture_bytes`]: 512 MiB.
+    pub const DEFAULT_MAX_TEXTURE_BYTES: u64 = 512 << 20;
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            allow_outside_refs: false,
+            max_file_bytes: Self::DEFAULT_MAX_FILE_BYTES,
+            max_triangles: Self::DEFAULT_MAX_TRIANGLES,
+            max_vertices: Self::DEFAULT_MAX_VERTICES,
+            max_texture_bytes: Self::DEFAULT_MAX_TEXTURE_BYTES,
+        }
+    }
+}
+
+/// The end of a message that refuses a model for its triangle count.
+pub(crate) const RAISE_TRIANGLES: &str = "if the model is genuine and the machine has the memory, raise the limit with \
+     --max-triangles N";
+/// The end of a message that refuses a model for its vertex count.
+pub(crate) const RAISE_VERTICES: &str = "if the model is genuine and the machine has the memory, raise the limit with \
+     --max-vertices N";
+
+/// Loads the model at `path` with the default [`LoadOptions`], choosing the loader from the
+/// extension (and, where the extension is missing or unknown, from the file's first bytes).
+///
+/// Side files (`.mtl`, `.bin`, textures) are resolved relative to `path`'s directory, and must
+/// lie inside it.
 ///
 /// # Errors
-/// [`LoadError`] for a missing or unreadable file, an unknown format, or malformed content.
+/// [`LoadError`] for a missing or unreadable file, one that is not a regular file or is too
+/// large, an unknown format, malformed content, or a model over a budget.
 pub fn load(path: &Path) -> Result<Loaded, LoadError> {
-    let data = std::fs::read(path).map_err(|e| LoadError::io(path, &e))?;
+    load_with(path, &LoadOptions::default())
+}
+
+/// Loads the model at `path` with the given options; see [`load`].
+///
+/// # Errors
+/// As [`load`], with the limits of `opts`.
+pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, LoadError> {
+    let data = read_model_file(path, opts.max_file_bytes)?;
     let format = match Format::from_path(path) {
         Some(f) => f,
         None => Format::sniff(&data).ok_or_else(|| {
@@ -196,24 +296,120 @@ pub fn load(path: &Path) -> Result<Loaded, LoadError> {
             )
         })?,
     };
-    load_bytes(&data, path, format)
+    load_bytes_with(&data, path, format, opts)
 }
 
-/// Loads a model from `data` in the given `format`.
+/// What kind of non-regular file `meta` describes, for messages.
+fn file_kind(meta: &std::fs::Metadata) -> &'static str {
+    let ft = meta.file_type();
+    if ft.is_dir() {
+        return "a folder";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        if ft.is_fifo() {
+            return "a FIFO";
+        }
+        if ft.is_char_device() {
+            return "a character device";
+        }
+        if ft.is_block_device() {
+            return "a block device";
+        }
+        if ft.is_socket() {
+            return "a socket";
+        }
+    }
+    "a FIFO, device or other special file"
+}
+
+/// Reads the model file itself: a regular file (after following symbolic links) of at most
+/// `max` bytes, checked from its metadata before anything is read, so a FIFO never blocks and
+/// `/dev/zero` is never read.
+fn read_model_file(path: &Path, max: u64) -> Result<Vec<u8>, LoadError> {
+    let meta = std::fs::metadata(path).map_err(|e| LoadError::io(path, &e))?;
+    let err = |msg: String| LoadError::new(path, Location::None, msg);
+    if !meta.is_file() {
+        return Err(err(format!(
+            "not a regular file ({}); give a model file",
+            file_kind(&meta)
+        )));
+    }
+    let too_large = |len: u64| {
+        err(format!(
+            "the file is {len} bytes, more than the limit of {max} bytes; if it is a genuine \
+             model, raise the limit with --max-file-bytes N"
+        ))
+    };
+    if meta.len() > max {
+        return Err(too_large(meta.len()));
+    }
+    match side::read_regular(path, None, max) {
+        Ok(data) => Ok(data),
+        Err(side::SideError::Io(e)) => Err(LoadError::io(path, &e)),
+        Err(side::SideError::NotRegular | side::SideError::Outside { .. }) => Err(err(
+            "not a regular file (it changed while it was opened); give a model file".into(),
+        )),
+        Err(side::SideError::TooLarge(_)) => Err(too_large(max.saturating_add(1))),
+    }
+}
+
+/// Loads a model from `data` in the given `format`, with the default [`LoadOptions`].
 ///
 /// `path` is used in messages and to resolve side files (`.mtl`, `.bin`, textures) relative to
 /// its directory; it need not exist when the model has no side files.
 ///
 /// # Errors
-/// [`LoadError`] for malformed content, a model without triangles, or a missing required side
-/// file (a glTF buffer). Missing optional side files (`.mtl`, textures) are only warnings.
+/// [`LoadError`] for malformed content, a model without triangles, a model over a budget, or a
+/// missing or refused required side file (a glTF buffer). Missing or refused optional side
+/// files (`.mtl`, textures) are only warnings.
 pub fn load_bytes(data: &[u8], path: &Path, format: Format) -> Result<Loaded, LoadError> {
+    load_bytes_with(data, path, format, &LoadOptions::default())
+}
+
+/// Loads a model from `data` in the given `format` with the given options; see [`load_bytes`].
+///
+/// # Errors
+/// As [`load_bytes`], with the limits of `opts`.
+pub fn load_bytes_with(
+    data: &[u8],
+    path: &Path,
+    format: Format,
+    opts: &LoadOptions,
+) -> Result<Loaded, LoadError> {
     match format {
-        Format::Obj => obj::load(data, path),
-        Format::Ply => ply::load(data, path),
-        Format::Stl => stl::load(data, path),
-        Format::Gltf | Format::Glb => gltf::load(data, path),
+        Format::Obj => obj::load(data, path, opts),
+        Format::Ply => ply::load(data, path, opts),
+        Format::Stl => {
+            check_stl_budget(data, path, opts)?;
+            stl::load(data, path)
+        }
+        Format::Gltf | Format::Glb => gltf::load(data, path, opts),
     }
+}
+
+/// Refuses a binary STL whose header declares (and whose data holds) more triangles than
+/// [`LoadOptions::max_triangles`]. An ASCII STL spends well over 100 bytes per triangle, so its
+/// size is bounded by the file's.
+fn check_stl_budget(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<(), LoadError> {
+    let Some(count) = data.get(80..84) else {
+        return Ok(());
+    };
+    let count = u64::from(u32::from_le_bytes([count[0], count[1], count[2], count[3]]));
+    let holds = count.saturating_mul(50).saturating_add(84) <= data.len() as u64;
+    if holds && count > opts.max_triangles && stl::is_binary(data) {
+        return Err(LoadError::new(
+            path,
+            Location::Byte(80),
+            format!(
+                "the binary STL holds {count} triangles, more than the limit of {}; \
+                 {RAISE_TRIANGLES}",
+                opts.max_triangles
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Index value loaders use for a reference that cannot be resolved (negative, zero in OBJ, or
@@ -352,17 +548,21 @@ pub(crate) fn finish(
     })
 }
 
-/// Reads a side file (`.mtl`, `.bin`, texture) named by a model: only regular files, so a
-/// hostile model cannot point the loader at `/dev/zero` or a FIFO.
+/// Reads a file that the user named directly (such as the CLI's `--texture`): only a regular
+/// file, so it cannot be `/dev/zero` or a FIFO, of at most
+/// [`LoadOptions::DEFAULT_MAX_FILE_BYTES`]. Files that a model names go through the `side`
+/// module's containment checks instead.
 pub(crate) fn read_side_file(path: &Path) -> std::io::Result<Vec<u8>> {
-    let meta = std::fs::metadata(path)?;
-    if !meta.is_file() {
-        return Err(std::io::Error::new(
+    side::read_regular(path, None, LoadOptions::DEFAULT_MAX_FILE_BYTES).map_err(|e| match e {
+        side::SideError::Io(e) => e,
+        side::SideError::NotRegular | side::SideError::Outside { .. } => {
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file")
+        }
+        side::SideError::TooLarge(max) => std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
-            "not a regular file",
-        ));
-    }
-    std::fs::read(path)
+            format!("larger than the limit of {max} bytes"),
+        ),
+    })
 }
 
 /// Converts one sRGB-encoded channel in `[0, 1]` to linear.

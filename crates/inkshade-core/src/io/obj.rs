@@ -3,13 +3,26 @@
 //! This is a hand-written parser rather than `tobj`: tobj's errors carry no line numbers (we
 //! must say where a file is broken), it is slower on big files, and it cannot keep file vertex
 //! `i` as mesh vertex `i` for position-only files.
+//!
+//! `mtllib` and `map_Kd` files are side files: they must lie inside the model's folder (see the
+//! `side` module), and a missing or refused one is a warning, never an error. A name that does
+//! not resolve is also tried as a bare file name next to the file that names it, for absolute
+//! paths written on another machine. Vertices, texture coordinates, normals and the triangles
+//! the faces make are counted as they are read and refused beyond
+//! [`LoadOptions::max_vertices`] / [`LoadOptions::max_triangles`], so memory stays within the
+//! budget whatever the file's size.
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::{BAD_INDEX, FxHashMap, LoadError, Loaded, Location, finish, srgb_to_linear};
+use super::image::TextureBudget;
+use super::side::{SideError, SideFile, SideFiles, quote_ref};
+use super::{
+    BAD_INDEX, FxHashMap, LoadError, LoadOptions, Loaded, Location, RAISE_TRIANGLES,
+    RAISE_VERTICES, display_name, finish, srgb_to_linear,
+};
 use crate::mesh::{Material, Mesh, Texture};
 
 /// A `vt`/`vn` slot the face corner does not use.
@@ -140,15 +153,28 @@ fn resolve(i: i64, count: usize) -> u32 {
     }
 }
 
+/// A `map_Kd` reference: the name as written, and the folder of the `.mtl` file that wrote it
+/// (absolute, lexical).
+#[derive(Clone)]
+struct MapRef {
+    name: String,
+    base: PathBuf,
+}
+
 /// One material of a `.mtl` library, before its texture is decoded.
 struct MtlEntry {
     material: Material,
-    texture: Option<PathBuf>,
+    texture: Option<MapRef>,
 }
 
 struct Parser<'p> {
     path: &'p Path,
-    dir: PathBuf,
+    side: SideFiles,
+    budget: TextureBudget,
+    max_vertices: u64,
+    max_triangles: u64,
+    /// Triangles the faces read so far make.
+    triangles: u64,
     positions: Vec<Vec3>,
     colors: Option<Vec<Vec4>>,
     texcoords: Vec<Vec2>,
@@ -164,6 +190,7 @@ struct Parser<'p> {
     material_index: HashMap<String, u32>,
     current: Option<u32>,
     default_material: Option<u32>,
+    /// Decoded textures by canonical path, so `./a.png` and `././a.png` decode once.
     textures: HashMap<PathBuf, Option<Texture>>,
     objects: Vec<String>,
     object_set: HashSet<String>,
@@ -213,6 +240,20 @@ impl<'p> Parser<'p> {
         Ok((out, n))
     }
 
+    /// Refuses one more element when `have` already reach [`LoadOptions::max_vertices`].
+    fn check_vertices(&self, line: usize, have: usize, what: &str) -> Result<(), LoadError> {
+        if have as u64 >= self.max_vertices {
+            return Err(self.err(
+                line,
+                format!(
+                    "the file has more than {} {what}, the limit; {RAISE_VERTICES}",
+                    self.max_vertices
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn statement(&mut self, lineno: usize, line: &[u8]) -> Result<(), LoadError> {
         // A `#` starts a comment anywhere on the line (some writers annotate faces).
         let line = match line.iter().position(|&b| b == b'#') {
@@ -225,6 +266,7 @@ impl<'p> Parser<'p> {
         };
         match key {
             b"v" => {
+                self.check_vertices(lineno, self.positions.len(), "vertex positions ('v')")?;
                 let (c, n) = self.floats::<7>(lineno, "v", &mut toks, 3)?;
                 self.positions.push(Vec3::new(c[0], c[1], c[2]));
                 if n >= 6 {
@@ -241,11 +283,13 @@ impl<'p> Parser<'p> {
                 }
             }
             b"vt" => {
+                self.check_vertices(lineno, self.texcoords.len(), "texture coordinates ('vt')")?;
                 let (c, _) = self.floats::<3>(lineno, "vt", &mut toks, 1)?;
                 // OBJ puts v = 0 at the bottom of the image; the mesh uses a top-left origin.
                 self.texcoords.push(Vec2::new(c[0], 1.0 - c[1]));
             }
             b"vn" => {
+                self.check_vertices(lineno, self.normals.len(), "normals ('vn')")?;
                 let (c, _) = self.floats::<3>(lineno, "vn", &mut toks, 3)?;
                 self.normals.push(Vec3::new(c[0], c[1], c[2]));
             }
@@ -347,6 +391,16 @@ impl<'p> Parser<'p> {
             self.short_faces += 1;
             return Ok(());
         }
+        self.triangles += count as u64 - 2;
+        if self.triangles > self.max_triangles {
+            return Err(self.err(
+                lineno,
+                format!(
+                    "the faces up to this line make more than {} triangles, the limit;                      {RAISE_TRIANGLES}",
+                    self.max_triangles
+                ),
+            ));
+        }
         let material = match self.current {
             Some(m) => m,
             None => *self.default_material.get_or_insert_with(|| {
@@ -358,29 +412,60 @@ impl<'p> Parser<'p> {
         Ok(())
     }
 
+    /// Resolves a side file `name` (as written) relative to `base`, falling back to its bare
+    /// file name in `base` (for absolute paths from another machine; that file is inside).
+    fn find(&self, base: &Path, name: &str) -> Result<SideFile, SideError> {
+        let name = name.replace('\\', "/");
+        let direct = self.side.resolve(base, &name);
+        if direct.is_ok() {
+            return direct;
+        }
+        match Path::new(&name).file_name().and_then(|b| b.to_str()) {
+            Some(bare) if bare != name => self.side.resolve(base, bare).or(direct),
+            _ => direct,
+        }
+    }
+
     fn mtllib(&mut self, rest: &str) {
-        // A name with spaces is one file; otherwise the statement lists several files.
-        let whole = self.dir.join(rest);
-        let files: Vec<String> = if whole.is_file() || !rest.contains(char::is_whitespace) {
+        // A name with spaces is one file when that file exists; otherwise the statement lists
+        // several files.
+        let root = self.side.root().to_path_buf();
+        let whole_is_file = || {
+            self.side
+                .resolve(&root, &rest.replace('\\', "/"))
+                .is_ok_and(|f| f.real.is_file())
+        };
+        let files: Vec<String> = if !rest.contains(char::is_whitespace) || whole_is_file() {
             vec![rest.to_owned()]
         } else {
             rest.split_whitespace().map(str::to_owned).collect()
         };
         for file in files {
-            let mtl_path = self.dir.join(file.replace('\\', "/"));
-            match super::read_side_file(&mtl_path) {
-                Ok(bytes) => self.parse_mtl(&bytes, &mtl_path),
+            let quoted = quote_ref(&file, &file.replace('\\', "/"));
+            let read = self
+                .find(&root, &file)
+                .and_then(|f| self.side.read(&f, None).map(|bytes| (f, bytes)));
+            match read {
+                Ok((f, bytes)) => self.parse_mtl(&bytes, &f, &quoted),
                 Err(e) => self.warnings.push(format!(
-                    "material library {} cannot be read ({e}); using the default material - put \
-                     the .mtl file next to the .obj",
-                    mtl_path.display()
+                    "{}; its materials use the default colour",
+                    e.describe(
+                        "material library",
+                        &quoted,
+                        "put the .mtl file next to the .obj"
+                    )
                 )),
             }
         }
     }
 
-    fn parse_mtl(&mut self, data: &[u8], mtl_path: &Path) {
-        let mtl_dir = mtl_path.parent().map(Path::to_path_buf).unwrap_or_default();
+    /// Reads the materials of the `.mtl` file `mtl` (quoted in messages as `shown`).
+    fn parse_mtl(&mut self, data: &[u8], mtl: &SideFile, shown: &str) {
+        let mtl_dir = mtl
+            .lexical
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| self.side.root().to_path_buf());
         let mut current: Option<String> = None;
         let mut warnings = Vec::new();
         let library = &mut self.library;
@@ -416,8 +501,8 @@ impl<'p> Parser<'p> {
                 .collect();
             let bad = |what: &str| {
                 format!(
-                    "{}:{lineno}: '{what}' needs numbers; ignored (the material keeps its default)",
-                    mtl_path.display()
+                    "material library {shown}, line {lineno}: '{what}' needs numbers; ignored \
+                     (the material keeps its default)"
                 )
             };
             match key {
@@ -441,10 +526,15 @@ impl<'p> Parser<'p> {
                     None => warnings.push(bad("Tr")),
                 },
                 "map_Kd" => match map_file_name(text) {
-                    Some(file) => entry.texture = Some(resolve_side_file(&mtl_dir, file)),
+                    Some(file) => {
+                        entry.texture = Some(MapRef {
+                            name: file.to_owned(),
+                            base: mtl_dir.clone(),
+                        })
+                    }
                     None => warnings.push(format!(
-                        "{}:{lineno}: 'map_Kd' has no file name; ignored",
-                        mtl_path.display()
+                        "material library {shown}, line {lineno}: 'map_Kd' has no file name; \
+                         ignored"
                     )),
                 },
                 _ => {}
@@ -481,20 +571,40 @@ impl<'p> Parser<'p> {
         self.current = Some(i);
     }
 
-    fn texture(&mut self, file: &Path, material: &str) -> Option<Texture> {
-        if let Some(t) = self.textures.get(file) {
+    /// The texture `map` names, decoded once per real file within the texture budget; `None`
+    /// (and a warning) when it cannot be read, is refused, or does not decode.
+    fn texture(&mut self, map: &MapRef, material: &str) -> Option<Texture> {
+        let quoted = quote_ref(&map.name, &map.name.replace('\\', "/"));
+        let warn = |this: &mut Self, e: String| {
+            this.warnings.push(format!(
+                "material '{}': {e}; the material keeps its colour",
+                display_name(material)
+            ));
+        };
+        let file = match self.find(&map.base, &map.name) {
+            Ok(f) => f,
+            Err(e) => {
+                let msg = e.describe("texture", &quoted, "put it next to the .mtl file");
+                warn(self, msg);
+                return None;
+            }
+        };
+        if let Some(t) = self.textures.get(&file.real) {
             return t.clone();
         }
-        let t = match super::image::load_texture_file(file) {
+        let decoded = self
+            .side
+            .read(&file, None)
+            .map_err(|e| e.describe("texture", &quoted, "put it next to the .mtl file"))
+            .and_then(|bytes| self.budget.decode(&bytes, &quoted));
+        let t = match decoded {
             Ok(t) => Some(t),
             Err(e) => {
-                self.warnings.push(format!(
-                    "material '{material}': {e}; the material keeps its colour"
-                ));
+                warn(self, e);
                 None
             }
         };
-        self.textures.insert(file.to_path_buf(), t.clone());
+        self.textures.insert(file.real, t.clone());
         t
     }
 
@@ -532,6 +642,17 @@ impl<'p> Parser<'p> {
                 let next = positions.len() as u32;
                 let id = *map.entry(key).or_insert(next);
                 if id == next {
+                    if next as u64 >= self.max_vertices {
+                        return Err(LoadError::new(
+                            self.path,
+                            Location::None,
+                            format!(
+                                "the faces' distinct (v, vt, vn) corners make more than {} \
+                                 vertices, the limit; {RAISE_VERTICES}",
+                                self.max_vertices
+                            ),
+                        ));
+                    }
                     positions.push(self.positions[key.0 as usize]);
                     if let (Some(out), Some(src)) = (&mut colors, &self.colors) {
                         out.push(src.get(key.0 as usize).copied().unwrap_or(Vec4::ONE));
@@ -646,32 +767,23 @@ fn map_file_name(text: &str) -> Option<&str> {
     (!name.is_empty()).then_some(name)
 }
 
-/// Resolves a side file named in a model relative to `dir`, accepting Windows separators and
-/// falling back to the bare file name next to the model (for absolute paths from another
-/// machine).
-pub(crate) fn resolve_side_file(dir: &Path, name: &str) -> PathBuf {
-    let name = name.replace('\\', "/");
-    let direct = dir.join(&name);
-    if direct.is_file() {
-        return direct;
-    }
-    match Path::new(&name).file_name() {
-        Some(base) if dir.join(base).is_file() => dir.join(base),
-        _ => direct,
-    }
-}
-
 /// Parses an OBJ file held in `data`; `path` names it and locates its `.mtl` files.
-pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
+pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loaded, LoadError> {
+    // Guesses from the file size, never more than the budgets allow.
+    let guess = |per: usize, max: u64| (data.len() / per).min(usize::try_from(max).unwrap_or(0));
     let mut p = Parser {
         path,
-        dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
-        positions: Vec::with_capacity(data.len() / 64),
+        side: SideFiles::new(path, opts),
+        budget: TextureBudget::new(opts.max_texture_bytes),
+        max_vertices: opts.max_vertices,
+        max_triangles: opts.max_triangles,
+        triangles: 0,
+        positions: Vec::with_capacity(guess(64, opts.max_vertices)),
         colors: None,
         texcoords: Vec::new(),
         normals: Vec::new(),
-        corners: Vec::with_capacity(data.len() / 24),
-        faces: Vec::with_capacity(data.len() / 64),
+        corners: Vec::with_capacity(guess(24, opts.max_triangles.saturating_mul(3))),
+        faces: Vec::with_capacity(guess(64, opts.max_triangles)),
         uses_attrs: false,
         library: HashMap::new(),
         materials: Vec::new(),

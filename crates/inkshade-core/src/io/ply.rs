@@ -3,12 +3,21 @@
 //! Hand-written rather than `ply-rs`: ply-rs allocates a map per element (far too slow for
 //! million-face scans), reports no byte offsets, and does not read `tristrips`. Binary files
 //! whose face records are `uchar` count + `int`/`uint` indices take a tight fast path.
+//!
+//! Header counts are never trusted for allocation: buffers are reserved for no more records
+//! than the remaining bytes can hold, and a count the data cannot hold is reported as a
+//! truncated file. Counts the data does hold are then held to the budgets:
+//! [`LoadOptions::max_vertices`] for the vertex element and [`LoadOptions::max_triangles`] for
+//! the triangles the faces make.
 
 use std::path::Path;
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::{BAD_INDEX, LoadError, Loaded, Location, finish, srgb_to_linear};
+use super::{
+    BAD_INDEX, LoadError, LoadOptions, Loaded, Location, RAISE_TRIANGLES, RAISE_VERTICES, finish,
+    srgb_to_linear,
+};
 use crate::mesh::Mesh;
 
 /// Most entries accepted in one list (a face with more corners is surely corrupt data).
@@ -448,7 +457,33 @@ struct Vertices {
     uvs: Option<Vec<Vec2>>,
 }
 
-fn read_vertices(cur: &mut Cursor, el: &Element) -> Result<Vertices, LoadError> {
+/// The error for a vertex element over [`LoadOptions::max_vertices`].
+fn too_many_vertices(cur: &Cursor, el: &Element, max: u64) -> LoadError {
+    LoadError::new(
+        cur.path,
+        Location::Line(el.line),
+        format!(
+            "element 'vertex' declares {} vertices, more than the limit of {max}; \
+             {RAISE_VERTICES}",
+            el.count
+        ),
+    )
+}
+
+/// The error for faces that make more than [`LoadOptions::max_triangles`] triangles.
+fn too_many_triangles(cur: &Cursor, max: u64) -> LoadError {
+    LoadError::new(
+        cur.path,
+        cur.location(),
+        format!(
+            "the faces up to element '{}' record {} make more than {max} triangles, the limit; \
+             {RAISE_TRIANGLES}",
+            cur.element, cur.record
+        ),
+    )
+}
+
+fn read_vertices(cur: &mut Cursor, el: &Element, max_vertices: u64) -> Result<Vertices, LoadError> {
     let roles: Vec<Role> = el.props.iter().map(|p| vertex_role(&p.name)).collect();
     let has = |f: fn(Role) -> bool| roles.iter().any(|&r| f(r));
     let has_n = has(|r| matches!(r, Role::Normal(_)));
@@ -527,6 +562,9 @@ fn read_vertices(cur: &mut Cursor, el: &Element) -> Result<Vertices, LoadError> 
             cur.pos += (cur.record as usize) * stride;
             return Err(cur.truncated());
         }
+        if el.count > max_vertices {
+            return Err(too_many_vertices(cur, el, max_vertices));
+        }
         let mut layout = Vec::new();
         let mut off = 0;
         for (i, p) in el.props.iter().enumerate() {
@@ -574,6 +612,10 @@ fn read_vertices(cur: &mut Cursor, el: &Element) -> Result<Vertices, LoadError> 
     }
     for r in 0..el.count {
         cur.record = r;
+        if r >= max_vertices {
+            // The data really holds this many records (the ones before were read).
+            return Err(too_many_vertices(cur, el, max_vertices));
+        }
         let mut vals = init;
         for (i, p) in el.props.iter().enumerate() {
             match p.kind {
@@ -654,13 +696,15 @@ fn skip_element(cur: &mut Cursor, el: &Element) -> Result<(), LoadError> {
     Ok(())
 }
 
-/// Reads the `face` (fan-triangulating polygons) or `tristrips` element into `tris`.
+/// Reads the `face` (fan-triangulating polygons) or `tristrips` element into `tris`, refusing
+/// more than `max_tris` triangles in all.
 fn read_faces(
     cur: &mut Cursor,
     el: &Element,
     strips: bool,
     tris: &mut Vec<[u32; 3]>,
     short: &mut usize,
+    max_tris: u64,
 ) -> Result<(), LoadError> {
     let list = el.props.iter().position(|p| {
         matches!(p.kind, Kind::List(..)) && (p.name == "vertex_indices" || p.name == "vertex_index")
@@ -677,7 +721,10 @@ fn read_faces(
         ));
     };
     let remaining = cur.data.len().saturating_sub(cur.pos);
-    tris.reserve((el.count as usize).min(remaining / el.min_size().max(2)));
+    let cap = (el.count as usize)
+        .min(remaining / el.min_size().max(2))
+        .min(usize::try_from(max_tris).unwrap_or(usize::MAX));
+    tris.reserve(cap);
     cur.count = el.count;
     cur.element = if strips { "tristrips" } else { "face" };
     // Fast path: binary, one-byte count and 4-byte indices, other properties fixed-size.
@@ -756,6 +803,11 @@ fn read_faces(
                     ]);
                 }
             }
+            if tris.len() as u64 > max_tris {
+                cur.record = r;
+                cur.pos = pos;
+                return Err(too_many_triangles(cur, max_tris));
+            }
             pos = end;
         }
         cur.pos = pos;
@@ -789,6 +841,9 @@ fn read_faces(
                 tris.push([first, to_index(items[k]), to_index(items[k + 1])]);
             }
         }
+        if tris.len() as u64 > max_tris {
+            return Err(too_many_triangles(cur, max_tris));
+        }
     }
     Ok(())
 }
@@ -805,7 +860,7 @@ fn strip_triangles(items: &[i64], tris: &mut Vec<[u32; 3]>) {
 }
 
 /// Parses a PLY file held in `data`; `path` names it in messages.
-pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
+pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loaded, LoadError> {
     let header = parse_header(data, path)?;
     let mut cur = Cursor {
         data,
@@ -822,12 +877,17 @@ pub(super) fn load(data: &[u8], path: &Path) -> Result<Loaded, LoadError> {
     let mut tris: Vec<[u32; 3]> = Vec::new();
     let mut short = 0usize;
     let mut warnings = Vec::new();
+    let max_tris = opts.max_triangles;
     for el in &header.elements {
         cur.element = &el.name;
         match el.name.as_str() {
-            "vertex" if vertices.is_none() => vertices = Some(read_vertices(&mut cur, el)?),
-            "face" => read_faces(&mut cur, el, false, &mut tris, &mut short)?,
-            "tristrips" if !has_face => read_faces(&mut cur, el, true, &mut tris, &mut short)?,
+            "vertex" if vertices.is_none() => {
+                vertices = Some(read_vertices(&mut cur, el, opts.max_vertices)?)
+            }
+            "face" => read_faces(&mut cur, el, false, &mut tris, &mut short, max_tris)?,
+            "tristrips" if !has_face => {
+                read_faces(&mut cur, el, true, &mut tris, &mut short, max_tris)?
+            }
             _ => skip_element(&mut cur, el)?,
         }
     }
