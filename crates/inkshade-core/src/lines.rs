@@ -930,7 +930,10 @@ fn crease_among(mut n: Vec<Vec3>, c: f32) -> bool {
         return true;
     }
     n.dedup_by_key(|v| key(v));
-    if n.len() <= PAIR_LOOP_MAX || n.iter().any(|v| !(v.abs().max_element() <= CREASE_RANGE)) {
+    if n.len() <= PAIR_LOOP_MAX
+        || n.iter()
+            .any(|v| !v.is_finite() || v.abs().max_element() > CREASE_RANGE)
+    {
         return pairs_below(&n, &n, c, true);
     }
     let mut nodes = Vec::with_capacity(2 * n.len().div_ceil(CREASE_LEAF));
