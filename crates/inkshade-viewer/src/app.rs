@@ -274,7 +274,10 @@ impl Viewer {
                 let _ = p.send_event(Wake);
             }
         });
-        pipeline.send(Job::Load(opts.model.clone()));
+        pipeline.send(Job::Load(
+            opts.model.clone(),
+            Box::new(opts.load_options.clone()),
+        ));
         let mut v = Viewer {
             gfx,
             egui_ctx,
@@ -647,7 +650,8 @@ impl Viewer {
                 self.error("give a model file or a built-in name to load".into());
             } else {
                 self.loading = Some(spec.clone());
-                self.pipeline.send(Job::Load(spec));
+                self.pipeline
+                    .send(Job::Load(spec, Box::new(opts.load_options.clone())));
             }
         }
     }

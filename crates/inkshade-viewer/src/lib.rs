@@ -43,6 +43,7 @@ pub use error::ViewerError;
 pub use snapshot::write_png_atomic;
 
 use inkshade_core::camera::CameraParams;
+pub use inkshade_core::io::LoadOptions;
 use inkshade_core::style::Style;
 use inkshade_gpu::BackendChoice;
 
@@ -87,6 +88,9 @@ pub struct ViewerOptions {
     pub renderers: Option<u32>,
     /// How the window is presented. Default: [`Present::Auto`].
     pub present: Present,
+    /// Loader limits and whether a model may read files outside its folder, for every model
+    /// the viewer loads. Default: [`LoadOptions::default`].
+    pub load_options: LoadOptions,
 }
 
 /// How the viewer's window gets its pixels on screen.
@@ -128,6 +132,7 @@ impl Default for ViewerOptions {
             backend: BackendChoice::Auto,
             renderers: None,
             present: Present::Auto,
+            load_options: LoadOptions::default(),
         }
     }
 }

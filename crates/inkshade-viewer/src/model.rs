@@ -5,6 +5,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use inkshade_core::Builtin;
+use inkshade_core::io::LoadOptions;
 use inkshade_core::topology::{PrepareOptions, Prepared, prepare};
 
 /// A model ready to show.
@@ -31,11 +32,12 @@ fn builtin_names() -> String {
 ///
 /// # Errors
 /// A message naming the file (or name), the place in it, and what to do.
-pub(crate) fn load_model(spec: &str) -> Result<LoadedModel, String> {
+pub(crate) fn load_model(spec: &str, options: &LoadOptions) -> Result<LoadedModel, String> {
     let start = Instant::now();
     let path = Path::new(spec);
     let (mesh, warnings) = if path.exists() {
-        let loaded = catch_panic(spec, || inkshade_core::load(path))?.map_err(|e| e.to_string())?;
+        let loaded = catch_panic(spec, || inkshade_core::io::load_with(path, options))?
+            .map_err(|e| e.to_string())?;
         (loaded.mesh, loaded.warnings)
     } else if let Some(b) = Builtin::parse(spec) {
         let (b, res) = b?;
@@ -103,18 +105,22 @@ mod tests {
 
     #[test]
     fn builtins_load_and_bad_inputs_are_messages() {
-        let m = load_model("sphere:8").unwrap();
+        let m = load_model("sphere:8", &LoadOptions::default()).unwrap();
         assert!(m.prepared.mesh.triangle_count() > 0);
         assert_eq!(
             m.prepared.topology.face_edges.len(),
             m.prepared.mesh.triangle_count()
         );
-        let e = load_model("no-such-model-xyz").err().unwrap();
+        let e = load_model("no-such-model-xyz", &LoadOptions::default())
+            .err()
+            .unwrap();
         assert!(
             e.contains("no-such-model-xyz") && e.contains("sphere"),
             "{e}"
         );
-        let e = load_model("sphere:0").err().unwrap();
+        let e = load_model("sphere:0", &LoadOptions::default())
+            .err()
+            .unwrap();
         assert!(e.contains("sphere"), "{e}");
 
         // A broken OBJ on disk: an error naming the file, never a panic.
@@ -122,11 +128,15 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let bad = dir.join("broken.obj");
         std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nf 1 2 7\nf x y z\n").unwrap();
-        let e = load_model(bad.to_str().unwrap()).err().unwrap();
+        let e = load_model(bad.to_str().unwrap(), &LoadOptions::default())
+            .err()
+            .unwrap();
         assert!(e.contains("broken.obj"), "{e}");
         let junk = dir.join("junk.ply");
         std::fs::write(&junk, [0xffu8, 0, 1, 2, 3]).unwrap();
-        let e = load_model(junk.to_str().unwrap()).err().unwrap();
+        let e = load_model(junk.to_str().unwrap(), &LoadOptions::default())
+            .err()
+            .unwrap();
         assert!(e.contains("junk.ply"), "{e}");
     }
 }

@@ -84,8 +84,9 @@ pub(crate) struct FrameRequest {
 
 /// Work for the pipeline.
 pub(crate) enum Job {
-    /// Load and prepare a model (path or built-in), replacing the current one on success.
-    Load(String),
+    /// Load and prepare a model (path or built-in) with these loader limits, replacing the
+    /// current one on success.
+    Load(String, Box<inkshade_core::io::LoadOptions>),
     /// Make a frame.
     Frame(Box<FrameRequest>),
 }
@@ -252,7 +253,7 @@ fn lines_thread(
     let mut spare: Vec<StrokeMesh> = Vec::new();
     while let Ok(job) = jobs.recv() {
         let stage = match job {
-            Job::Load(spec) => match load_model(&spec) {
+            Job::Load(spec, options) => match load_model(&spec, &options) {
                 Ok(m) => {
                     let bounds = m.prepared.mesh.bounds().unwrap_or(Aabb {
                         min: glam::Vec3::splat(-1.0),

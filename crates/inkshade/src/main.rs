@@ -33,6 +33,8 @@ struct Cli {
     /// Replace existing read-only output files (without it they are refused, as `cp` does).
     #[arg(long, global = true)]
     force: bool,
+    #[command(flatten)]
+    limits: model::LoadLimits,
     #[command(subcommand)]
     command: Command,
 }
@@ -67,6 +69,7 @@ fn main() -> ExitCode {
     signals::install();
     let cli = Cli::parse();
     output::set_force(cli.force);
+    model::set_load_options(cli.limits.options());
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
         Command::Render(cmd) => render::run(cmd),

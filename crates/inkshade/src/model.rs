@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use inkshade_core::Builtin;
-use inkshade_core::io::{MAX_MESSAGE_CHARS, display_text};
+use inkshade_core::io::{LoadOptions, MAX_MESSAGE_CHARS, display_text};
 use inkshade_core::rescale::{self, Rescale};
 use inkshade_core::topology::{CapRefusal, HoleCaps, PrepareOptions, Prepared, prepare};
 
@@ -35,6 +35,52 @@ pub struct Model {
     pub caps: Option<Result<HoleCaps, CapRefusal>>,
 }
 
+/// What a model file may read and how large it may expand: flags of every command.
+#[derive(clap::Args, Debug, Clone)]
+#[command(next_help_heading = "Loading limits")]
+pub struct LoadLimits {
+    /// Let a model read side files (.mtl, .bin, textures) outside its own folder: absolute
+    /// paths, `..`, symbolic links that lead out. Off by default, so that a model from
+    /// elsewhere cannot read your files.
+    #[arg(long, global = true)]
+    pub allow_outside_refs: bool,
+    /// The most triangles a model may expand to (after glTF instancing and polygon
+    /// splitting); larger models are refused before memory is spent on them.
+    #[arg(long, global = true, value_name = "N", default_value_t = LoadOptions::DEFAULT_MAX_TRIANGLES)]
+    pub max_triangles: u64,
+    /// The most vertices a model may expand to.
+    #[arg(long, global = true, value_name = "N", default_value_t = LoadOptions::DEFAULT_MAX_VERTICES)]
+    pub max_vertices: u64,
+    /// The most decoded texture memory a model may use, over all its images, in MiB (each
+    /// image counts width x height x 4 bytes, checked before it is decoded).
+    #[arg(long, global = true, value_name = "MIB", default_value_t = LoadOptions::DEFAULT_MAX_TEXTURE_BYTES >> 20)]
+    pub max_texture_mb: u64,
+}
+
+impl LoadLimits {
+    /// The loader options these flags ask for.
+    pub fn options(&self) -> LoadOptions {
+        let mut o = LoadOptions::default();
+        o.allow_outside_refs = self.allow_outside_refs;
+        o.max_triangles = self.max_triangles;
+        o.max_vertices = self.max_vertices;
+        o.max_texture_bytes = self.max_texture_mb.saturating_mul(1 << 20);
+        o
+    }
+}
+
+static LOAD_OPTIONS: std::sync::OnceLock<LoadOptions> = std::sync::OnceLock::new();
+
+/// Sets the loader options every model of this process is read with (once, from `main`).
+pub fn set_load_options(options: LoadOptions) {
+    let _ = LOAD_OPTIONS.set(options);
+}
+
+/// The loader options set by [`set_load_options`], or the defaults.
+pub fn load_options() -> LoadOptions {
+    LOAD_OPTIONS.get().cloned().unwrap_or_default()
+}
+
 /// The names of the built-in models, for messages.
 pub fn builtin_names() -> String {
     Builtin::ALL
@@ -49,7 +95,8 @@ pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
     let start = Instant::now();
     let path = Path::new(spec);
     let (mesh, format, warnings) = if path.exists() {
-        let loaded = catch_panic(spec, || inkshade_core::load(path))??;
+        let options = load_options();
+        let loaded = catch_panic(spec, || inkshade_core::io::load_with(path, &options))??;
         (loaded.mesh, loaded.format, loaded.warnings)
     } else if let Some(b) = Builtin::parse(spec) {
         let (b, res) = b.map_err(anyhow::Error::msg)?;

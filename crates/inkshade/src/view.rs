@@ -92,6 +92,7 @@ pub fn run(cmd: &ViewCmd) -> Result<()> {
         backend: gpu_options(cmd.render.backend).backend.unwrap_or_default(),
         renderers: cmd.renderers,
         present: cmd.present.into(),
+        load_options: crate::model::load_options(),
     })?;
     Ok(())
 }

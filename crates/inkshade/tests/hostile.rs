@@ -439,9 +439,24 @@ fn read_only_outputs_need_force_and_devices_are_refused() {
     assert_eq!(read_png(&out).0, 9);
     #[cfg(unix)]
     {
-        let o = run(&["render", "cube", "--size", "8x8", "-q", "-o", "/dev/null"]);
-        assert_clean_error(&o, "/dev/null output");
-        assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+        let fifo = dir.join("fifo.png");
+        let made = Command::new("mkfifo").arg(&fifo).status();
+        if made.map(|s| s.success()).unwrap_or(false) {
+            let o = run_within(
+                &[
+                    "render",
+                    "cube",
+                    "--size",
+                    "8x8",
+                    "-q",
+                    "-o",
+                    fifo.to_str().unwrap(),
+                ],
+                Duration::from_secs(60),
+            );
+            assert_clean_error(&o, "FIFO output");
+            assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+        }
     }
 }
 
@@ -599,7 +614,10 @@ fn instancing_bombs_are_refused_before_they_allocate() {
     let o = run_limited(&["info", path.to_str().unwrap()]);
     assert_clean_error(&o, "instancing bomb");
     let e = stderr(&o);
-    assert!(e.contains("--max-triangles") && e.contains("10000"), "{e}");
+    assert!(
+        (e.contains("--max-vertices") || e.contains("--max-triangles")) && e.contains("10000"),
+        "{e}"
+    );
 
     // One sparse accessor of 16M elements (no buffer view) used by 64 primitives.
     let mut bin = Vec::new();
@@ -685,5 +703,31 @@ fn png_decompression_bombs_are_refused_before_decoding() {
     let o = run_limited(&["info", path.to_str().unwrap()]);
     let e = stderr(&o);
     assert!(o.status.success(), "{:?}: {e}", o.status);
-    assert!(e.contains("16384x16384"), "the refusal names the size: {e}");
+    // Refused by the budget (which is named, with how to raise it), once: the four spellings
+    // of the path are one image.
+    assert_eq!(e.matches("refused").count(), 1, "{e}");
+    assert!(
+        e.contains("texture budget") && e.contains("--max-texture"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_image_too_large_for_memory_is_refused_with_the_limit() {
+    if !gpu_available() {
+        return;
+    }
+    let out = tmp("huge.png");
+    let o = run_limited(&[
+        "render",
+        "cube",
+        "--size",
+        "16384x16384",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_clean_error(&o, "--size 16384x16384 under a memory limit");
+    let e = stderr(&o);
+    assert!(e.contains("16384x16384") && e.contains("--size"), "{e}");
+    assert!(!out.exists());
 }
