@@ -25,14 +25,12 @@ pub const MAX_MESSAGE_CHARS: usize = 600;
 /// [`display_name`] does for names. Messages that embed text from a file pass through this with
 /// [`MAX_MESSAGE_CHARS`] before they are printed.
 pub fn display_text(text: &str, max_chars: usize) -> Cow<'_, str> {
-    let name = text;
-    let clean = name.chars().all(|c| !c.is_control());
-    if clean && name.chars().nth(max_chars).is_none() {
-        return Cow::Borrowed(name);
+    let clean = text.chars().all(|c| !c.is_control());
+    if clean && text.chars().nth(max_chars).is_none() {
+        return Cow::Borrowed(text);
     }
-    let mut out = String::with_capacity(max_chars.min(name.len()) + 8);
-    let mut shown = 0usize;
-    for c in name.chars() {
+    let mut out = String::with_capacity(max_chars.min(text.len()) + 8);
+    for (shown, c) in text.chars().enumerate() {
         if shown >= max_chars {
             out.push('…');
             break;
@@ -49,7 +47,6 @@ pub fn display_text(text: &str, max_chars: usize) -> Cow<'_, str> {
         } else {
             out.push(c);
         }
-        shown += 1;
     }
     Cow::Owned(out)
 }
