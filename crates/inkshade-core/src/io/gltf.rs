@@ -131,8 +131,9 @@ pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loade
             .collect()
     };
     let mut warnings = Vec::new();
-    let placements = walk(&doc, &roots, path, &mut warnings)?;
-    let totals = expanded_size(&doc, &placements, path, opts)?;
+    // Two walks: the first only counts (no placement is stored, so memory stays small however
+    // far the hierarchy expands), the second builds.
+    let totals = expanded_size(&doc, &roots, path, opts, &mut warnings)?;
     let mut b = Builder {
         path,
         side: &side,
@@ -151,9 +152,7 @@ pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loade
         total_vertices: totals.vertices,
     };
     b.reserve(&totals)?;
-    for p in &placements {
-        b.place(p)?;
-    }
+    walk(&roots, path, true, None, &mut |p| b.place(p))?;
     if b.skipped_modes > 0 {
         b.warnings.push(format!(
             "skipped {} point or line primitive(s); only triangles are rendered",
@@ -172,21 +171,31 @@ struct Placement<'d> {
     world: Mat4,
 }
 
-/// The node walk's state: placements found, visits counted, what was cut.
-struct Walk<'d> {
-    placements: Vec<Placement<'d>>,
+/// Why a walk stopped early.
+enum Stop {
+    /// More than [`MAX_NODE_VISITS`] visits.
+    TooManyVisits,
+    /// The visitor failed.
+    Visitor(LoadError),
+}
+
+/// The node walk's state: visits counted, what was cut.
+struct Walk<'f, 'd> {
+    visit: &'f mut dyn FnMut(&Placement<'d>) -> Result<(), LoadError>,
+    /// Whether placements need their world transforms (the counting walk does not).
+    transforms: bool,
     visits: usize,
     on_path: Vec<bool>,
     cycles: usize,
     too_deep: usize,
 }
 
-impl<'d> Walk<'d> {
-    /// Visits `node` under `parent`; `Err(())` once [`MAX_NODE_VISITS`] is passed.
-    fn visit(&mut self, node: ::gltf::Node<'d>, parent: Mat4, depth: usize) -> Result<(), ()> {
+impl<'d> Walk<'_, 'd> {
+    /// Visits `node` under `parent` and then its children.
+    fn node(&mut self, node: ::gltf::Node<'d>, parent: Mat4, depth: usize) -> Result<(), Stop> {
         self.visits += 1;
         if self.visits > MAX_NODE_VISITS {
-            return Err(());
+            return Err(Stop::TooManyVisits);
         }
         let i = node.index();
         if self.on_path.get(i).copied().unwrap_or(false) {
@@ -197,72 +206,85 @@ impl<'d> Walk<'d> {
             self.too_deep += 1;
             return Ok(());
         }
-        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        let world = if self.transforms {
+            parent * Mat4::from_cols_array_2d(&node.transform().matrix())
+        } else {
+            parent
+        };
         if let Some(mesh) = node.mesh() {
-            self.placements.push(Placement {
+            let p = Placement {
                 node: node.clone(),
                 mesh,
                 world,
-            });
+            };
+            (self.visit)(&p).map_err(Stop::Visitor)?;
         }
-        if let Some(flag) = self.on_path.get_mut(i) {
-            *flag = true;
+        if i >= self.on_path.len() {
+            self.on_path.resize(i + 1, false);
         }
+        self.on_path[i] = true;
         let result = node
             .children()
-            .try_for_each(|child| self.visit(child, world, depth + 1));
-        if let Some(flag) = self.on_path.get_mut(i) {
-            *flag = false;
-        }
+            .try_for_each(|child| self.node(child, world, depth + 1));
+        self.on_path[i] = false;
         result
     }
 }
 
-/// Walks the node hierarchy from `roots`, counting every (node, path) visited against
-/// [`MAX_NODE_VISITS`]; cycles are cut and nodes deeper than [`MAX_DEPTH`] skipped (one warning
-/// each).
+/// Walks the node hierarchy from `roots`, calling `visit` for every mesh placement in order and
+/// counting every (node, path) visited against [`MAX_NODE_VISITS`]. Cycles are cut and nodes
+/// deeper than [`MAX_DEPTH`] skipped, with one warning each when `warnings` is given. Without
+/// `transforms` (a walk that only counts), [`Placement::world`] stays at identity.
 fn walk<'d>(
-    doc: &'d ::gltf::Document,
     roots: &[::gltf::Node<'d>],
     path: &Path,
-    warnings: &mut Vec<String>,
-) -> Result<Vec<Placement<'d>>, LoadError> {
+    transforms: bool,
+    warnings: Option<&mut Vec<String>>,
+    visit: &mut dyn FnMut(&Placement<'d>) -> Result<(), LoadError>,
+) -> Result<(), LoadError> {
     let mut w = Walk {
-        placements: Vec::new(),
+        visit,
+        transforms,
         visits: 0,
-        on_path: vec![false; doc.nodes().len()],
+        on_path: Vec::new(),
         cycles: 0,
         too_deep: 0,
     };
     for root in roots {
-        if w.visit(root.clone(), Mat4::IDENTITY, 0).is_err() {
-            return Err(LoadError::new(
-                path,
-                Location::None,
-                format!(
-                    "the node hierarchy expands to more than {MAX_NODE_VISITS} node placements \
-                     (a node listed as the child of several parents is placed once for every \
-                     path to it, and here the paths multiply); the file is malformed or \
-                     hostile - re-export it with its instancing flattened"
-                ),
+        match w.node(root.clone(), Mat4::IDENTITY, 0) {
+            Ok(()) => {}
+            Err(Stop::Visitor(e)) => return Err(e),
+            Err(Stop::TooManyVisits) => {
+                return Err(LoadError::new(
+                    path,
+                    Location::None,
+                    format!(
+                        "the node hierarchy expands to more than {MAX_NODE_VISITS} node \
+                         placements (a node listed as the child of several parents is placed \
+                         once for every path to it, and here the paths multiply); the file is \
+                         malformed or hostile - re-export it with its instancing flattened"
+                    ),
+                ));
+            }
+        }
+    }
+    if let Some(warnings) = warnings {
+        if w.cycles > 0 {
+            warnings.push(format!(
+                "the node hierarchy has cycles (a node is its own ancestor, {} time(s)); the \
+                 cycles were cut",
+                w.cycles
+            ));
+        }
+        if w.too_deep > 0 {
+            warnings.push(format!(
+                "the node hierarchy is deeper than {MAX_DEPTH} levels; {} deeper node \
+                 placement(s) were skipped",
+                w.too_deep
             ));
         }
     }
-    if w.cycles > 0 {
-        warnings.push(format!(
-            "the node hierarchy has cycles (a node is its own ancestor, {} time(s)); the cycles \
-             were cut",
-            w.cycles
-        ));
-    }
-    if w.too_deep > 0 {
-        warnings.push(format!(
-            "the node hierarchy is deeper than {MAX_DEPTH} levels; {} deeper node placement(s) \
-             were skipped",
-            w.too_deep
-        ));
-    }
-    Ok(w.placements)
+    Ok(())
 }
 
 /// What the placements expand to.
@@ -315,17 +337,20 @@ fn mesh_cost(mesh: &::gltf::Mesh, path: &Path) -> Result<Totals, LoadError> {
     Ok(t)
 }
 
-/// Totals over every placement, refused beyond the budgets: computed per mesh once and
-/// multiplied, before any accessor is decoded.
+/// Walks the hierarchy from `roots` and sums what every placement adds (each mesh's cost
+/// computed once), refused beyond the budgets, before any accessor is decoded. The walk's
+/// warnings go to `warnings`.
 fn expanded_size(
     doc: &::gltf::Document,
-    placements: &[Placement],
+    roots: &[::gltf::Node],
     path: &Path,
     opts: &LoadOptions,
+    warnings: &mut Vec<String>,
 ) -> Result<Totals, LoadError> {
     let mut per_mesh: Vec<Option<Totals>> = vec![None; doc.meshes().len()];
     let mut total = Totals::default();
-    for p in placements {
+    let mut instances = 0u64;
+    walk(roots, path, false, Some(warnings), &mut |p| {
         let cost = match per_mesh.get(p.mesh.index()).copied().flatten() {
             Some(c) => c,
             None => {
@@ -336,11 +361,12 @@ fn expanded_size(
                 c
             }
         };
+        instances += 1;
         total.vertices = total.vertices.saturating_add(cost.vertices);
         total.triangles = total.triangles.saturating_add(cost.triangles);
         total.primitives = total.primitives.saturating_add(cost.primitives);
-    }
-    let instances = placements.len();
+        Ok(())
+    })?;
     let expands = format!(
         "the node hierarchy places {instances} mesh instance(s) that expand to {} triangles and \
          {} vertices",
@@ -719,8 +745,9 @@ fn visit(
                 _ => usize::MAX,
             };
             if target >= count {
+                // The index itself is not quoted: it is buffer data, not a declaration.
                 return Err(format!(
-                    "accessor {name}: sparse index {target} is beyond its {count} elements"
+                    "accessor {name}: sparse index {k} points beyond its {count} elements"
                 ));
             }
             let at = values.offset().saturating_add(k.saturating_mul(elem));
@@ -761,12 +788,23 @@ fn check_count(acc: &::gltf::Accessor) -> Result<usize, String> {
     Ok(acc.count())
 }
 
+/// `len` copies of `zero`, or a message when memory is short (the count is bounded by the
+/// accessor's data or [`MAX_VIEWLESS_COUNT`], and its uses by the budgets, but the machine may
+/// still have less).
+fn zeroed<T: Copy>(len: usize, zero: T) -> Result<Vec<T>, String> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)
+        .map_err(|_| format!("there is not enough memory to decode {len} values"))?;
+    v.resize(len, zero);
+    Ok(v)
+}
+
 /// Reads `acc` as floats (normalised integers mapped to `[0, 1]` or `[-1, 1]` as the spec says),
 /// `ncomp` per element.
 fn read_floats(acc: &::gltf::Accessor, buffers: &[Cow<'_, [u8]>]) -> Result<Vec<f32>, String> {
     let ncomp = acc.dimensions().multiplicity();
     let count = check_count(acc)?;
-    let mut out = vec![0.0f32; count * ncomp];
+    let mut out = zeroed(count * ncomp, 0.0f32)?;
     let dt = acc.data_type();
     let norm = acc.normalized();
     visit(acc, buffers, |i, c, b| {
@@ -816,7 +854,7 @@ fn read_indices(acc: &::gltf::Accessor, buffers: &[Cow<'_, [u8]>]) -> Result<Vec
         ));
     }
     let count = check_count(acc)?;
-    let mut out = vec![0u32; count];
+    let mut out = zeroed(count, 0u32)?;
     visit(acc, buffers, |i, _, b| {
         let v = match *b {
             [a] => u32::from(a),
@@ -1261,9 +1299,7 @@ mod tests {
         let buffers = resolve_buffers(&doc, None, &side, path).unwrap();
         let roots: Vec<_> = doc.default_scene().unwrap().nodes().collect();
         let mut warnings = Vec::new();
-        let placements = walk(&doc, &roots, path, &mut warnings).unwrap();
-        assert_eq!(placements.len(), 5);
-        let totals = expanded_size(&doc, &placements, path, &opts).unwrap();
+        let totals = expanded_size(&doc, &roots, path, &opts, &mut warnings).unwrap();
         assert_eq!((totals.vertices, totals.triangles), (15, 5));
         let mut b = Builder {
             path,
@@ -1283,9 +1319,7 @@ mod tests {
             total_vertices: totals.vertices,
         };
         b.reserve(&totals).unwrap();
-        for p in &placements {
-            b.place(p).unwrap();
-        }
+        walk(&roots, path, true, None, &mut |p| b.place(p)).unwrap();
         // POSITION and the indices, each decoded once for five placements.
         assert_eq!(b.decoded, 2);
         assert_eq!(b.mesh.positions.len(), 15);

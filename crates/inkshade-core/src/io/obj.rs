@@ -711,7 +711,11 @@ impl<'p> Parser<'p> {
                 "{} material(s) are not defined in any material library ({}); they use the \
                  default colour",
                 self.missing_materials.len(),
-                self.missing_materials.join(", ")
+                self.missing_materials
+                    .iter()
+                    .map(|n| display_name(n))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ));
         }
         if let Some((line, key)) = self.first_unknown {
