@@ -771,7 +771,10 @@ fn obj_ply_and_stl_hold_to_the_budgets() {
     assert_eq!(load_obj(&tiny(2, 4)).unwrap().mesh.triangle_count(), 2);
     let e = load_obj(&tiny(1, 4)).unwrap_err();
     assert!(
-        e.message.contains("more than 1 triangles") && e.message.contains("--max-triangles N"),
+        e.message.ends_with(
+            "the faces up to this line make more than 1 triangles, the limit; if the model is \
+             genuine and the machine has the memory, raise the limit with --max-triangles N"
+        ),
         "{e}"
     );
     let e = load_obj(&tiny(2, 3)).unwrap_err();
@@ -795,7 +798,11 @@ fn obj_ply_and_stl_hold_to_the_budgets() {
     assert_eq!(load_ply(&tiny(2, 4)).unwrap().mesh.triangle_count(), 2);
     let e = load_ply(&tiny(1, 4)).unwrap_err();
     assert!(
-        e.message.contains("more than 1 triangles") && e.message.contains("--max-triangles N"),
+        e.message.ends_with(
+            "the faces up to element 'face' record 0 make more than 1 triangles, the limit; if \
+             the model is genuine and the machine has the memory, raise the limit with \
+             --max-triangles N"
+        ),
         "{e}"
     );
     let e = load_ply(&tiny(2, 3)).unwrap_err();

@@ -396,7 +396,8 @@ impl<'p> Parser<'p> {
             return Err(self.err(
                 lineno,
                 format!(
-                    "the faces up to this line make more than {} triangles, the limit;                      {RAISE_TRIANGLES}",
+                    "the faces up to this line make more than {} triangles, the limit; \
+                     {RAISE_TRIANGLES}",
                     self.max_triangles
                 ),
             ));
