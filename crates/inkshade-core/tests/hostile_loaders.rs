@@ -596,14 +596,10 @@ fn a_png_bomb_is_refused_from_its_header() {
     let refused: Vec<&String> = l
         .warnings
         .iter()
-        .filter(|w| w.contains("texture 'bomb.png' refused: decoded, it would need more than the texture budget of 536870912 bytes"))
+        .filter(|w| w.contains("texture 'bomb.png' refused: decoded, it would need more than the texture budget of 536870912 bytes (512 MiB)"))
         .collect();
     assert_eq!(refused.len(), 1, "{:?}", l.warnings);
-    assert!(
-        refused[0].contains("--max-texture-bytes N"),
-        "{}",
-        refused[0]
-    );
+    assert!(refused[0].contains("--max-texture-mb N"), "{}", refused[0]);
     assert!(
         !refused[0].contains("16384x"),
         "no size from the file: {}",
@@ -753,7 +749,11 @@ fn a_model_over_the_file_limit_is_refused_before_reading() {
             .contains("the file is 32 bytes, more than the limit of 10 bytes"),
         "{e}"
     );
-    assert!(e.message.contains("--max-file-bytes N"), "{e}");
+    assert!(
+        e.message
+            .ends_with("(LoadOptions::max_file_bytes); decimate or split the model"),
+        "{e}"
+    );
     assert_eq!(load(&model).unwrap().mesh.triangle_count(), 1);
 }
 

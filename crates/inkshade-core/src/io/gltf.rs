@@ -619,7 +619,7 @@ fn resolve_buffers<'b>(
                     if limit > side.max_file_bytes() {
                         return Err(err(format!(
                             "it declares {declared} bytes, more than the limit of {} bytes for \
-                             one file; raise it with --max-file-bytes N if the file is genuine",
+                             one file (LoadOptions::max_file_bytes); split the buffer",
                             side.max_file_bytes()
                         )));
                     }

@@ -89,6 +89,15 @@ impl TextureBudget {
     }
 }
 
+/// `n` bytes, with MiB added for budgets of at least one MiB (the CLI counts in MiB).
+fn show_bytes(n: u64) -> String {
+    if n >= 1 << 20 {
+        format!("{n} bytes ({} MiB)", n >> 20)
+    } else {
+        format!("{n} bytes")
+    }
+}
+
 /// Decodes with `left` bytes of a `max`-byte budget available.
 fn decode_limited(bytes: &[u8], source: &str, left: u64, max: u64) -> Result<Texture, String> {
     let check = |w: u32, h: u32| -> Result<(), String> {
@@ -106,16 +115,17 @@ fn decode_limited(bytes: &[u8], source: &str, left: u64, max: u64) -> Result<Tex
         let need = u64::from(w) * u64::from(h) * 4;
         if need > left {
             let budget = if left == max {
-                format!("the texture budget of {max} bytes")
+                format!("the texture budget of {}", show_bytes(max))
             } else {
                 format!(
-                    "the {left} bytes left of the texture budget ({max} bytes for all of a \
-                     model's textures)"
+                    "the {left} bytes left of the texture budget ({} for all of a model's \
+                     textures)",
+                    show_bytes(max)
                 )
             };
             return Err(format!(
                 "texture {source} refused: decoded, it would need more than {budget}; scale it \
-                 down, or raise the budget with --max-texture-bytes N"
+                 down, or raise the budget with --max-texture-mb N"
             ));
         }
         Ok(())

@@ -219,20 +219,23 @@ pub struct LoadOptions {
     /// --allow-outside-refs to read it"). Side files must be regular files either way.
     pub allow_outside_refs: bool,
     /// The largest model file, and the largest side file, read, in bytes (checked from the
-    /// file's metadata before reading). Default [`LoadOptions::DEFAULT_MAX_FILE_BYTES`], 4 GiB.
+    /// file's metadata before reading). Default [`LoadOptions::DEFAULT_MAX_FILE_BYTES`], 4 GiB;
+    /// the CLI has no flag for it.
     pub max_file_bytes: u64,
     /// The most triangles a model may expand to (after glTF instancing, after polygons are
     /// split into triangles). Default [`LoadOptions::DEFAULT_MAX_TRIANGLES`], 40 million: more
-    /// than the largest common scans (Lucy has 28 million), and about 0.7 GB of mesh.
+    /// than the largest common scans (Lucy has 28 million), and about 0.7 GB of mesh. Messages
+    /// that refuse a model for it name the CLI's `--max-triangles N`.
     pub max_triangles: u64,
     /// The most vertices a model may expand to (glTF after instancing; OBJ positions, texture
     /// coordinates and normals each; PLY's vertex element). Default
     /// [`LoadOptions::DEFAULT_MAX_VERTICES`], 40 million (up to about 2 GB with every
-    /// attribute).
+    /// attribute). Messages name the CLI's `--max-vertices N`.
     pub max_vertices: u64,
     /// The most bytes of decoded RGBA8 texture a model may use, over all its distinct images
     /// (each image counts `width * height * 4`, checked from its header before decoding).
     /// Default [`LoadOptions::DEFAULT_MAX_TEXTURE_BYTES`], 512 MiB: eight 4096x4096 textures.
+    /// Messages name the CLI's `--max-texture-mb N` (which counts MiB).
     pub max_texture_bytes: u64,
 }
 
@@ -338,8 +341,8 @@ fn read_model_file(path: &Path, max: u64) -> Result<Vec<u8>, LoadError> {
     }
     let too_large = |len: u64| {
         err(format!(
-            "the file is {len} bytes, more than the limit of {max} bytes; if it is a genuine \
-             model, raise the limit with --max-file-bytes N"
+            "the file is {len} bytes, more than the limit of {max} bytes for a model file \
+             (LoadOptions::max_file_bytes); decimate or split the model"
         ))
     };
     if meta.len() > max {

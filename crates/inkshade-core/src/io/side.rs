@@ -222,8 +222,8 @@ impl SideError {
                 format!("{what} {quoted} is not a regular file (a FIFO, device or folder); {hint}")
             }
             SideError::TooLarge(max) => format!(
-                "{what} {quoted} is larger than the limit of {max} bytes for one file; raise it \
-                 with --max-file-bytes N if the file is genuine"
+                "{what} {quoted} is larger than the limit of {max} bytes for one file \
+                 (LoadOptions::max_file_bytes); make it smaller"
             ),
         }
     }
