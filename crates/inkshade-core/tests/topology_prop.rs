@@ -126,7 +126,7 @@ proptest! {
         prop_assert!(mesh.validate().is_ok(), "{:?}", mesh.validate());
         prop_assert!(!mesh.indices.is_empty());
         prop_assert_eq!(r.input_triangles, input);
-        prop_assert_eq!(r.dropped_invalid + r.dropped_degenerate + mesh.indices.len(), input);
+        prop_assert_eq!(r.dropped_invalid + r.dropped_degenerate + r.dropped_duplicate + mesh.indices.len(), input);
 
         // CSR shape.
         prop_assert_eq!(t.weld.len(), mesh.positions.len());
