@@ -296,8 +296,13 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba8: &[u8]) -> Result<(
 mod tests {
     use super::*;
 
+    /// `name` in a folder of its own (tests run in parallel, and some count the files of
+    /// their folder).
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("inkshade-output-{}", std::process::id()));
+        let tag = name.replace('/', "_");
+        let dir = std::env::temp_dir()
+            .join(format!("inkshade-output-{}", std::process::id()))
+            .join(tag);
         std::fs::create_dir_all(&dir).unwrap();
         dir.join(name)
     }
@@ -361,6 +366,9 @@ mod tests {
     fn stale_temporaries_of_dead_processes_are_removed() {
         let dir = scratch("stale").with_extension("d");
         std::fs::create_dir_all(&dir).unwrap();
+        for e in std::fs::read_dir(&dir).unwrap().flatten() {
+            let _ = std::fs::remove_file(e.path());
+        }
         if process_alive(1).is_none() {
             eprintln!("skipped: no /proc to tell dead processes");
             return;
