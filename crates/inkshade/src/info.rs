@@ -43,6 +43,7 @@ struct Info {
     boundary_edges: usize,
     non_manifold_edges: usize,
     dropped_degenerate: usize,
+    dropped_duplicate: usize,
     dropped_invalid: usize,
     unreferenced_vertices: usize,
     non_orientable_components: usize,
@@ -110,6 +111,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         boundary_edges: r.boundary_edges,
         non_manifold_edges: r.non_manifold_edges,
         dropped_degenerate: r.dropped_degenerate,
+        dropped_duplicate: r.dropped_duplicate,
         dropped_invalid: r.dropped_invalid,
         unreferenced_vertices: r.unreferenced_vertices,
         non_orientable_components: r.non_orientable_components,
@@ -177,6 +179,9 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     println!("boundary edges:     {}", info.boundary_edges);
     println!("non-manifold edges: {}", info.non_manifold_edges);
     println!("dropped degenerate: {}", info.dropped_degenerate);
+    if info.dropped_duplicate > 0 {
+        println!("dropped duplicates: {}", info.dropped_duplicate);
+    }
     if info.dropped_invalid > 0 {
         println!("dropped invalid:    {}", info.dropped_invalid);
     }

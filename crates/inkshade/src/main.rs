@@ -31,7 +31,7 @@ use clap::{Parser, Subcommand};
 #[command(name = "inkshade", version, about, long_about)]
 struct Cli {
     /// Replace existing read-only output files (without it they are refused, as `cp` does).
-    #[arg(long, global = true)]
+    #[arg(long, global = true, display_order = 1000)]
     force: bool,
     #[command(flatten)]
     limits: model::LoadLimits,
