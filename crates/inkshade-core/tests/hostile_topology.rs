@@ -567,3 +567,36 @@ proptest! {
         }
     }
 }
+
+/// `copies` copies of one triangle whose corners are each moved by a different tiny amount
+/// (far below the weld tolerance): every corner a distinct position, all in one or two grid
+/// cells of the weld.
+fn jittered_copies(copies: usize) -> Mesh {
+    let tri = [Vec3::ZERO, Vec3::X, Vec3::new(0.3, 1.0, 0.2)];
+    let positions: Vec<Vec3> = (0..copies)
+        .flat_map(|i| {
+            let j = ((i * 7919) % 4099) as f32 * 1e-11;
+            tri.map(|p| p + Vec3::new(j, 0.5 * j, -j))
+        })
+        .collect();
+    let indices = (0..copies as u32)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    mesh(positions, indices)
+}
+
+#[test]
+fn jittered_copies_weld_into_one_triangle() {
+    // Every corner of 100,000 copies lies within a tiny fraction of the tolerance of the others:
+    // the weld's dense cells collapse them (a pairwise sweep would compare 10^10 pairs).
+    let p = prepare(jittered_copies(100_000), &PrepareOptions::default()).expect("prepare");
+    let r = &p.report;
+    assert_eq!(r.welded_vertices, 3, "{r}");
+    assert_eq!(r.dropped_duplicate, 99_999, "{r}");
+    assert_eq!(p.mesh.indices.len(), 1);
+    assert_eq!((r.edges, r.boundary_edges), (3, 3), "{r}");
+    // A few copies (no dense cell) weld the same way through the ordinary pair search.
+    let p = prepare(jittered_copies(20), &PrepareOptions::default()).expect("prepare");
+    assert_eq!(p.report.welded_vertices, 3, "{}", p.report);
+    assert_eq!(p.report.dropped_duplicate, 19);
+}

@@ -5,6 +5,14 @@
 //! pointer per neighbouring cell row finds those pairs in linear time. Pairs are joined
 //! transitively (union-find), so the result does not depend on the vertex order, and ids are then
 //! numbered in the order each group's first vertex appears.
+//!
+//! The sweep compares the sites of neighbouring cells pairwise, which is linear only while cells
+//! hold few sites. A cell with more than [`DENSE_CELL`] distinct positions (never seen in a real
+//! mesh: that many vertices within one tolerance cube; but a hostile file of jittered copies of
+//! one triangle has it) is treated as one cluster: all its sites are welded together (they lie
+//! within `√3` tolerances of each other, indistinguishable at the weld scale), and only its first
+//! site takes part in the sweep. The sweep's work is then at most `DENSE_CELL²` per pair of
+//! cells, so welding stays linear whatever the input.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -15,6 +23,10 @@ pub(crate) const MIN_RELATIVE_TOLERANCE: f32 = 1e-9;
 /// Relative tolerances above this are lowered to it: a coarser grid would put many points in one
 /// cell and make the pair search quadratic, and would weld visible detail anyway.
 pub(crate) const MAX_RELATIVE_TOLERANCE: f32 = 1e-3;
+
+/// Most distinct positions in one grid cell that are compared pairwise; a denser cell is welded
+/// into one vertex (see the module docs).
+pub(crate) const DENSE_CELL: usize = 32;
 
 /// Sites (distinct positions) per parallel block of the pair search.
 const PAIR_BLOCK: usize = 1 << 13;
@@ -139,8 +151,29 @@ pub(crate) fn weld(
 
     let mut parent: Vec<u32> = (0..ns as u32).collect();
     if tol > 0.0 && ns > 1 {
-        let pos: Vec<Vec3> = site_first.iter().map(|&v| positions[v as usize]).collect();
-        let pairs = close_pairs(&keys, &pos, tol * tol);
+        // Dense cells: weld each into its first site, which alone enters the sweep.
+        let mut swept: Vec<u32> = Vec::with_capacity(ns);
+        let mut start = 0usize;
+        while start < ns {
+            let end = start + keys[start..].partition_point(|&k| k == keys[start]);
+            if end - start > DENSE_CELL {
+                for s in start + 1..end {
+                    parent[s] = start as u32;
+                }
+                swept.push(start as u32);
+            } else {
+                swept.extend(start as u32..end as u32);
+            }
+            start = end;
+        }
+        let sweep_keys: Vec<u128> = swept.iter().map(|&s| keys[s as usize]).collect();
+        let pos: Vec<Vec3> = swept
+            .iter()
+            .map(|&s| positions[site_first[s as usize] as usize])
+            .collect();
+        let pairs = close_pairs(&sweep_keys, &pos, tol * tol)
+            .into_iter()
+            .map(|(a, b)| (swept[a as usize], swept[b as usize]));
         for (a, b) in pairs {
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
             if ra != rb {
