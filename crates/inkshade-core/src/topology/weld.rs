@@ -151,29 +151,39 @@ pub(crate) fn weld(
 
     let mut parent: Vec<u32> = (0..ns as u32).collect();
     if tol > 0.0 && ns > 1 {
-        // Dense cells: weld each into its first site, which alone enters the sweep.
-        let mut swept: Vec<u32> = Vec::with_capacity(ns);
-        let mut start = 0usize;
-        while start < ns {
-            let end = start + keys[start..].partition_point(|&k| k == keys[start]);
-            if end - start > DENSE_CELL {
-                for s in start + 1..end {
-                    parent[s] = start as u32;
+        let pos: Vec<Vec3> = site_first.iter().map(|&v| positions[v as usize]).collect();
+        // Keys are sorted, so a cell holds more than DENSE_CELL sites exactly when some key
+        // equals the one DENSE_CELL places after it: one linear scan, and real meshes stop
+        // there.
+        let dense = keys.windows(DENSE_CELL + 1).any(|w| w[0] == w[DENSE_CELL]);
+        let pairs: Vec<(u32, u32)> = if dense {
+            // Weld each dense cell into its first site, which alone enters the sweep.
+            let mut swept: Vec<u32> = Vec::with_capacity(ns);
+            let mut start = 0usize;
+            while start < ns {
+                let mut end = start + 1;
+                while end < ns && keys[end] == keys[start] {
+                    end += 1;
                 }
-                swept.push(start as u32);
-            } else {
-                swept.extend(start as u32..end as u32);
+                if end - start > DENSE_CELL {
+                    for s in start + 1..end {
+                        parent[s] = start as u32;
+                    }
+                    swept.push(start as u32);
+                } else {
+                    swept.extend(start as u32..end as u32);
+                }
+                start = end;
             }
-            start = end;
-        }
-        let sweep_keys: Vec<u128> = swept.iter().map(|&s| keys[s as usize]).collect();
-        let pos: Vec<Vec3> = swept
-            .iter()
-            .map(|&s| positions[site_first[s as usize] as usize])
-            .collect();
-        let pairs = close_pairs(&sweep_keys, &pos, tol * tol)
-            .into_iter()
-            .map(|(a, b)| (swept[a as usize], swept[b as usize]));
+            let sweep_keys: Vec<u128> = swept.iter().map(|&s| keys[s as usize]).collect();
+            let sweep_pos: Vec<Vec3> = swept.iter().map(|&s| pos[s as usize]).collect();
+            close_pairs(&sweep_keys, &sweep_pos, tol * tol)
+                .into_iter()
+                .map(|(a, b)| (swept[a as usize], swept[b as usize]))
+                .collect()
+        } else {
+            close_pairs(&keys, &pos, tol * tol)
+        };
         for (a, b) in pairs {
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
             if ra != rb {
