@@ -814,13 +814,7 @@ fn check_topology(mesh: &Mesh, topo: &Topology) -> Result<(), LinesError> {
 /// answer, found in `O(k log k)` for an edge of `k` faces (see the module docs).
 fn static_kinds(mesh: &Mesh, topo: &Topology, e: usize, cos_crease: f32) -> LineKinds {
     let f = faces_of(topo, e);
-    let normal = |a: u32| {
-        topo.face_normals
-            .get(a as usize)
-            .copied()
-            .unwrap_or(Vec3::ZERO)
-    };
-    let material = |a: u32| mesh.material_ids.get(a as usize);
+    let (normal, material) = face_lookups(mesh, topo);
     if f.len() <= PAIR_LOOP_MAX {
         return pair_kinds(f, normal, material, cos_crease);
     }
@@ -851,14 +845,27 @@ pub fn brute_force_static_kinds(
     opts: &LineOptions,
 ) -> LineKinds {
     let cos_crease = crease_cos(opts);
-    let normal = |a: u32| {
+    let (normal, material) = face_lookups(mesh, topo);
+    pair_kinds(faces_of(topo, e), normal, material, cos_crease)
+}
+
+/// Face `a`'s normal (zero when missing) and material id (`None` when missing), as the static
+/// kinds read them.
+fn face_lookups<'m>(
+    mesh: &'m Mesh,
+    topo: &'m Topology,
+) -> (
+    impl Fn(u32) -> Vec3 + 'm,
+    impl Fn(u32) -> Option<&'m u32> + 'm,
+) {
+    let normal = move |a: u32| {
         topo.face_normals
             .get(a as usize)
             .copied()
             .unwrap_or(Vec3::ZERO)
     };
-    let material = |a: u32| mesh.material_ids.get(a as usize);
-    pair_kinds(faces_of(topo, e), normal, material, cos_crease)
+    let material = move |a: u32| mesh.material_ids.get(a as usize);
+    (normal, material)
 }
 
 /// The cosine of the crease angle, as extraction compares it.

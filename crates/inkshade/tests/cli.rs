@@ -3,46 +3,8 @@
 
 mod common;
 
-use common::{bin, models, tmp};
-use std::path::Path;
+use common::{bin, gpu_available, models, read_png, run, stderr, tmp};
 use std::process::Output;
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run inkshade")
-}
-
-/// Decodes a PNG into (width, height, RGBA8).
-fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
-    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = dec.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!(info.color_type, png::ColorType::Rgba);
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, buf)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Whether a wgpu adapter works here; GPU-dependent tests skip visibly when not.
-fn gpu_available() -> bool {
-    let out = tmp("probe.png");
-    let o = run(&[
-        "render",
-        "cube",
-        "--size",
-        "8x8",
-        "-q",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    if !o.status.success() {
-        eprintln!("SKIP: no wgpu adapter: {}", stderr(&o));
-    }
-    o.status.success()
-}
 
 #[test]
 fn readme_first_command_renders_a_builtin() {

@@ -6,19 +6,11 @@
 
 mod common;
 
-use common::{bin, tmp};
+use common::{bin, gpu_available, read_png, run, stderr, tmp};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run inkshade")
-}
 
 /// A fresh folder for one test.
 fn folder(name: &str) -> PathBuf {
@@ -96,32 +88,6 @@ fn assert_clean_error(o: &Output, what: &str) {
         !e.contains("panicked") && !e.contains("memory allocation"),
         "{what}: {e}"
     );
-}
-
-fn gpu_available() -> bool {
-    let out = tmp("hostile-probe.png");
-    let o = run(&[
-        "render",
-        "cube",
-        "--size",
-        "8x8",
-        "-q",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    if !o.status.success() {
-        eprintln!("SKIP: no wgpu adapter: {}", stderr(&o));
-    }
-    o.status.success()
-}
-
-fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
-    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = dec.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, buf)
 }
 
 /// How many pixels of two same-sized images differ by more than 8 levels in some channel.

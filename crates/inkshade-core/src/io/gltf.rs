@@ -134,23 +134,7 @@ pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loade
     // Two walks: the first only counts (no placement is stored, so memory stays small however
     // far the hierarchy expands), the second builds.
     let totals = expanded_size(&doc, &roots, path, opts, &mut warnings)?;
-    let mut b = Builder {
-        path,
-        side: &side,
-        buffers: &buffers,
-        mesh: Mesh::default(),
-        warnings,
-        material_map: HashMap::new(),
-        images: HashMap::new(),
-        image_files: HashMap::new(),
-        budget: TextureBudget::new(opts.max_texture_bytes),
-        skipped_modes: 0,
-        object_set: HashSet::new(),
-        floats: HashMap::new(),
-        indices: HashMap::new(),
-        decoded: 0,
-        total_vertices: totals.vertices,
-    };
+    let mut b = Builder::new(path, &side, &buffers, warnings, opts, totals.vertices);
     b.reserve(&totals)?;
     walk(&roots, path, true, None, &mut |p| b.place(p))?;
     if b.skipped_modes > 0 {
@@ -917,7 +901,36 @@ fn try_reserve<T>(v: &mut Vec<T>, additional: u64, what: &str) -> Result<(), Str
         })
 }
 
-impl Builder<'_, '_> {
+impl<'a, 'b> Builder<'a, 'b> {
+    /// An empty builder over the file's resolved buffers; `total_vertices` is what the first
+    /// pass counted.
+    fn new(
+        path: &'a Path,
+        side: &'a SideFiles,
+        buffers: &'a [Cow<'b, [u8]>],
+        warnings: Vec<String>,
+        opts: &LoadOptions,
+        total_vertices: u64,
+    ) -> Self {
+        Builder {
+            path,
+            side,
+            buffers,
+            mesh: Mesh::default(),
+            warnings,
+            material_map: HashMap::new(),
+            images: HashMap::new(),
+            image_files: HashMap::new(),
+            budget: TextureBudget::new(opts.max_texture_bytes),
+            skipped_modes: 0,
+            object_set: HashSet::new(),
+            floats: HashMap::new(),
+            indices: HashMap::new(),
+            decoded: 0,
+            total_vertices,
+        }
+    }
+
     fn error(&self, msg: String) -> LoadError {
         LoadError::new(self.path, Location::None, msg)
     }
@@ -1301,23 +1314,7 @@ mod tests {
         let mut warnings = Vec::new();
         let totals = expanded_size(&doc, &roots, path, &opts, &mut warnings).unwrap();
         assert_eq!((totals.vertices, totals.triangles), (15, 5));
-        let mut b = Builder {
-            path,
-            side: &side,
-            buffers: &buffers,
-            mesh: Mesh::default(),
-            warnings,
-            material_map: HashMap::new(),
-            images: HashMap::new(),
-            image_files: HashMap::new(),
-            budget: TextureBudget::new(opts.max_texture_bytes),
-            skipped_modes: 0,
-            object_set: HashSet::new(),
-            floats: HashMap::new(),
-            indices: HashMap::new(),
-            decoded: 0,
-            total_vertices: totals.vertices,
-        };
+        let mut b = Builder::new(path, &side, &buffers, warnings, &opts, totals.vertices);
         b.reserve(&totals).unwrap();
         walk(&roots, path, true, None, &mut |p| b.place(p)).unwrap();
         // POSITION and the indices, each decoded once for five placements.

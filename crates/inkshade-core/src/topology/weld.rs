@@ -166,9 +166,7 @@ pub(crate) fn weld(
                     end += 1;
                 }
                 if end - start > DENSE_CELL {
-                    for s in start + 1..end {
-                        parent[s] = start as u32;
-                    }
+                    parent[start + 1..end].fill(start as u32);
                     swept.push(start as u32);
                 } else {
                     swept.extend(start as u32..end as u32);
