@@ -60,6 +60,15 @@ impl Rescale {
         *self == Self::IDENTITY
     }
 
+    /// The notice printed when a model is rescaled, for every front end alike.
+    pub fn notice(&self) -> String {
+        format!(
+            "the model's size or position is outside what 32-bit geometry handles; it is \
+             rendered with its {}, and `inkshade info` reports the file's units",
+            self.describe()
+        )
+    }
+
     /// A one-line description for messages, e.g. `"scaled by 2^-83 and moved by (…)"`.
     pub fn describe(&self) -> String {
         let k = self.scale.log2().round() as i32;
@@ -74,18 +83,11 @@ impl Rescale {
     }
 }
 
-/// The `f64` bounds of the vertices that triangles use, or `None` without triangles.
+/// The bounds of the vertices that triangles use ([`Mesh::bounds`]: minima and maxima are
+/// exact in `f32`), widened to `f64` for the arithmetic on them.
 fn used_bounds(mesh: &Mesh) -> Option<(DVec3, DVec3)> {
-    let mut it = mesh
-        .indices
-        .iter()
-        .flatten()
-        .filter_map(|&i| mesh.positions.get(i as usize));
-    let first = it.next()?.as_dvec3();
-    Some(it.fold((first, first), |(lo, hi), p| {
-        let p = p.as_dvec3();
-        (lo.min(p), hi.max(p))
-    }))
+    let b = mesh.bounds()?;
+    Some((b.min.as_dvec3(), b.max.as_dvec3()))
 }
 
 /// Rescales `mesh` in place when its size or position is outside what `f32` geometry handles

@@ -887,11 +887,7 @@ impl Renderer {
                 .targets
                 .as_ref()
                 .is_some_and(|t| t.width == width && t.height == height);
-            let available = if same {
-                None
-            } else {
-                crate::memory::available_bytes()
-            };
+            let available = (!same).then(crate::memory::available_bytes).flatten();
             if padded > self.device.limits().max_buffer_size {
                 format!(
                     "the readback needs {padded} bytes but this GPU allows buffers of at most {}",

@@ -54,19 +54,9 @@ pub(crate) fn load_model(spec: &str, options: &LoadOptions) -> Result<LoadedMode
             "{spec}: the model has no triangles, so there is nothing to show"
         ));
     }
-    let mut warnings: Vec<String> = warnings
-        .iter()
-        .map(|w| {
-            inkshade_core::io::display_text(w, inkshade_core::io::MAX_MESSAGE_CHARS).into_owned()
-        })
-        .collect();
-    let mut mesh = mesh;
+    let (mut mesh, mut warnings) = (mesh, warnings);
     if let Some(r) = inkshade_core::rescale::fit_range(&mut mesh) {
-        warnings.push(format!(
-            "the model's size or position is outside what 32-bit geometry handles; it is shown \
-             with its {}",
-            r.describe()
-        ));
+        warnings.push(r.notice());
     }
     let prepared = catch_panic(spec, || prepare(mesh, &PrepareOptions::default()))?
         .map_err(|e| format!("{spec}: the mesh cannot be used: {e}"))?;

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use inkshade_core::Builtin;
-use inkshade_core::io::{LoadOptions, MAX_MESSAGE_CHARS, display_text};
+use inkshade_core::io::LoadOptions;
 use inkshade_core::rescale::{self, Rescale};
 use inkshade_core::topology::{CapRefusal, HoleCaps, PrepareOptions, Prepared, prepare};
 
@@ -111,20 +111,12 @@ pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
         );
     };
     let load_time = start.elapsed();
-    // Warnings quote names from the file: escape and cut them before anything prints them.
-    let mut warnings: Vec<String> = warnings
-        .iter()
-        .map(|w| display_text(w, MAX_MESSAGE_CHARS).into_owned())
-        .collect();
+    let mut warnings = warnings;
     let (file_triangles, file_vertices) = (mesh.triangle_count(), mesh.vertex_count());
     let mut mesh = mesh;
     let rescale = rescale::fit_range(&mut mesh).unwrap_or(Rescale::IDENTITY);
     if !rescale.is_identity() {
-        warnings.push(format!(
-            "the model's size or position is outside what 32-bit geometry handles; it is \
-             rendered with its {}, and `info` reports the file's units",
-            rescale.describe()
-        ));
+        warnings.push(rescale.notice());
     }
     let start = Instant::now();
     let prepared = catch_panic(spec, || prepare(mesh, opts))?

@@ -24,20 +24,15 @@ pub struct View {
     pub surface: bool,
 }
 
-/// The camera for `view` around a model's bounding sphere (what every command uses, so stills,
-/// turntable frames and SVGs line up).
-pub fn camera_for(sphere: (glam::Vec3, f32), view: &View) -> Camera {
-    Camera::frame_sphere(sphere.0, sphere.1, &view.camera, view.size.0, view.size.1)
-}
-
-/// `view` with its model-unit values (the camera distance) in the units `model` is rendered
-/// in, which differ from the file's for models of extreme size.
-pub fn view_in_model_units(model: &Model, view: &View) -> View {
-    let mut v = *view;
-    if let Some(d) = v.camera.distance {
-        v.camera.distance = Some(model.rescale.length_to_rendered(f64::from(d)) as f32);
+/// The camera for `view` around `model`'s bounding sphere `sphere` (what every command uses, so
+/// stills, turntable frames and SVGs line up). A camera distance given in the file's units is
+/// converted to the units the model is rendered in (they differ for models of extreme size).
+pub fn camera_for(model: &Model, sphere: (glam::Vec3, f32), view: &View) -> Camera {
+    let mut params = view.camera;
+    if let Some(d) = params.distance {
+        params.distance = Some(model.rescale.length_to_rendered(f64::from(d)) as f32);
     }
-    v
+    Camera::frame_sphere(sphere.0, sphere.1, &params, view.size.0, view.size.1)
 }
 
 /// A model uploaded to a renderer, with its reusable line pipeline.
@@ -71,7 +66,7 @@ impl Scene {
 
     /// The camera for `view`.
     pub fn camera(&self, view: &View) -> Camera {
-        camera_for(self.sphere, &view_in_model_units(&self.model, view))
+        camera_for(&self.model, self.sphere, view)
     }
 
     /// Time the mesh upload took.

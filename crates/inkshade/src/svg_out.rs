@@ -111,7 +111,7 @@ pub fn write_frame(
     let sphere = mesh
         .bounding_sphere()
         .with_context(|| format!("{}: the model has no triangles", model.spec))?;
-    let camera = camera_for(sphere, &crate::scene::view_in_model_units(model, view));
+    let camera = camera_for(model, sphere, view);
     linework
         .frame(mesh, topo, &camera, &style.shading, &style.lines)
         .with_context(|| format!("{}: line extraction", model.spec))?;

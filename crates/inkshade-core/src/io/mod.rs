@@ -544,6 +544,15 @@ pub(crate) fn finish(
             format!("internal loader bug, the mesh is inconsistent: {e}; please report it"),
         )
     })?;
+    // Warnings quote names and text from the file: escape and cut them here, once, for every
+    // caller that prints them.
+    let warnings = warnings
+        .into_iter()
+        .map(|w| match display_text(&w, MAX_MESSAGE_CHARS) {
+            std::borrow::Cow::Borrowed(_) => w,
+            std::borrow::Cow::Owned(clean) => clean,
+        })
+        .collect();
     Ok(Loaded {
         mesh,
         format,
