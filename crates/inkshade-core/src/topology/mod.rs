@@ -4,9 +4,8 @@
 //! No stage is more than `O(n log n)` in how many faces share an edge or a vertex: one shared
 //! by 100,000 faces (a polygon fanned over repeated corners, copies of one triangle) costs
 //! what as many faces elsewhere cost (sorted buckets, a breadth-first search over manifold
-//! edges only, crease splitting and hole patching with bounded work). Welding is linear unless
-//! many distinct positions lie within the weld tolerance of one another (then it compares
-//! those pairs).
+//! edges only, crease splitting and hole patching with bounded work). Welding is linear too: a
+//! weld cell crowded with distinct positions is welded as one cluster (see `weld.rs`).
 //!
 //! Welding is for adjacency only: the render mesh keeps its own vertices (seams, UV splits,
 //! flat-shaded exports), and [`Topology::weld`] maps each of them to its welded vertex.
