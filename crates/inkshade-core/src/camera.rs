@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::illum::{LightSpace, ShadingParams};
 use crate::mesh::Aabb;
+use crate::params::ParamError;
 
 /// Pitch is kept this far (degrees) from ±90° so the view never degenerates.
 const PITCH_LIMIT_DEG: f32 = 89.0;
@@ -52,32 +53,39 @@ impl CameraParams {
     /// Checks every value.
     ///
     /// # Errors
-    /// A message naming the first bad field: a non-finite angle, `fov_deg` outside `(0, 180)`, a
+    /// A [`ParamError`] naming the first bad field: a non-finite angle, `fov_deg` outside `(0, 180)`, a
     /// distance that is not a finite number > 0, or a negative or non-finite margin.
-    pub fn validate(&self) -> Result<(), String> {
-        if !self.yaw_deg.is_finite() || !self.pitch_deg.is_finite() {
-            return Err(format!(
-                "camera angles must be finite numbers (yaw {}, pitch {})",
-                self.yaw_deg, self.pitch_deg
-            ));
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (field, angle) in [("yaw_deg", self.yaw_deg), ("pitch_deg", self.pitch_deg)] {
+            if !angle.is_finite() {
+                return Err(ParamError::new(
+                    field,
+                    angle,
+                    "camera angles must be finite numbers of degrees",
+                ));
+            }
         }
         if !(self.fov_deg > 0.0 && self.fov_deg < 180.0) {
-            return Err(format!(
-                "fov_deg is {}; it must be a number of degrees in (0, 180), e.g. 35",
-                self.fov_deg
+            return Err(ParamError::new(
+                "fov_deg",
+                self.fov_deg,
+                "it must be a number of degrees in (0, 180), e.g. 35",
             ));
         }
         if let Some(d) = self.distance
             && !(d.is_finite() && d > 0.0)
         {
-            return Err(format!(
-                "distance is {d}; it must be a finite number > 0 (or left out to frame the model)"
+            return Err(ParamError::new(
+                "distance",
+                d,
+                "it must be a finite number > 0 (or left out to frame the model)",
             ));
         }
         if !(self.margin.is_finite() && self.margin >= 0.0) {
-            return Err(format!(
-                "margin is {}; it must be a finite number >= 0 (a fraction of the model's size)",
-                self.margin
+            return Err(ParamError::new(
+                "margin",
+                self.margin,
+                "it must be a finite number >= 0 (a fraction of the model's size)",
             ));
         }
         Ok(())

@@ -38,6 +38,8 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use crate::params::ParamError;
+
 /// Most extra tone bands a [`ShadingParams::bands`] ramp may have (the GPU uniform's size).
 pub const MAX_BANDS: usize = 8;
 
@@ -289,24 +291,30 @@ pub fn reflect(i: Vec3, n: Vec3) -> Vec3 {
     i - 2.0 * n.dot(i) * n
 }
 
-fn check_unit_range(name: &str, x: f32, max_inclusive: bool) -> Result<(), String> {
+fn check_unit_range(name: &str, x: f32, max_inclusive: bool) -> Result<(), ParamError> {
     let ok = x >= -1.0 && (x < 1.0 || (max_inclusive && x == 1.0));
     if ok {
         Ok(())
     } else {
         let range = if max_inclusive { "[-1, 1]" } else { "[-1, 1)" };
-        Err(format!("{name} is {x}; it must be a number in {range}"))
+        Err(ParamError::new(
+            name,
+            x,
+            format!("it must be a number in {range}"),
+        ))
     }
 }
 
-fn check_color(name: &str, c: Vec3) -> Result<(), String> {
+fn check_color(name: &str, c: Vec3) -> Result<(), ParamError> {
     if !c.is_finite() {
-        return Err(format!(
-            "{name} is {c}; every component must be a finite number"
+        return Err(ParamError::new(
+            name,
+            c,
+            "every component must be a finite number",
         ));
     }
     if c.min_element() < 0.0 {
-        return Err(format!("{name} is {c}; colours must not be negative"));
+        return Err(ParamError::new(name, c, "colours must not be negative"));
     }
     Ok(())
 }
@@ -324,14 +332,14 @@ pub fn unit_direction(v: Vec3) -> Option<Vec3> {
 }
 
 impl ShadingParams {
-    /// Checks every value, returning a message that names the bad field and its allowed range.
+    /// Checks every value.
     ///
     /// # Errors
-    /// A message for the first bad value: `t_h` outside `[-1, 1]`, `t_s` outside `[-1, 1)`, any
+    /// A [`ParamError`] naming the first bad value: `t_h` outside `[-1, 1]`, `t_s` outside `[-1, 1)`, any
     /// NaN or infinity, a negative colour, `shininess <= 0`, a zero light direction, more than
     /// [`MAX_BANDS`] bands or band thresholds not strictly increasing, or a rim threshold outside
     /// `[0, 1)`.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         check_color("ambient_light", self.ambient_light)?;
         check_color("diffuse_light", self.diffuse_light)?;
         check_color("specular_light", self.specular_light)?;
@@ -345,21 +353,24 @@ impl ShadingParams {
         check_unit_range("diffuse_threshold (t_h)", self.diffuse_threshold, true)?;
         check_unit_range("specular_threshold (t_s)", self.specular_threshold, false)?;
         if !(self.shininess.is_finite() && self.shininess > 0.0) {
-            return Err(format!(
-                "shininess is {}; it must be a finite number > 0 (e.g. 32)",
-                self.shininess
+            return Err(ParamError::new(
+                "shininess",
+                self.shininess,
+                "it must be a finite number > 0 (e.g. 32)",
             ));
         }
         if unit_direction(self.light).is_none() {
-            return Err(format!(
-                "light is {}; it must be a finite, non-zero direction toward the light",
-                self.light
+            return Err(ParamError::new(
+                "light",
+                self.light,
+                "it must be a finite, non-zero direction toward the light",
             ));
         }
         if self.bands.len() > MAX_BANDS {
-            return Err(format!(
-                "{} bands given; at most {MAX_BANDS} are supported",
-                self.bands.len()
+            return Err(ParamError::new(
+                "bands",
+                format!("a list of {}", self.bands.len()),
+                format!("at most {MAX_BANDS} bands are supported"),
             ));
         }
         let mut previous = f32::NEG_INFINITY;
@@ -367,10 +378,13 @@ impl ShadingParams {
             check_unit_range(&format!("bands[{i}].threshold"), band.threshold, true)?;
             check_color(&format!("bands[{i}].color"), band.color)?;
             if band.threshold <= previous {
-                return Err(format!(
-                    "bands[{i}].threshold is {} but the band before has {previous}; thresholds \
-                     must increase strictly from band to band",
-                    band.threshold
+                return Err(ParamError::new(
+                    format!("bands[{i}].threshold"),
+                    band.threshold,
+                    format!(
+                        "it must be above the band before's {previous}: thresholds increase \
+                         strictly from band to band"
+                    ),
                 ));
             }
             previous = band.threshold;
@@ -378,9 +392,10 @@ impl ShadingParams {
         if let Some(rim) = &self.rim {
             check_color("rim.color", rim.color)?;
             if !(rim.threshold >= 0.0 && rim.threshold < 1.0) {
-                return Err(format!(
-                    "rim.threshold is {}; it must be a number in [0, 1)",
-                    rim.threshold
+                return Err(ParamError::new(
+                    "rim.threshold",
+                    rim.threshold,
+                    "it must be a number in [0, 1)",
                 ));
             }
         }
@@ -740,10 +755,9 @@ mod tests {
         }
         .validate()
         .unwrap_err();
-        assert!(
-            err.contains("diffuse_threshold") && err.contains("[-1, 1]"),
-            "{err}"
-        );
+        assert_eq!(err.field, "diffuse_threshold (t_h)");
+        assert_eq!(err.value, "2");
+        assert!(err.to_string().contains("[-1, 1]"), "{err}");
         // t_h = 1 is allowed: the paper's flat colour.
         assert!(
             ShadingParams {

@@ -10,6 +10,7 @@ pub mod io;
 pub mod lines;
 pub mod linework;
 pub mod mesh;
+pub mod params;
 pub mod procedural;
 pub mod rescale;
 pub mod stability;
@@ -25,5 +26,6 @@ pub use io::{
     Format, LoadError, LoadOptions, Loaded, Location, load, load_bytes, load_bytes_with, load_with,
 };
 pub use mesh::{Aabb, Material, Mesh, Texture};
+pub use params::ParamError;
 pub use procedural::Builtin;
 pub use topology::{MeshError, PrepareOptions, PrepareReport, Prepared, Topology, prepare};

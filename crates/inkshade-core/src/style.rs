@@ -21,6 +21,7 @@ use glam::Vec4;
 use serde::{Deserialize, Serialize};
 
 use crate::illum::ShadingParams;
+use crate::params::ParamError;
 
 /// Where a stroke's darkness (which sets its width) comes from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -97,55 +98,64 @@ impl Default for LineStyle {
 }
 
 impl LineStyle {
-    /// Checks every value, returning a message that names the bad field and its range.
+    /// Checks every value.
     ///
     /// # Errors
-    /// A message for the first bad value.
-    pub fn validate(&self) -> Result<(), String> {
+    /// A [`ParamError`] naming the first bad value.
+    pub fn validate(&self) -> Result<(), ParamError> {
         if !(self.crease_angle_deg > 0.0 && self.crease_angle_deg < 180.0) {
-            return Err(format!(
-                "crease_angle_deg is {}; it must be a number of degrees in (0, 180), e.g. 60",
-                self.crease_angle_deg
+            return Err(ParamError::new(
+                "crease_angle_deg",
+                self.crease_angle_deg,
+                "it must be a number of degrees in (0, 180), e.g. 60",
             ));
         }
         if !(self.width_min.is_finite() && self.width_min > 0.0 && self.width_min <= 256.0) {
-            return Err(format!(
-                "width_min is {}; it must be a width in pixels in (0, 256]",
-                self.width_min
+            return Err(ParamError::new(
+                "width_min",
+                self.width_min,
+                "it must be a width in pixels in (0, 256]",
             ));
         }
         if !(self.width_max.is_finite()
             && self.width_max >= self.width_min
             && self.width_max <= 256.0)
         {
-            return Err(format!(
-                "width_max is {}; it must be a width in pixels from width_min ({}) to 256",
-                self.width_max, self.width_min
+            return Err(ParamError::new(
+                "width_max",
+                self.width_max,
+                format!(
+                    "it must be a width in pixels from width_min ({}) to 256",
+                    self.width_min
+                ),
             ));
         }
         if !(self.taper_px.is_finite() && self.taper_px >= 0.0) {
-            return Err(format!(
-                "taper_px is {}; it must be a length in pixels >= 0",
-                self.taper_px
+            return Err(ParamError::new(
+                "taper_px",
+                self.taper_px,
+                "it must be a length in pixels >= 0",
             ));
         }
         if !(self.min_length_px.is_finite() && self.min_length_px >= 0.0) {
-            return Err(format!(
-                "min_length_px is {}; it must be a length in pixels >= 0 (0 keeps every stroke)",
-                self.min_length_px
+            return Err(ParamError::new(
+                "min_length_px",
+                self.min_length_px,
+                "it must be a length in pixels >= 0 (0 keeps every stroke)",
             ));
         }
         if !(self.facing_hysteresis_deg >= 0.0 && self.facing_hysteresis_deg <= 45.0) {
-            return Err(format!(
-                "facing_hysteresis_deg is {}; it must be an angle in degrees in [0, 45] (0 turns \
-                 it off; 2 to 5 removes most silhouette flicker)",
-                self.facing_hysteresis_deg
+            return Err(ParamError::new(
+                "facing_hysteresis_deg",
+                self.facing_hysteresis_deg,
+                "it must be an angle in degrees in [0, 45] (0 turns it off; 2 to 5 removes most silhouette flicker)",
             ));
         }
         if !self.color.is_finite() || self.color.min_element() < 0.0 || self.color.w > 1.0 {
-            return Err(format!(
-                "line colour is {}; components must be finite and >= 0, alpha at most 1",
-                self.color
+            return Err(ParamError::new(
+                "color",
+                self.color,
+                "components must be finite and >= 0, alpha at most 1",
             ));
         }
         Ok(())
@@ -214,12 +224,13 @@ pub enum StyleError {
         message: String,
     },
     /// A value is out of range.
-    #[error("{source_name}: {message}")]
+    #[error("{source_name}: {error}")]
     Invalid {
         /// The file or preset name.
         source_name: String,
         /// Which value, and its allowed range.
-        message: String,
+        #[source]
+        error: ParamError,
     },
     /// The file could not be read.
     #[error("{path}: cannot read the style file: {source}")]
@@ -253,9 +264,9 @@ impl Style {
             source_name: source_name.to_owned(),
             message: describe_toml_error(&e, text, quote),
         })?;
-        style.validate().map_err(|message| StyleError::Invalid {
+        style.validate().map_err(|error| StyleError::Invalid {
             source_name: source_name.to_owned(),
-            message,
+            error,
         })?;
         Ok(style)
     }
@@ -290,10 +301,10 @@ impl Style {
     /// Checks the shading and line values.
     ///
     /// # Errors
-    /// A message naming the first bad value.
-    pub fn validate(&self) -> Result<(), String> {
+    /// A [`ParamError`] naming the first bad value (line fields as `lines.FIELD`).
+    pub fn validate(&self) -> Result<(), ParamError> {
         self.shading.validate()?;
-        self.lines.validate().map_err(|e| format!("lines: {e}"))
+        self.lines.validate().map_err(|e| e.in_section("lines"))
     }
 
     /// The style as TOML, in the format [`Style::from_toml`] reads.

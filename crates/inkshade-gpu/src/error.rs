@@ -18,7 +18,7 @@ pub enum GpuError {
     },
     /// Style or camera values the renderer refuses (see `ShadingParams::validate`).
     #[error("invalid shading parameters: {0}")]
-    InvalidParams(String),
+    InvalidParams(#[from] inkshade_core::ParamError),
     /// An image size of zero or above the device's limit.
     #[error("invalid image size {width}x{height}: {reason}")]
     InvalidSize {

@@ -1027,9 +1027,10 @@ impl Renderer {
         let (width, height) = (opts.width, opts.height);
         self.check_size(width, height)?;
         if opts.background.iter().any(|c| !c.is_finite()) {
-            return Err(GpuError::InvalidParams(format!(
-                "background {:?} must be four finite numbers",
-                opts.background
+            return Err(GpuError::InvalidParams(inkshade_core::ParamError::new(
+                "background",
+                format!("{:?}", opts.background),
+                "it must be four finite numbers",
             )));
         }
         let t0 = Instant::now();

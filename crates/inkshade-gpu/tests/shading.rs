@@ -571,7 +571,7 @@ fn bad_values_are_refused() {
         },
     ] {
         match r.render(&mesh, &cam, &bad, &transparent()) {
-            Err(GpuError::InvalidParams(msg)) => assert!(msg.contains("threshold"), "{msg}"),
+            Err(GpuError::InvalidParams(e)) => assert!(e.field.contains("threshold"), "{e}"),
             other => panic!("expected InvalidParams, got {other:?}"),
         }
     }

@@ -496,7 +496,7 @@ impl Viewer {
                 self.valid_style = self.style.clone();
                 self.style_error = None;
             }
-            Err(e) => self.style_error = Some(e),
+            Err(e) => self.style_error = Some(e.to_string()),
         }
     }
 
