@@ -7,6 +7,7 @@
 //! depth to `[0, 1]` (the wgpu convention).
 
 use glam::{Mat4, UVec2, Vec3, Vec4Swizzles};
+#[cfg(feature = "style")]
 use serde::{Deserialize, Serialize};
 
 use crate::illum::{LightSpace, ShadingParams};
@@ -17,8 +18,9 @@ use crate::params::ParamError;
 const PITCH_LIMIT_DEG: f32 = 89.0;
 
 /// How to place the camera, as read from a style file or the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
 pub struct CameraParams {
     /// Turn about world `+Y`, in degrees. Default: 0.
     pub yaw_deg: f32,

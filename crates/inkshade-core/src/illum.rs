@@ -36,6 +36,7 @@
 //! Colours are linear RGB. [`shade`] does not clamp: the render target clamps to `[0, 1]`.
 
 use glam::Vec3;
+#[cfg(feature = "style")]
 use serde::{Deserialize, Serialize};
 
 use crate::params::ParamError;
@@ -44,8 +45,9 @@ use crate::params::ParamError;
 pub const MAX_BANDS: usize = 8;
 
 /// Which illumination model to evaluate.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(rename_all = "snake_case"))]
 pub enum ShadingModel {
     /// The smooth Phong baseline (Eq. 1 plus Eq. 4), what the paper compares against.
     Phong,
@@ -55,8 +57,9 @@ pub enum ShadingModel {
 }
 
 /// Which dot product the highlight uses (`spec` in the module formulas).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(rename_all = "snake_case"))]
 pub enum SpecularModel {
     /// `L·v`, literally the paper's Eq. 4/5. It does not depend on the normal, so the highlight is
     /// all-or-nothing over the whole surface (every pixel gets it or none does); kept as an option
@@ -72,8 +75,9 @@ pub enum SpecularModel {
 }
 
 /// Where the per-pixel or per-vertex colour is evaluated.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(rename_all = "snake_case"))]
 pub enum Evaluate {
     /// Per fragment, from the interpolated normal. Default.
     #[default]
@@ -85,8 +89,9 @@ pub enum Evaluate {
 }
 
 /// How band edges are anti-aliased.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(rename_all = "snake_case"))]
 pub enum AaMode {
     /// No anti-aliasing: the hard thresholds of Eq. 2, exactly, and no MSAA.
     None,
@@ -113,8 +118,9 @@ impl AaMode {
 }
 
 /// The space [`ShadingParams::light`] is given in.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(rename_all = "snake_case"))]
 pub enum LightSpace {
     /// View space: `(0, 0, 1)` points at the viewer, `(1, 0, 0)` lights from the right of the
     /// image, `(0, 1, 0)` from the top. The light moves with the camera. Default.
@@ -130,8 +136,9 @@ pub enum LightSpace {
 /// `ramp(x)` is the `color` of the band with the highest `threshold <= x`, or zero (pure ambient,
 /// the shadow tone) when `x` is below every threshold. The paper's two tones are the one-band ramp
 /// `[Band { threshold: t_h, color: (1, 1, 1) }]`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
 pub struct Band {
     /// Lower bound of `L·n` for this tone, in `[-1, 1]`. Thresholds must increase strictly
     /// from band to band. Default: 0.
@@ -152,8 +159,9 @@ impl Default for Band {
 
 /// A thresholded rim light (an extension beyond the paper): adds `color` where
 /// `1 - n·v >= threshold`, i.e. near the silhouette. Toon model only.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
 pub struct Rim {
     /// Linear colour added on the rim. Default: `(0.3, 0.3, 0.3)`.
     pub color: Vec3,
@@ -178,8 +186,9 @@ impl Default for Rim {
 ///
 /// Defaults: a two-tone toon sphere where the lit tone is exactly the material colour
 /// (`a_l + d_l = 1`), the shadow tone 30 % of it, and a small white highlight.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
 pub struct ShadingParams {
     /// Toon or the Phong baseline. Default: [`ShadingModel::Toon`].
     pub shading: ShadingModel,

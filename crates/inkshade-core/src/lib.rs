@@ -10,6 +10,7 @@ pub mod io;
 pub mod lines;
 pub mod linework;
 pub mod mesh;
+mod par;
 pub mod params;
 pub mod procedural;
 pub mod rescale;

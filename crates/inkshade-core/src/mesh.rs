@@ -1,7 +1,7 @@
 //! The indexed triangle mesh every loader produces and every later stage consumes.
 
+use crate::par::prelude::*;
 use glam::{Vec2, Vec3, Vec4};
-use rayon::prelude::*;
 
 /// Meshes with at least this many triangles take their bounds in parallel, in chunks of this
 /// many triangles.

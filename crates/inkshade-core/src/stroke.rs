@@ -44,8 +44,8 @@
 //! per-stroke stencil reference). The SVG outline is filled with `fill-rule="nonzero"`, which
 //! likewise fills overlaps once.
 
+use crate::par::prelude::*;
 use glam::{Vec2, Vec3, Vec4};
-use rayon::prelude::*;
 
 use crate::lines::StrokeSet;
 

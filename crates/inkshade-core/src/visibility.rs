@@ -30,8 +30,8 @@
 //! `sample_px` in projection crossing the line, or two changes within one spacing) can be
 //! missed. Pieces are exact to `refine_px` elsewhere.
 
+use crate::par::prelude::*;
 use glam::Vec3;
-use rayon::prelude::*;
 
 use crate::bvh::Bvh;
 use crate::lines::{LineKinds, StrokeSet, Viewpoint};

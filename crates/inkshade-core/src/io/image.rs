@@ -1,4 +1,6 @@
 //! Texture decoding: PNG (`png` crate) and JPEG (`jpeg-decoder`) into RGBA8 [`Texture`]s.
+//! The decoders are the `io` feature's (on by default); without it every texture is refused
+//! with a warning that says so, and the budget checks stay.
 //!
 //! Loaders call these for OBJ `map_Kd` and glTF `baseColorTexture` images; a texture that fails
 //! to decode, or that is refused, becomes a warning and the material keeps its colour.
@@ -14,6 +16,7 @@
 //! Messages name the texture but quote nothing of its content (not even its size in texels), so
 //! that a model cannot use them to learn about files it names.
 
+#[cfg(feature = "io")]
 use std::io::Cursor;
 use std::path::Path;
 use std::sync::Arc;
@@ -130,15 +133,7 @@ fn decode_limited(bytes: &[u8], source: &str, left: u64, max: u64) -> Result<Tex
         }
         Ok(())
     };
-    let (width, height, rgba8) = if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-        decode_png(bytes, &check).map_err(|e| e.message(source, "PNG"))?
-    } else if bytes.starts_with(&[0xFF, 0xD8]) {
-        decode_jpeg(bytes, &check).map_err(|e| e.message(source, "JPEG"))?
-    } else {
-        return Err(format!(
-            "texture {source} is neither PNG nor JPEG; convert it to PNG"
-        ));
-    };
+    let (width, height, rgba8) = decode_any(bytes, source, &check)?;
     Ok(Texture {
         width,
         height,
@@ -147,7 +142,39 @@ fn decode_limited(bytes: &[u8], source: &str, left: u64, max: u64) -> Result<Tex
     })
 }
 
+/// The image's size and straight RGBA8 texels, PNG or JPEG by its signature.
+#[cfg(feature = "io")]
+fn decode_any(
+    bytes: &[u8],
+    source: &str,
+    check: &SizeCheck,
+) -> Result<(u32, u32, Vec<u8>), String> {
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        decode_png(bytes, check).map_err(|e| e.message(source, "PNG"))
+    } else if bytes.starts_with(&[0xFF, 0xD8]) {
+        decode_jpeg(bytes, check).map_err(|e| e.message(source, "JPEG"))
+    } else {
+        Err(format!(
+            "texture {source} is neither PNG nor JPEG; convert it to PNG"
+        ))
+    }
+}
+
+/// Without the `io` feature there is no decoder: the material keeps its colour.
+#[cfg(not(feature = "io"))]
+fn decode_any(
+    _bytes: &[u8],
+    source: &str,
+    _check: &SizeCheck,
+) -> Result<(u32, u32, Vec<u8>), String> {
+    Err(format!(
+        "texture {source} not decoded: PNG and JPEG need inkshade-core's `io` feature, which \
+         this build leaves out"
+    ))
+}
+
 /// Why an image did not decode.
+#[cfg(feature = "io")]
 enum DecodeError {
     /// Refused by the size checks, with the full message.
     Refused(String),
@@ -158,6 +185,7 @@ enum DecodeError {
     NoMemory,
 }
 
+#[cfg(feature = "io")]
 impl DecodeError {
     fn message(self, source: &str, kind: &str) -> String {
         match self {
@@ -173,6 +201,7 @@ impl DecodeError {
 }
 
 /// A zeroed buffer of `len` bytes, or [`DecodeError::NoMemory`].
+#[cfg(feature = "io")]
 fn zeroed(len: usize) -> Result<Vec<u8>, DecodeError> {
     let mut v = Vec::new();
     v.try_reserve_exact(len)
@@ -183,6 +212,7 @@ fn zeroed(len: usize) -> Result<Vec<u8>, DecodeError> {
 
 type SizeCheck<'a> = dyn Fn(u32, u32) -> Result<(), String> + 'a;
 
+#[cfg(feature = "io")]
 fn decode_png(bytes: &[u8], check: &SizeCheck) -> Result<(u32, u32, Vec<u8>), DecodeError> {
     let mut decoder = png::Decoder::new_with_limits(
         Cursor::new(bytes),
@@ -260,6 +290,7 @@ fn decode_png(bytes: &[u8], check: &SizeCheck) -> Result<(u32, u32, Vec<u8>), De
     Ok((w, h, out))
 }
 
+#[cfg(feature = "io")]
 fn decode_jpeg(bytes: &[u8], check: &SizeCheck) -> Result<(u32, u32, Vec<u8>), DecodeError> {
     let mut decoder = jpeg_decoder::Decoder::new(Cursor::new(bytes));
     decoder.read_info().map_err(|_| DecodeError::Corrupt)?;
@@ -304,7 +335,7 @@ fn decode_jpeg(bytes: &[u8], check: &SizeCheck) -> Result<(u32, u32, Vec<u8>), D
     Ok((w, h, out))
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "io"))]
 mod tests {
     use super::*;
 

@@ -36,6 +36,7 @@ use crate::mesh::{Material, Mesh};
 
 pub use names::{MAX_MESSAGE_CHARS, MAX_NAME_CHARS, display_name, display_text};
 
+#[cfg(feature = "io")]
 mod gltf;
 pub mod image;
 mod names;
@@ -388,7 +389,15 @@ pub fn load_bytes_with(
             check_stl_budget(data, path, opts)?;
             stl::load(data, path)
         }
+        #[cfg(feature = "io")]
         Format::Gltf | Format::Glb => gltf::load(data, path, opts),
+        #[cfg(not(feature = "io"))]
+        Format::Gltf | Format::Glb => Err(LoadError::new(
+            path,
+            Location::None,
+            "glTF needs inkshade-core's `io` feature, which this build leaves out; build with \
+             the default features, or convert the model to OBJ, PLY or STL",
+        )),
     }
 }
 

@@ -259,6 +259,7 @@ pub fn write_atomic_with(
 ///
 /// # Errors
 /// When the size does not match the pixels, or the writer fails.
+#[cfg(feature = "io")]
 pub fn encode_png(
     out: &mut dyn Write,
     width: u32,
@@ -288,6 +289,7 @@ pub fn encode_png(
 ///
 /// # Errors
 /// As [`write_atomic`] and [`encode_png`].
+#[cfg(feature = "io")]
 pub fn write_png(path: &Path, width: u32, height: u32, rgba8: &[u8]) -> Result<(), OutputError> {
     write_atomic(path, |out| encode_png(out, width, height, rgba8))
 }

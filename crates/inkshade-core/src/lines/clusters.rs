@@ -53,8 +53,8 @@
 //! Clusters with a degenerate or non-finite plane, views whose terms could overflow `f32`, and
 //! NaN views are always "mixed" and tested exactly face by face.
 
+use crate::par::prelude::*;
 use glam::{DVec3, Vec3, Vec4};
-use rayon::prelude::*;
 
 use super::{
     Viewpoint, face_centroid, face_plane, faces_of, facing_code, grazing_threshold, plane_distance,
@@ -500,7 +500,7 @@ impl Clusters {
             .collect();
         // Per slab of clusters (a few per thread, each scanning all edges for its own): the
         // edges of each cluster in edge order, then sorted into groups and runs.
-        let slabs = rayon::current_num_threads().clamp(1, 64);
+        let slabs = crate::par::current_num_threads().clamp(1, 64);
         let per_slab = nc.div_ceil(slabs).max(1);
         let per: Vec<ClusterEdges> = (0..slabs)
             .into_par_iter()
@@ -1370,7 +1370,7 @@ fn split(items: &mut [Item], k: usize) {
     items.select_nth_unstable_by_key(left, |it| it.keys[axis]);
     let (l, r) = items.split_at_mut(left);
     if n > PAR_SPLIT {
-        rayon::join(|| split(l, k), || split(r, k));
+        crate::par::join(|| split(l, k), || split(r, k));
     } else {
         split(l, k);
         split(r, k);

@@ -7,7 +7,7 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use super::buckets::{par_buckets, prefix};
 

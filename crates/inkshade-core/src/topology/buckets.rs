@@ -1,6 +1,6 @@
 //! CSR bucket helpers: counting sort into buckets, and parallel work on each bucket's slice.
 
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 /// Entries per parallel block: large enough to amortise scheduling, small enough to balance.
 const BLOCK_ENTRIES: u32 = 1 << 14;

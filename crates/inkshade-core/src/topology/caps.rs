@@ -36,7 +36,7 @@ use glam::{DVec2, DVec3, Vec3};
 
 use crate::camera::Camera;
 
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use super::Prepared;
 

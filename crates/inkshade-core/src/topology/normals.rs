@@ -1,7 +1,7 @@
 //! Face normals, and vertex normals generated around welded vertices with crease splitting.
 
+use crate::par::prelude::*;
 use glam::Vec3;
-use rayon::prelude::*;
 
 use super::buckets::{par_buckets, prefix};
 use crate::mesh::Mesh;

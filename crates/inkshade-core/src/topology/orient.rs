@@ -12,8 +12,8 @@
 
 use std::sync::atomic::Ordering;
 
+use crate::par::prelude::*;
 use glam::{DVec3, Vec3};
-use rayon::prelude::*;
 
 use super::adjacency::Adjacency;
 

@@ -3,8 +3,8 @@
 use std::fmt;
 use std::sync::atomic::Ordering;
 
+use crate::par::prelude::*;
 use glam::Vec3;
-use rayon::prelude::*;
 
 use super::{MAX_TRIANGLES, Topology, adjacency, normals, orient, weld};
 use crate::mesh::{Material, Mesh};

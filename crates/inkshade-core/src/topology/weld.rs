@@ -14,8 +14,8 @@
 //! site takes part in the sweep. The sweep's work is then at most `DENSE_CELL²` per pair of
 //! cells, so welding stays linear whatever the input.
 
+use crate::par::prelude::*;
 use glam::Vec3;
-use rayon::prelude::*;
 
 /// Relative tolerances below this are raised to it: f32 positions cannot be told apart more
 /// finely, and grid cell coordinates then always fit 32 bits.

@@ -1,0 +1,195 @@
+//! Styles: every shading and line parameter in one TOML document, and the built-in presets.
+//!
+//! A style file has two tables, both optional, and every key in them is optional too (missing
+//! keys take their defaults):
+//!
+//! ```toml
+//! [shading]              # illum::ShadingParams
+//! shading = "toon"
+//! diffuse_threshold = 0.5
+//! light = [1.0, 1.0, 2.0]
+//!
+//! [lines]                # LineStyle
+//! enabled = true
+//! width_min = 1.0
+//! width_max = 3.0
+//! ```
+//!
+//! Unknown keys are errors that name the key and the line, so a typo never passes silently.
+//! Reading and writing TOML and the presets (`file.rs`) need the `style` feature (on by
+//! default); the types and their checks are always there.
+
+use glam::Vec4;
+#[cfg(feature = "style")]
+use serde::{Deserialize, Serialize};
+
+use crate::illum::ShadingParams;
+use crate::params::ParamError;
+
+#[cfg(feature = "style")]
+mod file;
+#[cfg(feature = "style")]
+pub use file::{MAX_STYLE_BYTES, PRESETS, StyleError, preset, preset_names};
+
+/// Where a stroke's darkness (which sets its width) comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(rename_all = "snake_case"))]
+pub enum LineDarkness {
+    /// The toon band: 1 in the shadow tone, 0 in the lit tone (so strokes are thick exactly where
+    /// the shading is dark). Default.
+    #[default]
+    Band,
+    /// The continuous `1 - max(L·n, 0)`.
+    Smooth,
+}
+
+/// How lines are drawn: the paper's Section III.B, plus the line types beyond silhouettes.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
+pub struct LineStyle {
+    /// Whether lines are drawn at all. Default: false (the `--lines` flag turns them on).
+    pub enabled: bool,
+    /// Silhouette edges (Eq. 6). Default: true.
+    pub silhouette: bool,
+    /// Boundary edges (edges with one face). Default: true.
+    pub boundary: bool,
+    /// Crease edges (dihedral angle above `crease_angle_deg`). Default: false.
+    pub crease: bool,
+    /// Borders between materials. Default: false.
+    pub material: bool,
+    /// Dihedral angle in degrees above which an edge is a crease, in `(0, 180)`. Default: 60.
+    pub crease_angle_deg: f32,
+    /// Stroke width in pixels where the surface is lit (darkness 0), `> 0`. Default: 1.5.
+    pub width_min: f32,
+    /// Stroke width in pixels where the surface is darkest (darkness 1), `>= width_min`.
+    /// Default: 4.0.
+    pub width_max: f32,
+    /// Length in pixels over which open stroke ends taper to a point, `>= 0`. Default: 6.
+    pub taper_px: f32,
+    /// Linear RGBA line colour. Default: opaque black.
+    pub color: Vec4,
+    /// What darkness follows. Default: [`LineDarkness::Band`].
+    pub darkness: LineDarkness,
+    /// Whether width follows darkness (the paper's stylization); false draws every stroke at
+    /// `width_min`. Default: true.
+    pub stylized: bool,
+    /// Strokes shorter than this on screen, in pixels, are dropped (`>= 0`; 0 keeps all).
+    /// Tiny silhouette loops on near-grazing faces appear and vanish from one frame to the
+    /// next; dropping them is the simplest cure for that flicker. Default: 0.
+    pub min_length_px: f32,
+    /// Hysteresis on the facing test in degrees, in `[0, 45]`: in an animation (turntable,
+    /// viewer), a face seen within this angle of edge-on keeps last frame's facing, so
+    /// silhouettes on near-grazing faces stop flickering. A single image is unaffected (it has
+    /// no previous frame). Default: 0 (off).
+    pub facing_hysteresis_deg: f32,
+}
+
+impl Default for LineStyle {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            silhouette: true,
+            boundary: true,
+            crease: false,
+            material: false,
+            crease_angle_deg: 60.0,
+            width_min: 1.5,
+            width_max: 4.0,
+            taper_px: 6.0,
+            color: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            darkness: LineDarkness::Band,
+            stylized: true,
+            min_length_px: 0.0,
+            facing_hysteresis_deg: 0.0,
+        }
+    }
+}
+
+impl LineStyle {
+    /// Checks every value.
+    ///
+    /// # Errors
+    /// A [`ParamError`] naming the first bad value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if !(self.crease_angle_deg > 0.0 && self.crease_angle_deg < 180.0) {
+            return Err(ParamError::new(
+                "crease_angle_deg",
+                self.crease_angle_deg,
+                "it must be a number of degrees in (0, 180), e.g. 60",
+            ));
+        }
+        if !(self.width_min.is_finite() && self.width_min > 0.0 && self.width_min <= 256.0) {
+            return Err(ParamError::new(
+                "width_min",
+                self.width_min,
+                "it must be a width in pixels in (0, 256]",
+            ));
+        }
+        if !(self.width_max.is_finite()
+            && self.width_max >= self.width_min
+            && self.width_max <= 256.0)
+        {
+            return Err(ParamError::new(
+                "width_max",
+                self.width_max,
+                format!(
+                    "it must be a width in pixels from width_min ({}) to 256",
+                    self.width_min
+                ),
+            ));
+        }
+        if !(self.taper_px.is_finite() && self.taper_px >= 0.0) {
+            return Err(ParamError::new(
+                "taper_px",
+                self.taper_px,
+                "it must be a length in pixels >= 0",
+            ));
+        }
+        if !(self.min_length_px.is_finite() && self.min_length_px >= 0.0) {
+            return Err(ParamError::new(
+                "min_length_px",
+                self.min_length_px,
+                "it must be a length in pixels >= 0 (0 keeps every stroke)",
+            ));
+        }
+        if !(self.facing_hysteresis_deg >= 0.0 && self.facing_hysteresis_deg <= 45.0) {
+            return Err(ParamError::new(
+                "facing_hysteresis_deg",
+                self.facing_hysteresis_deg,
+                "it must be an angle in degrees in [0, 45] (0 turns it off; 2 to 5 removes most silhouette flicker)",
+            ));
+        }
+        if !self.color.is_finite() || self.color.min_element() < 0.0 || self.color.w > 1.0 {
+            return Err(ParamError::new(
+                "color",
+                self.color,
+                "components must be finite and >= 0, alpha at most 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A complete style: shading plus lines.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
+pub struct Style {
+    /// The illumination model's parameters.
+    pub shading: ShadingParams,
+    /// The line parameters.
+    pub lines: LineStyle,
+}
+
+impl Style {
+    /// Checks the shading and line values.
+    ///
+    /// # Errors
+    /// A [`ParamError`] naming the first bad value (line fields as `lines.FIELD`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.shading.validate()?;
+        self.lines.validate().map_err(|e| e.in_section("lines"))
+    }
+}
