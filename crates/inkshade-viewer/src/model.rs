@@ -1,11 +1,9 @@
 //! Turning a MODEL argument (a file path or a built-in name) into a prepared mesh, without ever
 //! panicking: a broken file dropped on the window becomes a message.
 
-use std::path::Path;
 use std::time::{Duration, Instant};
 
-use inkshade_core::Builtin;
-use inkshade_core::io::LoadOptions;
+use inkshade_core::io::{LoadOptions, load_spec};
 use inkshade_core::topology::{PrepareOptions, Prepared, prepare};
 
 /// A model ready to show.
@@ -20,41 +18,20 @@ pub(crate) struct LoadedModel {
     pub load_time: Duration,
 }
 
-fn builtin_names() -> String {
-    Builtin::ALL
-        .iter()
-        .map(|(n, _)| *n)
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// Loads `spec`: an existing file wins; otherwise a built-in such as `sphere` or `knot:96`.
+/// Loads `spec`: an existing file wins; otherwise a built-in such as `sphere` or `knot:96` (see
+/// [`inkshade_core::io::load_spec`]).
 ///
 /// # Errors
 /// A message naming the file (or name), the place in it, and what to do.
 pub(crate) fn load_model(spec: &str, options: &LoadOptions) -> Result<LoadedModel, String> {
     let start = Instant::now();
-    let path = Path::new(spec);
-    let (mesh, warnings) = if path.exists() {
-        let loaded = catch_panic(spec, || inkshade_core::io::load_with(path, options))?
-            .map_err(|e| e.to_string())?;
-        (loaded.mesh, loaded.warnings)
-    } else if let Some(b) = Builtin::parse(spec) {
-        let (b, res) = b?;
-        (catch_panic(spec, || b.build(res))?, Vec::new())
-    } else {
-        return Err(format!(
-            "{spec}: no such file, and not a built-in model (built-ins: {}; add `:N` for the \
-             resolution, e.g. `sphere:128`)",
-            builtin_names()
-        ));
-    };
+    let loaded = load_spec(&spec.into(), options).map_err(|e| e.to_string())?;
+    let (mut mesh, mut warnings) = (loaded.mesh, loaded.warnings);
     if mesh.indices.is_empty() {
         return Err(format!(
             "{spec}: the model has no triangles, so there is nothing to show"
         ));
     }
-    let (mut mesh, mut warnings) = (mesh, warnings);
     if let Some(r) = inkshade_core::rescale::fit_range(&mut mesh) {
         warnings.push(r.notice());
     }
@@ -74,19 +51,10 @@ pub(crate) fn load_model(spec: &str, options: &LoadOptions) -> Result<LoadedMode
 }
 
 /// Runs `f`, turning a panic (a bug in inkshade, never the user's fault) into a message that
-/// names the input, so one bad file cannot take the viewer down.
+/// names the input ([`inkshade_core::io::catch_panic`]), so one bad file cannot take the viewer
+/// down.
 pub(crate) fn catch_panic<T>(spec: &str, f: impl FnOnce() -> T) -> Result<T, String> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
-        let what = payload
-            .downcast_ref::<&str>()
-            .map(|s| (*s).to_owned())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".to_owned());
-        format!(
-            "{spec}: internal error while reading this model ({what}); this is a bug in \
-             inkshade, please report it with the file"
-        )
-    })
+    inkshade_core::io::catch_panic(spec, f).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

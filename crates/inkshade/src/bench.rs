@@ -12,8 +12,8 @@ use inkshade_core::topology::PrepareOptions;
 use inkshade_gpu::Renderer;
 use serde::Serialize;
 
+use crate::gpu;
 use crate::model::load_model;
-use crate::render::gpu_options;
 use crate::render_args::BackendArg;
 use crate::scene::{Scene, View};
 
@@ -150,10 +150,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     };
     let (width, height) = args.size;
     let t_init = Instant::now();
-    let mut renderer = Renderer::new(&gpu_options(args.backend))?;
+    let mut renderer = gpu::start(args.backend)?;
     let init = t_init.elapsed();
     if !args.json {
-        println!("adapter: {}", renderer.adapter_summary());
+        println!("adapter: {}", gpu::adapter_summary(&renderer));
         println!("gpu init (instance + adapter + device): {:.1} ms", ms(init));
         println!("size: {width}x{height}, {} steady frames", args.frames);
     }
@@ -164,7 +164,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let shading: ShadingParams = base.shading.clone();
     let mut rows = Vec::new();
     for spec in &models {
-        let model = load_model(spec, &PrepareOptions::default())?;
+        let model = load_model(spec, None, &PrepareOptions::default())?;
         let edges = model.prepared.topology.edges.len();
         let mut row = Row {
             model: spec.clone(),

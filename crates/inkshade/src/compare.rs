@@ -9,8 +9,8 @@ use inkshade_core::illum::ShadingModel;
 use inkshade_core::style::Style;
 use inkshade_core::topology::PrepareOptions;
 
+use crate::gpu::{self, GpuStart};
 use crate::model::load_model;
-use crate::render::{GpuStart, apply_texture};
 use crate::render_args::RenderArgs;
 use crate::scene::Scene;
 use crate::{caption, output};
@@ -126,8 +126,9 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     let (fig_w, fig_h) = (fig_w as u32, fig_h as u32);
     let spec = args.model.as_deref().unwrap_or("sphere");
     let gpu = GpuStart::spawn(args.render.backend, &base, &view);
-    let mut model = load_model(spec, &PrepareOptions::default())?;
-    apply_texture(&mut model, args.render.texture.as_deref())?;
+    let texture = args.render.texture.as_deref();
+    let model = load_model(spec, texture, &PrepareOptions::default())?;
+    model.print_texture_warning();
     let (mut renderer, _) = gpu.join()?;
     let mut scene = Scene::new(model, &mut renderer)?;
 
@@ -172,7 +173,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     if !args.quiet {
         if let Some(why) = panels
             .iter()
-            .find_map(|p| crate::render::msaa_dropped(&renderer, &p.style(&base)))
+            .find_map(|p| gpu::msaa_dropped(&renderer, &p.style(&base)))
         {
             eprintln!("note: {why}");
         }

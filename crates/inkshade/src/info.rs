@@ -77,7 +77,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         weld_tolerance: args.weld_tolerance,
         ..PrepareOptions::default()
     };
-    let m = load_model(&args.model, &opts)?;
+    let m = load_model(&args.model, None, &opts)?;
     let mesh = &m.prepared.mesh;
     let r = &m.prepared.report;
     let bounds = mesh.bounds();

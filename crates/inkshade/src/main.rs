@@ -1,10 +1,10 @@
 //! `inkshade`: a cartoon renderer. Toon shading and stylized ink lines for 3D models.
 
 mod args;
-mod batch;
 mod bench;
 mod caption;
 mod compare;
+mod gpu;
 mod info;
 mod malloc;
 mod model;
@@ -72,7 +72,8 @@ fn main() -> ExitCode {
     model::set_load_options(cli.limits.options());
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
-        Command::Render(cmd) => render::run(cmd),
+        Command::Render(cmd) if cmd.is_batch() => render::batch::run(cmd),
+        Command::Render(cmd) => render::single::run(cmd),
         Command::Bench(args) => bench::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Turntable(args) => turntable::run(args),

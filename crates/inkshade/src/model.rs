@@ -3,9 +3,8 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
-use inkshade_core::Builtin;
-use inkshade_core::io::LoadOptions;
+use anyhow::{Context, Result};
+use inkshade_core::io::{LoadOptions, ModelSpec, TEXTURE_WITHOUT_UVS, catch_panic, load_spec};
 use inkshade_core::rescale::{self, Rescale};
 use inkshade_core::topology::{CapRefusal, HoleCaps, PrepareOptions, Prepared, prepare};
 
@@ -81,39 +80,18 @@ pub fn load_options() -> LoadOptions {
     LOAD_OPTIONS.get().cloned().unwrap_or_default()
 }
 
-/// The names of the built-in models, for messages.
-pub fn builtin_names() -> String {
-    Builtin::ALL
-        .iter()
-        .map(|(n, _)| *n)
-        .collect::<Vec<_>>()
-        .join(", ")
-}
+/// The model `render`, `turntable` and `view` use when none is given.
+pub const DEFAULT_MODEL: &str = "knot";
 
-/// Loads `spec`: an existing file wins; otherwise a built-in name such as `sphere` or `knot:96`.
-pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
+/// Loads `spec` (an existing file, or a built-in name such as `sphere` or `knot:96`; see
+/// [`inkshade_core::io::load_spec`]) with `texture` for every material, and prepares it.
+pub fn load_model(spec: &str, texture: Option<&Path>, opts: &PrepareOptions) -> Result<Model> {
     let start = Instant::now();
-    let path = Path::new(spec);
-    let (mesh, format, warnings) = if path.exists() {
-        let options = load_options();
-        let loaded = catch_panic(spec, || inkshade_core::io::load_with(path, &options))??;
-        (loaded.mesh, loaded.format, loaded.warnings)
-    } else if let Some(b) = Builtin::parse(spec) {
-        let (b, res) = b.map_err(anyhow::Error::msg)?;
-        (b.build(res), format!("built-in {}", b.name()), Vec::new())
-    } else {
-        // Give the loader's own message for a missing file (it names the path), plus the
-        // built-ins.
-        bail!(
-            "{spec}: no such file, and not a built-in model (built-ins: {}; add `:N` for the \
-             resolution, e.g. `sphere:128`)",
-            builtin_names()
-        );
-    };
+    let model = ModelSpec::new(spec).with_texture(texture.map(Path::to_path_buf));
+    let loaded = load_spec(&model, &load_options())?;
+    let (mut mesh, format, mut warnings) = (loaded.mesh, loaded.format, loaded.warnings);
     let load_time = start.elapsed();
-    let mut warnings = warnings;
     let (file_triangles, file_vertices) = (mesh.triangle_count(), mesh.vertex_count());
-    let mut mesh = mesh;
     let rescale = rescale::fit_range(&mut mesh).unwrap_or(Rescale::IDENTITY);
     if !rescale.is_identity() {
         warnings.push(rescale.notice());
@@ -142,18 +120,19 @@ pub fn load_model(spec: &str, opts: &PrepareOptions) -> Result<Model> {
     })
 }
 
-/// Runs `f`, turning a panic (a bug in inkshade, never the user's fault) into an error that
-/// names the input, so one bad file in a batch cannot take the process down with code 101.
-fn catch_panic<T>(spec: &str, f: impl FnOnce() -> T) -> Result<T> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
-        let what = payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".to_owned());
-        anyhow::anyhow!(
-            "{spec}: internal error while reading this model ({what}); this is a bug in \
-             inkshade, please report it with the file"
-        )
-    })
+impl Model {
+    /// Prints the loader's warnings, `warning: SPEC: ...` each, on stderr.
+    pub fn print_warnings(&self) {
+        for w in &self.warnings {
+            eprintln!("warning: {}: {w}", self.spec);
+        }
+    }
+
+    /// Prints only the warning that `--texture` has no effect, if there is one: what the
+    /// commands that do not show the loader's warnings print.
+    pub fn print_texture_warning(&self) {
+        if let Some(w) = self.warnings.first().filter(|w| *w == TEXTURE_WITHOUT_UVS) {
+            eprintln!("warning: {}: {w}", self.spec);
+        }
+    }
 }

@@ -13,9 +13,9 @@ use inkshade_core::style::Style;
 use inkshade_core::topology::PrepareOptions;
 use inkshade_gpu::Renderer;
 
-use crate::model::load_model;
+use crate::gpu::{self, GpuStart};
+use crate::model::{DEFAULT_MODEL, load_model};
 use crate::output;
-use crate::render::{GpuStart, apply_texture};
 use crate::render_args::RenderArgs;
 use crate::scene::{Scene, View};
 use crate::svg_out::{self, SvgArgs};
@@ -142,13 +142,11 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     let sink = sink_for(&args.output, args.format)?;
     let style = args.render.style()?;
     let view = args.render.view()?;
-    let spec = args
-        .model
-        .as_deref()
-        .unwrap_or(crate::render::DEFAULT_MODEL);
+    let spec = args.model.as_deref().unwrap_or(DEFAULT_MODEL);
     let gpu = GpuStart::spawn(args.render.backend, &style, &view);
-    let mut model = load_model(spec, &PrepareOptions::default())?;
-    apply_texture(&mut model, args.render.texture.as_deref())?;
+    let texture = args.render.texture.as_deref();
+    let model = load_model(spec, texture, &PrepareOptions::default())?;
+    model.print_texture_warning();
     let (mut renderer, _) = gpu.join()?;
     let mut scene = Scene::new(model, &mut renderer)?;
 
@@ -261,7 +259,7 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     if !args.quiet {
-        if let Some(why) = crate::render::msaa_dropped(&renderer, &style) {
+        if let Some(why) = gpu::msaa_dropped(&renderer, &style) {
             eprintln!("note: {why}");
         }
         let secs = start.elapsed().as_secs_f64();

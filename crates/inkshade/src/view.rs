@@ -4,8 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::{Args, ValueEnum};
+use inkshade_viewer::ViewerError;
 
-use crate::render::gpu_options;
+use crate::gpu::{self, StartError};
+use crate::model::DEFAULT_MODEL;
 use crate::render_args::RenderArgs;
 
 /// Arguments of `inkshade view`.
@@ -75,10 +77,7 @@ pub fn run(cmd: &ViewCmd) -> Result<()> {
     let mut style = cmd.render.style()?;
     style.lines.enabled |= !cmd.no_lines;
     inkshade_viewer::run(inkshade_viewer::ViewerOptions {
-        model: cmd
-            .model
-            .clone()
-            .unwrap_or_else(|| crate::render::DEFAULT_MODEL.into()),
+        model: cmd.model.clone().unwrap_or_else(|| DEFAULT_MODEL.into()),
         style,
         camera: cmd.render.camera()?,
         background: cmd.render.background.to_array(),
@@ -89,10 +88,16 @@ pub fn run(cmd: &ViewCmd) -> Result<()> {
         stats: cmd.stats,
         size: cmd.window,
         panel: true,
-        backend: gpu_options(cmd.render.backend).backend.unwrap_or_default(),
+        backend: gpu::backend_choice(cmd.render.backend),
         renderers: cmd.renderers,
         present: cmd.present.into(),
         load_options: crate::model::load_options(),
-    })?;
-    Ok(())
+    })
+    .map_err(|e| match e {
+        // No renderer, or no device for the window: say what to install.
+        ViewerError::Gpu(_) | ViewerError::Surface(_) => {
+            StartError::new(e, cmd.render.backend).into()
+        }
+        e => anyhow::Error::new(e),
+    })
 }

@@ -35,6 +35,7 @@ use glam::{Vec2, Vec3, Vec4};
 use crate::mesh::{Material, Mesh};
 
 pub use names::{MAX_MESSAGE_CHARS, MAX_NAME_CHARS, display_name, display_text};
+pub use spec::{ModelSpec, TEXTURE_WITHOUT_UVS, catch_panic, load_spec};
 
 mod gltf;
 pub mod image;
@@ -43,6 +44,7 @@ mod obj;
 pub mod output;
 mod ply;
 mod side;
+mod spec;
 mod stl;
 
 /// Where in a file a problem was found.

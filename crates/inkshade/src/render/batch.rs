@@ -8,13 +8,12 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use inkshade_core::topology::PrepareOptions;
-use inkshade_gpu::Renderer;
 use rayon::prelude::*;
 
-use crate::model::load_model;
-use crate::output;
-use crate::render::{DEFAULT_MODEL, RenderCmd, apply_texture, gpu_options, is_glob};
+use super::{RenderCmd, is_glob};
+use crate::model::{DEFAULT_MODEL, load_model};
 use crate::scene::Scene;
+use crate::{gpu, output};
 
 /// Expands globs; other arguments pass through unchanged.
 fn expand(models: &[String]) -> Result<Vec<String>> {
@@ -92,7 +91,7 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     let style = cmd.render.style()?;
     let view = cmd.render.view()?;
     let outputs = output_names(&dir, &specs);
-    let mut renderer = Renderer::new(&gpu_options(cmd.render.backend))?;
+    let mut renderer = gpu::start(cmd.render.backend)?;
 
     let bar = if cmd.quiet {
         ProgressBar::hidden()
@@ -123,10 +122,10 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
                     if crate::signals::interrupted() {
                         return;
                     }
-                    let model = load_model(spec, &PrepareOptions::default()).and_then(|mut m| {
-                        apply_texture(&mut m, texture.as_deref())?;
-                        Ok(m)
-                    });
+                    let model = load_model(spec, texture.as_deref(), &PrepareOptions::default());
+                    if let Ok(m) = &model {
+                        m.print_texture_warning();
+                    }
                     let _ = tx.send((i, model));
                 });
         });
