@@ -5,8 +5,6 @@
 //!
 //! `cargo bench -p inkshade-core --bench lines -- --quick`
 
-use std::path::PathBuf;
-
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat4, Vec3};
 use inkshade_core::lines::{
@@ -19,17 +17,6 @@ use inkshade_core::stroke::{
 };
 use inkshade_core::topology::Topology;
 use inkshade_core::{PrepareOptions, prepare};
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        })
-}
 
 /// A torus of 1200 x 576 quads (1,382,400 triangles) with two octaves of bumps along the normal.
 fn noisy_torus() -> Mesh {
@@ -55,7 +42,9 @@ struct Case {
 fn cases() -> Vec<Case> {
     let mut meshes = vec![("noisy-torus-1.38M".to_owned(), noisy_torus())];
     for name in ["stanford-bunny.obj", "Armadillo.ply", "armadillo-loop1.ply"] {
-        let path = models_dir().join(name);
+        let Some(path) = inkshade_testkit::model(name) else {
+            continue;
+        };
         match inkshade_core::io::load(&path) {
             Ok(l) => meshes.push((name.to_owned(), l.mesh)),
             Err(e) => eprintln!("SKIP: {name}: {e}"),

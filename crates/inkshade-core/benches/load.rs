@@ -2,21 +2,8 @@
 //!
 //! `cargo bench -p inkshade-core --bench load -- --quick`
 
-use std::path::PathBuf;
-
 use criterion::{Criterion, criterion_group, criterion_main};
 use inkshade_core::io::{Format, load_bytes};
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        })
-}
 
 fn bench_loaders(c: &mut Criterion) {
     let mut group = c.benchmark_group("load");
@@ -27,10 +14,12 @@ fn bench_loaders(c: &mut Criterion) {
         "Armadillo.ply",
         "armadillo-loop1.ply",
     ] {
-        let path = models_dir().join(name);
+        let Some(path) = inkshade_testkit::model(name) else {
+            continue;
+        };
         // Read once outside the timing so the numbers are parse time, not disk time.
         let Ok(data) = std::fs::read(&path) else {
-            eprintln!("SKIP: {} not found", path.display());
+            eprintln!("SKIP: {} cannot be read", path.display());
             continue;
         };
         let Some(format) = Format::from_path(&path) else {

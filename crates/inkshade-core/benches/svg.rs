@@ -167,11 +167,10 @@ fn bench(c: &mut Criterion) {
     // blob(r) is a lumpy UV sphere with 4 r² triangles.
     scenes.extend(scene("blob-70k", procedural::blob(132)));
     scenes.extend(scene("blob-1.4M", procedural::blob(592)));
-    let dir = std::env::var("INKSHADE_MODELS").unwrap_or_else(|_| {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models").to_owned()
-    });
     for file in ["stanford-bunny.obj", "Armadillo.ply", "armadillo-loop1.ply"] {
-        let path = std::path::Path::new(&dir).join(file);
+        let Some(path) = inkshade_testkit::model(file) else {
+            continue;
+        };
         match inkshade_core::load(&path) {
             Ok(l) => scenes.extend(scene(file, l.mesh)),
             Err(e) => eprintln!("SKIP: {file}: {e}"),

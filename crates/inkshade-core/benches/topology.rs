@@ -4,23 +4,11 @@
 //! `cargo bench -p inkshade-core --bench topology`
 
 use std::collections::HashMap;
-use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use glam::Vec3;
 use inkshade_core::{Material, Mesh, PrepareOptions, Topology, prepare};
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        })
-}
 
 /// An icosahedron subdivided `level` times on the unit sphere: `20 * 4^level` triangles.
 fn icosphere(level: u32) -> Mesh {
@@ -134,7 +122,9 @@ fn bench_topology(c: &mut Criterion) {
     eprintln!("icosphere(7) unwelded: {} vertices", soup.positions.len());
     bench_mesh(c, "icosphere7-unwelded", &soup);
     for name in ["Armadillo.ply", "armadillo-loop1.ply"] {
-        let path = models_dir().join(name);
+        let Some(path) = inkshade_testkit::model(name) else {
+            continue;
+        };
         match inkshade_core::load(&path) {
             Ok(loaded) => bench_mesh(c, name, &loaded.mesh),
             Err(err) => eprintln!("SKIP: {err}"),

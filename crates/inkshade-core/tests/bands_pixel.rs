@@ -14,8 +14,6 @@
 //! by up to 34% (sphere highlight) and 19% (bunny highlight), 137 and 23 times the bound; the
 //! test asserts that it fails, so the bound can tell the two apart.
 
-use std::path::PathBuf;
-
 use glam::{Vec3, Vec4Swizzles};
 use inkshade_core::bands::{BandField, BandGroup, BandOptions, BandSpec, band_polygons};
 use inkshade_core::bvh::Bvh;
@@ -30,18 +28,6 @@ use rayon::prelude::*;
 const SIZE: u32 = 512;
 /// Diffuse thresholds: three diffuse bands.
 const THRESHOLDS: [f32; 2] = [0.1, 0.55];
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS").map_or_else(
-        || {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        },
-        PathBuf::from,
-    )
-}
 
 /// A shading setup: highlight model and threshold (the light is the CLI's default, fixed to
 /// the camera).
@@ -287,14 +273,10 @@ fn per_pixel_bands_match_the_reference_on_a_coarse_sphere() {
 
 #[test]
 fn per_pixel_bands_match_the_reference_on_the_bunny() {
-    let path = models_dir().join("stanford-bunny.obj");
-    let mesh = match inkshade_core::load(&path) {
-        Ok(l) => l.mesh,
-        Err(e) => {
-            eprintln!("SKIP: {}: {e}", path.display());
-            return;
-        }
+    let Some(path) = inkshade_testkit::model("stanford-bunny.obj") else {
+        return;
     };
+    let mesh = inkshade_core::load(&path).expect("load the bunny").mesh;
     let mesh = prepare(mesh, &PrepareOptions::default())
         .expect("prepare")
         .mesh;

@@ -4,8 +4,6 @@
 
 mod support;
 
-use std::path::PathBuf;
-
 use glam::Vec3;
 use inkshade_core::lines::{
     LineEdge, LineExtractor, LineKinds, LineOptions, LineTypes, Viewpoint, brute_force_silhouettes,
@@ -433,17 +431,6 @@ fn rebuilds_when_the_mesh_changes() {
     }
 }
 
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        })
-}
-
 #[test]
 fn real_models_match_the_brute_force() {
     for name in [
@@ -452,11 +439,9 @@ fn real_models_match_the_brute_force() {
         "armadillo-loop1.ply",
         "fandisk.obj",
     ] {
-        let path = models_dir().join(name);
-        if !path.exists() {
-            eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
+        let Some(path) = inkshade_testkit::model(name) else {
             continue;
-        }
+        };
         let loaded = inkshade_core::io::load(&path).unwrap();
         let prepared = prepare(loaded.mesh, &PrepareOptions::default()).unwrap();
         let random = if prepared.mesh.indices.len() > 1_000_000 {
@@ -610,11 +595,9 @@ fn hysteresis_matches_its_reference_and_steadies_the_silhouette() {
 #[test]
 fn hysteresis_on_real_models_matches_its_reference() {
     for name in ["stanford-bunny.obj", "fandisk.obj"] {
-        let path = models_dir().join(name);
-        if !path.exists() {
-            eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
+        let Some(path) = inkshade_testkit::model(name) else {
             continue;
-        }
+        };
         let loaded = inkshade_core::io::load(&path).unwrap();
         let prepared = prepare(loaded.mesh, &PrepareOptions::default()).unwrap();
         let views = orbit(&prepared.mesh, 24, 1.0, false);

@@ -15,17 +15,6 @@ const FORMATS: [Format; 5] = [
     Format::Glb,
 ];
 
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        })
-}
-
 /// Small real models (fast enough to load many times in a debug build).
 const SMALL: [&str; 6] = [
     "sphere.obj",
@@ -41,14 +30,12 @@ fn small_models() -> &'static [(PathBuf, Format, Vec<u8>)] {
     MODELS.get_or_init(|| {
         let mut out = Vec::new();
         for name in SMALL {
-            let path = models_dir().join(name);
-            match std::fs::read(&path) {
-                Ok(data) => {
-                    let format = Format::from_path(&path).expect("known extension");
-                    out.push((path, format, data));
-                }
-                Err(_) => eprintln!("SKIP: {} not found", path.display()),
-            }
+            let Some(path) = inkshade_testkit::model(name) else {
+                continue;
+            };
+            let data = std::fs::read(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let format = Format::from_path(&path).expect("known extension");
+            out.push((path, format, data));
         }
         out
     })

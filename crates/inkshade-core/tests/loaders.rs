@@ -9,24 +9,9 @@ use glam::{Vec2, Vec3, Vec4};
 use inkshade_core::io::{Format, LoadError, Location, load, load_bytes};
 use inkshade_core::{Loaded, Mesh};
 
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        })
-}
-
-/// Loads a shared model, or prints a SKIP line and returns `None` when it is missing.
+/// Loads a shared model, or prints a skip line and returns `None` when it is missing.
 fn model(name: &str) -> Option<Loaded> {
-    let path = models_dir().join(name);
-    if !path.is_file() {
-        eprintln!("SKIP: {} not found", path.display());
-        return None;
-    }
+    let path = inkshade_testkit::model(name)?;
     let t = std::time::Instant::now();
     let loaded = load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
     eprintln!(

@@ -853,14 +853,9 @@ fn occluded_bands_are_dropped() {
 
 #[test]
 fn models_from_disk() {
-    let dir = std::env::var("INKSHADE_MODELS").unwrap_or_else(|_| {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models").to_owned()
-    });
-    let path = std::path::Path::new(&dir).join("stanford-bunny.obj");
-    if !path.exists() {
-        eprintln!("SKIP: {} not found", path.display());
+    let Some(path) = inkshade_testkit::model("stanford-bunny.obj") else {
         return;
-    }
+    };
     let loaded = inkshade_core::load(&path).expect("load bunny");
     let prepared = prepare(loaded.mesh, &PrepareOptions::default()).expect("prepare");
     let (mesh, topo) = (prepared.mesh, prepared.topology);

@@ -1,21 +1,9 @@
 //! `prepare` on the shared real models: welded vertex, boundary, non-manifold and component
 //! counts must match the independent measurements in `shared/models/README.md` (trimesh).
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use inkshade_core::{PrepareOptions, Prepared, prepare};
-
-fn models_dir() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        })
-}
 
 /// Expected counts from the models README.
 struct Expect {
@@ -67,11 +55,7 @@ const BIG: Expect = ex("armadillo-loop1.ply", 1_383_776, 691_890, 0, 0, 1);
 /// Loads and prepares `e.file`, or prints SKIP and returns `None` when the file or the loader is
 /// missing.
 fn load_and_prepare(e: &Expect) -> Option<(Prepared, f64, Option<f64>)> {
-    let path = models_dir().join(e.file);
-    if !path.exists() {
-        eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
-        return None;
-    }
+    let path = inkshade_testkit::model(e.file)?;
     let loaded = match inkshade_core::load(&path) {
         Ok(l) => l,
         Err(err) if err.to_string().contains("not wired yet") => {

@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::{models_dir, pixels, renderer, srgb8};
+use common::{pixels, renderer, srgb8};
 use glam::Vec3;
 use inkshade_core::bands::{BandField, BandGroup, BandOptions, BandSpec, band_polygons};
 use inkshade_core::bvh::Bvh;
@@ -289,11 +289,9 @@ fn vertex_highlight_difference_is_the_interpolation_error() {
 
 #[test]
 fn bunny_band_areas_match_the_raster() {
-    let path = models_dir().join("stanford-bunny.obj");
-    if !path.exists() {
-        eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
+    let Some(path) = inkshade_testkit::model("stanford-bunny.obj") else {
         return;
-    }
+    };
     let Some(mut r) = renderer() else { return };
     let mesh = shaded(inkshade_core::load(&path).expect("load the bunny").mesh);
     let [shadow, lit, highlight] = compare("bunny", &mut r, &mesh, &views());

@@ -15,7 +15,6 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::models_dir;
 use glam::Vec3;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::{ShadingModel, ShadingParams};
@@ -138,17 +137,15 @@ fn load(model: &Model) -> Option<Prepared> {
             other => panic!("bad built-in spec {spec:?}: {other:?}"),
         },
         Model::File(rel) | Model::Textured(rel, _) => {
-            let path = models_dir().join(rel);
-            if !path.exists() {
-                eprintln!("SKIP: golden model {} is missing", path.display());
-                return None;
-            }
+            let path = inkshade_testkit::model(rel)?;
             let mut mesh = inkshade_core::load(&path)
                 .unwrap_or_else(|e| panic!("{e}"))
                 .mesh;
             if let Model::Textured(_, tex) = model {
-                let tex = inkshade_core::io::image::load_texture_file(&models_dir().join(tex))
-                    .unwrap_or_else(|e| panic!("{tex}: {e}"));
+                let tex = inkshade_core::io::image::load_texture_file(
+                    &inkshade_testkit::models_dir().join(tex),
+                )
+                .unwrap_or_else(|e| panic!("{tex}: {e}"));
                 for m in &mut mesh.materials {
                     m.texture = Some(tex.clone());
                 }

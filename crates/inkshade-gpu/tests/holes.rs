@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{models_dir, renderer};
+use common::renderer;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::{AaMode, ShadingParams};
 use inkshade_core::mesh::Mesh;
@@ -147,13 +147,9 @@ fn open_spheres_culled_with_patches_match_the_unculled_frame() {
     }
 }
 
-/// [`check`] on a shared model, or `None` (after a SKIP line) when it or the GPU is missing.
+/// [`check`] on a shared model, or `None` (after a skip line) when it or the GPU is missing.
 fn check_model(file: &str, name: &str) -> Option<(usize, usize, usize)> {
-    let path = models_dir().join(file);
-    if !path.exists() {
-        eprintln!("SKIP: {} not found (set INKSHADE_MODELS)", path.display());
-        return None;
-    }
+    let path = inkshade_testkit::model(file)?;
     let mut r = renderer()?;
     let p = prepared(inkshade_core::load(&path).expect("load the model").mesh);
     Some(check(name, &mut r, &p, &around()))

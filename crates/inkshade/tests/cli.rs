@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{bin, gpu_available, models, read_png, run, stderr, tmp};
+use common::{bin, gpu_available, read_png, run, stderr, tmp};
 use std::process::Output;
 
 #[test]
@@ -110,6 +110,79 @@ fn an_error_while_the_gpu_starts_exits_cleanly() {
 }
 
 #[test]
+fn no_renderer_says_what_to_install() {
+    // Vulkan with no driver manifest to load: no adapter at all. Every command that renders
+    // fails with code 1 and says how to get a renderer (the CLI's hint, not the library's).
+    let out = tmp("no-adapter.png");
+    let gif = tmp("no-adapter.gif");
+    let dir = format!("{}/", tmp("no-adapter-batch").display());
+    let (out, gif) = (out.to_str().unwrap(), gif.to_str().unwrap());
+    for args in [
+        &["render", "cube", "-o", out][..],
+        &["render", "cube", "cube:2", "-o", &dir][..],
+        &["compare", "cube", "-o", out][..],
+        &["turntable", "cube", "--frames", "2", "-o", gif][..],
+        &["bench", "cube", "--frames", "1", "--process-runs", "0"][..],
+    ] {
+        let o = bin()
+            .args(args)
+            .args(["--backend", "vulkan"])
+            .env("VK_ICD_FILENAMES", "/nonexistent/inkshade-test-icd.json")
+            .env("VK_DRIVER_FILES", "/nonexistent/inkshade-test-icd.json")
+            .output()
+            .expect("run inkshade");
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(
+            e.contains("apt-get install -y mesa-vulkan-drivers libvulkan1"),
+            "{args:?}: {e}"
+        );
+        assert!(e.contains("--backend gl"), "{args:?}: {e}");
+    }
+    assert!(!std::path::Path::new(&dir).join("cube.png").exists());
+}
+
+#[test]
+fn texture_warnings_and_errors_name_the_files() {
+    // SVG output needs no GPU; the texture is still read and applied.
+    let png = tmp("red.png");
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, 1, 1);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().unwrap();
+        w.write_image_data(&[255, 0, 0, 255]).unwrap();
+    }
+    std::fs::write(&png, bytes).unwrap();
+    let svg = tmp("textured.svg");
+    let (png, svg) = (png.to_str().unwrap(), svg.to_str().unwrap());
+    let o = run(&["render", "cube", "--texture", png, "-o", svg]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "warning: cube: the model has no texture coordinates, so --texture has no effect"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(&[
+        "render",
+        "cube",
+        "--texture",
+        "no/such/texture.png",
+        "-o",
+        svg,
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no/such/texture.png: "),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn info_json_of_unwelded_cube() {
     let o = run(&["info", "cube-unwelded", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -123,7 +196,6 @@ fn info_json_of_unwelded_cube() {
 
 #[test]
 fn info_counts_match_the_models_readme() {
-    let dir = models();
     // The last column: whether back faces are culled (closed), culled with the holes redrawn
     // (5 holes in the bunny's base, the teapot's open seams), or never.
     let cases = [
@@ -139,11 +211,9 @@ fn info_counts_match_the_models_readme() {
         ("Duck.glb", 4212, 2108, "always"),
     ];
     for (file, tris, welded, culling) in cases {
-        let p = dir.join(file);
-        if !p.exists() {
-            eprintln!("SKIP: {} is missing", p.display());
+        let Some(p) = inkshade_testkit::model(file) else {
             continue;
-        }
+        };
         let o = run(&["info", p.to_str().unwrap(), "--json"]);
         assert!(o.status.success(), "{file}: {}", stderr(&o));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{bin, models, tmp};
+use common::{bin, tmp};
 use std::path::{Path, PathBuf};
 
 /// The linear value of an sRGB-encoded byte.
@@ -101,11 +101,9 @@ fn write_mask_diff(path: &Path, raster: &[bool], vector: &[bool], w: u32, h: u32
 #[test]
 fn raster_and_vector_lines_agree() {
     for file in ["stanford-bunny.obj", "fandisk.obj"] {
-        let model = models().join(file);
-        if !model.exists() {
-            eprintln!("SKIP: {} is missing", model.display());
+        let Some(model) = inkshade_testkit::model(file) else {
             continue;
-        }
+        };
         let m = model.to_str().unwrap();
         let (png, svg) = (tmp(&format!("{file}.png")), tmp(&format!("{file}.svg")));
         let common = [
@@ -181,7 +179,7 @@ fn raster_and_vector_lines_agree() {
 
 #[test]
 fn every_shared_model_gives_a_valid_svg() {
-    let dir = models();
+    let dir = inkshade_testkit::models_dir();
     let Ok(entries) = std::fs::read_dir(&dir) else {
         eprintln!("SKIP: no models at {}", dir.display());
         return;

@@ -16,20 +16,6 @@ pub fn renderer() -> Option<Renderer> {
     }
 }
 
-/// Where the shared models are: `$INKSHADE_MODELS`, else `../shared/models` beside the
-/// repository.
-pub fn models_dir() -> std::path::PathBuf {
-    std::env::var_os("INKSHADE_MODELS").map_or_else(
-        || {
-            std::path::PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/models"
-            ))
-        },
-        std::path::PathBuf::from,
-    )
-}
-
 /// The bounds of the unit sphere.
 pub fn unit_bounds() -> Aabb {
     Aabb {

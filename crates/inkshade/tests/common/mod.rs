@@ -25,13 +25,6 @@ pub fn tmp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-/// `INKSHADE_MODELS`, or `../shared/models` beside the workspace.
-pub fn models() -> PathBuf {
-    std::env::var_os("INKSHADE_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models"))
-}
-
 /// Runs inkshade with `args`, waiting for it to exit.
 pub fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("run inkshade")
