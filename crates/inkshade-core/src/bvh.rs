@@ -5,9 +5,9 @@
 //!
 //! 1. **Curve order.** The triangles are sorted along a Morton (Z-order) curve by the cell of
 //!    their first corner on a cubic grid over the vertex bounds (about 12 bits more than the
-//!    triangle count needs, at most 21 per axis), with a parallel 11-bit LSD radix sort that
-//!    carries the vertex indices along, so the triangles are then read in curve order with
-//!    good locality. They are stored in that order and never move again.
+//!    triangle count needs, at most 21 per axis), with a parallel 11-bit LSD radix sort
+//!    ([`crate::spatial_sort`]) that carries the vertex indices along, so the triangles are
+//!    then read in curve order with good locality. They are stored in that order and never move again.
 //! 2. **Chunks.** The sorted list is cut into chunks of about `CHUNK` (8), at most 16,
 //!    consecutive triangles that never straddle a grid cell of the level where cells hold
 //!    about 8 triangles (the curve jumps between cells).
@@ -48,6 +48,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::mesh::Mesh;
+use crate::spatial_sort::{morton3, radix_sort};
 
 /// Number of SAH bins of a split between chunks (along the longest axis of the centroids).
 pub const BINS: usize = 16;
@@ -320,7 +321,7 @@ impl Bvh {
                 }
                 let q = ((p - vb.min) * scale).clamp(Vec3::ZERO, Vec3::splat(top));
                 // `as` saturates and maps NaN to 0: no input can push a cell off the grid.
-                morton(q.x as u32, q.y as u32, q.z as u32)
+                morton3(q.x as u32, q.y as u32, q.z as u32)
             })
             .collect();
         let mut keys: Vec<Keyed> = indices
@@ -336,7 +337,12 @@ impl Bvh {
             })
             .collect();
         drop(vcode);
-        radix_sort(&mut keys, |k| k.key, idx_bits, idx_bits + 3 * axis_bits);
+        radix_sort(
+            &mut keys,
+            &mut Vec::new(),
+            |k| k.key,
+            idx_bits..idx_bits + 3 * axis_bits,
+        );
         // Unusable triangles sort last (their key has every bit set).
         let valid = keys.partition_point(|k| k.key != u64::MAX);
         keys.truncate(valid);
@@ -616,24 +622,6 @@ fn tri_bounds(t: &Tri) -> Bounds {
     }
 }
 
-/// Spreads the low 21 bits of `v` to every third bit.
-#[inline]
-fn spread(v: u32) -> u64 {
-    let mut x = u64::from(v) & 0x1f_ffff;
-    x = (x | x << 32) & 0x001f_0000_0000_ffff;
-    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
-    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
-    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
-    x = (x | x << 2) & 0x1249_2492_4924_9249;
-    x
-}
-
-/// Morton code of a grid cell (x in the highest bit of each triple).
-#[inline]
-fn morton(x: u32, y: u32, z: u32) -> u64 {
-    spread(x) << 2 | spread(y) << 1 | spread(z)
-}
-
 /// Triangle `t` of `mesh` prepared for the ray test, or `None` when it cannot occlude
 /// (an index out of range, a non-finite corner, zero or non-finite area).
 #[inline]
@@ -653,68 +641,6 @@ fn triangle(mesh: &Mesh, tri: &[u32; 3], t: usize) -> Option<Tri> {
         par_eps: PARALLEL_EPS * n.length(),
         id: t as u32,
     })
-}
-
-/// Sorts `keys` by their bits `lo..hi` (least-significant-digit radix sort with 11-bit digits;
-/// stable, so keys equal in those bits keep their order). Each pass counts digits per chunk in
-/// parallel, then scatters each chunk into its own disjoint runs of the output in parallel.
-/// Digits all keys share are skipped.
-fn radix_sort<T: Copy + Default + Send + Sync>(
-    items: &mut Vec<T>,
-    key: impl Fn(&T) -> u64 + Sync,
-    lo: u32,
-    hi: u32,
-) {
-    const DIGIT: u32 = 11;
-    const RADIX: usize = 1 << DIGIT;
-    let n = items.len();
-    let chunk = n
-        .div_ceil(4 * rayon::current_num_threads().max(1))
-        .max(1 << 14);
-    let mut tmp = vec![T::default(); n];
-    let mut shift = lo;
-    while shift < hi && shift < u64::BITS {
-        let s = shift;
-        shift += DIGIT;
-        let digit = |k: &T| ((key(k) >> s) as usize) & (RADIX - 1);
-        let counts: Vec<Vec<usize>> = items
-            .par_chunks(chunk)
-            .map(|c| {
-                let mut h = vec![0usize; RADIX];
-                for k in c {
-                    h[digit(k)] += 1;
-                }
-                h
-            })
-            .collect();
-        let all_one = (0..RADIX).any(|d| counts.iter().map(|h| h[d]).sum::<usize>() == n);
-        if all_one {
-            continue;
-        }
-        // Output runs, digit-major then chunk: run (d, c) receives chunk c's items of digit d.
-        let mut runs: Vec<Vec<std::slice::IterMut<'_, T>>> = (0..counts.len())
-            .map(|_| Vec::with_capacity(RADIX))
-            .collect();
-        let mut rest: &mut [T] = &mut tmp;
-        for d in 0..RADIX {
-            for (c, h) in counts.iter().enumerate() {
-                let (run, tail) = std::mem::take(&mut rest).split_at_mut(h[d]);
-                runs[c].push(run.iter_mut());
-                rest = tail;
-            }
-        }
-        items
-            .par_chunks(chunk)
-            .zip(runs.par_iter_mut())
-            .for_each(|(c, runs)| {
-                for k in c {
-                    if let Some(slot) = runs.get_mut(digit(k)).and_then(Iterator::next) {
-                        *slot = *k;
-                    }
-                }
-            });
-        std::mem::swap(items, &mut tmp);
-    }
 }
 
 /// A sort key with its triangle's vertex indices, which travel with it so that the triangles
@@ -1432,24 +1358,6 @@ mod tests {
             bvh_hits(&bvh, Vec3::new(1e-3, 2e-3, -1.0), Vec3::Z, 0.0, 10.0, &[]),
             brute(&m, Vec3::new(1e-3, 2e-3, -1.0), Vec3::Z, 0.0, 10.0, &[])
         );
-    }
-
-    #[test]
-    fn radix_sort_orders_by_the_bits_and_is_stable() {
-        let mut rng = Rng(99);
-        for n in [0usize, 1, 2, 1000, 70_000] {
-            let keys: Vec<u64> = (0..n)
-                .map(|i| {
-                    let hi = (rng.below(1 << 20) as u64) << 23 | (rng.below(1 << 10) as u64) << 13;
-                    hi | i as u64
-                })
-                .collect();
-            let mut got = keys.clone();
-            radix_sort(&mut got, |&k| k, 13, 43);
-            let mut want = keys;
-            want.sort_by_key(|k| k >> 13);
-            assert_eq!(got, want, "n = {n}");
-        }
     }
 
     #[test]

@@ -5,6 +5,7 @@
 pub mod bands;
 pub mod bvh;
 pub mod camera;
+pub mod color;
 pub mod illum;
 pub mod io;
 pub mod lines;
@@ -12,6 +13,8 @@ pub mod linework;
 pub mod mesh;
 pub mod procedural;
 pub mod rescale;
+#[doc(hidden)]
+pub mod spatial_sort;
 pub mod stability;
 pub mod stroke;
 pub mod style;

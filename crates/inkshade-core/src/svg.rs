@@ -19,6 +19,7 @@ use glam::{Vec2, Vec3, Vec4};
 
 use crate::bands::{BandError, BandOptions, BandSpec, band_polygons};
 use crate::bvh::Bvh;
+use crate::color::linear_to_srgb;
 use crate::lines::{StrokeSet, Viewpoint};
 use crate::mesh::Mesh;
 use crate::stroke::{StrokeStyle, stroke_outline};
@@ -307,12 +308,7 @@ impl fmt::Display for Paint {
             } else {
                 0.0
             };
-            let s = if x <= 0.003_130_8 {
-                12.92 * x
-            } else {
-                1.055 * x.powf(1.0 / 2.4) - 0.055
-            };
-            (s * 255.0).round().clamp(0.0, 255.0) as u8
+            (linear_to_srgb(x) * 255.0).round().clamp(0.0, 255.0) as u8
         };
         write!(
             f,

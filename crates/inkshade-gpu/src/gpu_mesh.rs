@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec2, Vec3, Vec4};
 use inkshade_core::mesh::{Aabb, Mesh, Texture};
+use inkshade_core::spatial_sort::{centroid_morton_keys, radix_sort};
 use inkshade_core::topology::HoleCaps;
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
@@ -235,7 +236,7 @@ fn build_geometry(mesh: &Mesh) -> Geometry {
     // often (bunny's file order needs 2.05 vertex-shader runs per triangle in a simulated
     // 256-entry direct-mapped cache, Morton order 0.65). Keys are unique, so the order is
     // deterministic.
-    let keys = morton_keys(mesh);
+    let keys = centroid_morton_keys(mesh);
     let mut rest = order.as_mut_slice();
     let (mut packed, mut scratch): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
     for &c in &counts {
@@ -246,7 +247,7 @@ fn build_geometry(mesh: &Mesh) -> Geometry {
         packed.par_extend(group.par_iter().map(|&t| {
             u64::from(keys.get(t as usize).copied().unwrap_or(u32::MAX)) << 32 | u64::from(t)
         }));
-        radix_sort_high(&mut packed, &mut scratch);
+        radix_sort(&mut packed, &mut scratch, |&p| p, 32..64);
         group
             .par_iter_mut()
             .zip(packed.par_iter())
@@ -297,83 +298,6 @@ fn build_geometry(mesh: &Mesh) -> Geometry {
             }
         }
     }
-}
-
-/// Sorts `v` stably by its high 32 bits (least significant digit first, 11 bits a pass, so
-/// three passes), using `scratch` as the second buffer.
-fn radix_sort_high(v: &mut Vec<u64>, scratch: &mut Vec<u64>) {
-    const BITS: u32 = 11;
-    const BUCKETS: usize = 1 << BITS;
-    scratch.clear();
-    scratch.resize(v.len(), 0);
-    for pass in 0..3 {
-        let shift = 32 + pass * BITS;
-        let digit = |x: u64| ((x >> shift) as usize) & (BUCKETS - 1);
-        let mut count = vec![0usize; BUCKETS + 1];
-        for &x in v.iter() {
-            count[digit(x) + 1] += 1;
-        }
-        for d in 0..BUCKETS {
-            count[d + 1] += count[d];
-        }
-        for &x in v.iter() {
-            let d = digit(x);
-            if let Some(slot) = scratch.get_mut(count[d]) {
-                *slot = x;
-            }
-            count[d] += 1;
-        }
-        std::mem::swap(v, scratch);
-    }
-}
-
-/// A 30-bit Morton code of each triangle's centroid in the mesh's bounding box (`u32::MAX`
-/// for a triangle with a missing or non-finite corner).
-fn morton_keys(mesh: &Mesh) -> Vec<u32> {
-    fn spread(x: u32) -> u32 {
-        let mut x = x & 0x3ff;
-        x = (x | (x << 16)) & 0x0300_00ff;
-        x = (x | (x << 8)) & 0x0300_f00f;
-        x = (x | (x << 4)) & 0x030c_30c3;
-        (x | (x << 2)) & 0x0924_9249
-    }
-    // The box of all finite positions (referenced or not: this only scales the codes).
-    let (lo, hi) = mesh
-        .positions
-        .par_iter()
-        .filter(|p| p.is_finite())
-        .fold(
-            || (Vec3::INFINITY, Vec3::NEG_INFINITY),
-            |(lo, hi), &p| (lo.min(p), hi.max(p)),
-        )
-        .reduce(
-            || (Vec3::INFINITY, Vec3::NEG_INFINITY),
-            |a, b| (a.0.min(b.0), a.1.max(b.1)),
-        );
-    if !(lo.is_finite() && hi.is_finite()) {
-        return vec![u32::MAX; mesh.indices.len()];
-    }
-    let bounds = Aabb { min: lo, max: hi };
-    let extent = (bounds.max - bounds.min).max(Vec3::splat(f32::MIN_POSITIVE));
-    let scale = Vec3::splat(1023.0) / extent;
-    mesh.indices
-        .par_iter()
-        .map(|tri| {
-            let mut c = Vec3::ZERO;
-            for &i in tri {
-                match mesh.positions.get(i as usize) {
-                    Some(p) if p.is_finite() => c += *p,
-                    _ => return u32::MAX,
-                }
-            }
-            let q = ((c / 3.0 - bounds.min) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0));
-            if !q.is_finite() {
-                return u32::MAX;
-            }
-            let q = q.as_uvec3();
-            spread(q.x) | (spread(q.y) << 1) | (spread(q.z) << 2)
-        })
-        .collect()
 }
 
 fn upload_texture(
@@ -437,13 +361,15 @@ fn upload_texture(
 pub(crate) fn mip_chain(width: u32, height: u32, rgba8: &[u8]) -> (u32, Vec<u8>) {
     let levels = 32 - width.max(height).max(1).leading_zeros();
     let decode: Vec<f32> = (0..=255u8)
-        .map(|v| crate::srgb::srgb_to_linear(f32::from(v) / 255.0))
+        .map(|v| inkshade_core::color::srgb_to_linear(f32::from(v) / 255.0))
         .collect();
     // Encoding through a table: a powf per channel and texel would dominate the upload of a
     // 2048^2 texture. 4096 steps of linear light are finer than one sRGB step everywhere.
     const STEPS: usize = 4096;
     let table: Vec<u8> = (0..=STEPS)
-        .map(|i| (crate::srgb::linear_to_srgb(i as f32 / STEPS as f32) * 255.0).round() as u8)
+        .map(|i| {
+            (inkshade_core::color::linear_to_srgb(i as f32 / STEPS as f32) * 255.0).round() as u8
+        })
         .collect();
     let encode = |x: f32| {
         let i = (x.clamp(0.0, 1.0) * STEPS as f32).round() as usize;
@@ -727,19 +653,6 @@ mod tests {
             }
         }
         misses as f64 / (indices.len() / 3) as f64
-    }
-
-    #[test]
-    fn radix_sort_orders_by_the_high_word_and_keeps_ties() {
-        let mut v: Vec<u64> = (0..5000u64)
-            .map(|i| ((i * 7919) % 613) << 32 | (u64::MAX >> 40) ^ i)
-            .chain([u64::MAX, 0, u64::from(u32::MAX) << 32])
-            .collect();
-        let mut want = v.clone();
-        want.sort_by_key(|x| x >> 32); // stable
-        let mut scratch = Vec::new();
-        radix_sort_high(&mut v, &mut scratch);
-        assert_eq!(v, want);
     }
 
     #[test]

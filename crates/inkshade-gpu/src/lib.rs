@@ -24,16 +24,15 @@ mod error;
 mod gpu_mesh;
 mod memory;
 mod renderer;
-mod srgb;
 mod strokes;
 
 pub use error::GpuError;
 pub use gpu_mesh::GpuMesh;
+pub use inkshade_core::color::{linear_to_srgb, srgb_to_linear};
 pub use renderer::{
     BackendChoice, COLOR_FORMAT, DEPTH_FORMAT, FrameOptions, FrameTimings, GpuOptions, Image,
     Overlay, OverlayContext, Renderer, WarmUp, adapter_rank, backends,
 };
-pub use srgb::{linear_to_srgb, srgb_to_linear};
 pub use strokes::StrokeDepth;
 /// The wgpu version this crate uses, for [`Overlay`] implementations.
 pub use wgpu;

@@ -17,8 +17,8 @@ use serde::{Deserialize, Serialize};
 use crate::clusters::{self, EyeSide, Facing};
 use crate::error::GpuError;
 use crate::gpu_mesh::{self, GpuMesh, UploadContext, VERTEX_ATTRIBUTES, Vertex};
-use crate::srgb::{linear_to_srgb, srgb_to_linear};
 use crate::strokes::{StrokeDepth, StrokeLayer};
+use inkshade_core::color::{linear_to_srgb, srgb_to_linear};
 use inkshade_core::stroke::StrokeMesh;
 
 /// Format of the colour target: sRGB, so the shaders' linear output is encoded on write.

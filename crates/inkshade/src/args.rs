@@ -1,6 +1,7 @@
 //! Parsers for the value syntaxes flags share: sizes, vectors and colours.
 
 use glam::{Vec3, Vec4};
+use inkshade_core::color::srgb_to_linear;
 
 /// Parses `WxH` (e.g. `1024x768`), or one number `N` for a square `NxN`; each side 1..=16384.
 pub fn size(s: &str) -> Result<(u32, u32), String> {
@@ -61,14 +62,6 @@ pub fn direction(s: &str) -> Result<Vec3, String> {
         None => Err(format!(
             "direction `{s}` is zero; give a direction such as 0,0,1"
         )),
-    }
-}
-
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
     }
 }
 

@@ -577,15 +577,6 @@ pub(crate) fn read_side_file(path: &Path) -> std::io::Result<Vec<u8>> {
     })
 }
 
-/// Converts one sRGB-encoded channel in `[0, 1]` to linear.
-pub(crate) fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.040_45 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 /// A small, fast hasher (FxHash) for the loaders' integer-keyed maps; std's SipHash is several
 /// times slower there and hash-flooding is not a concern for local files.
 #[derive(Default, Clone, Copy)]

@@ -21,8 +21,9 @@ use super::image::TextureBudget;
 use super::side::{SideError, SideFile, SideFiles, quote_ref};
 use super::{
     BAD_INDEX, FxHashMap, LoadError, LoadOptions, Loaded, Location, RAISE_TRIANGLES,
-    RAISE_VERTICES, display_name, finish, srgb_to_linear,
+    RAISE_VERTICES, display_name, finish,
 };
+use crate::color::srgb_to_linear_extended;
 use crate::mesh::{Material, Mesh, Texture};
 
 /// A `vt`/`vn` slot the face corner does not use.
@@ -271,9 +272,9 @@ impl<'p> Parser<'p> {
                 self.positions.push(Vec3::new(c[0], c[1], c[2]));
                 if n >= 6 {
                     let rgb = Vec4::new(
-                        srgb_to_linear(c[3]),
-                        srgb_to_linear(c[4]),
-                        srgb_to_linear(c[5]),
+                        srgb_to_linear_extended(c[3]),
+                        srgb_to_linear_extended(c[4]),
+                        srgb_to_linear_extended(c[5]),
                         1.0,
                     );
                     let len = self.positions.len();

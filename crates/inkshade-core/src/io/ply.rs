@@ -16,8 +16,8 @@ use glam::{Vec2, Vec3, Vec4};
 
 use super::{
     BAD_INDEX, LoadError, LoadOptions, Loaded, Location, RAISE_TRIANGLES, RAISE_VERTICES, finish,
-    srgb_to_linear,
 };
+use crate::color::srgb_to_linear;
 use crate::mesh::Mesh;
 
 /// Most entries accepted in one list (a face with more corners is surely corrupt data).
@@ -527,9 +527,9 @@ fn read_vertices(cur: &mut Cursor, el: &Element, max_vertices: u64) -> Result<Ve
         }
         if let Some(c) = &mut v.colors {
             c.push(Vec4::new(
-                srgb_to_linear((vals[6] as f32).clamp(0.0, 1.0)),
-                srgb_to_linear((vals[7] as f32).clamp(0.0, 1.0)),
-                srgb_to_linear((vals[8] as f32).clamp(0.0, 1.0)),
+                srgb_to_linear(vals[6] as f32),
+                srgb_to_linear(vals[7] as f32),
+                srgb_to_linear(vals[8] as f32),
                 (vals[9] as f32).clamp(0.0, 1.0),
             ));
         }
