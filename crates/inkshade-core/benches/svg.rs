@@ -94,14 +94,11 @@ fn cast(s: &Scene, bvh: &Bvh, exact_qi: bool) -> usize {
         .unwrap_or(0)
 }
 
+/// The whole SVG of one view, the BVH build included (as a single still pays it).
 fn render(s: &Scene) -> usize {
-    let cam = s.cam;
-    let project = move |p: Vec3| {
-        let q = cam.project(p);
-        (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q)
-    };
+    let bvh = Bvh::build(&s.mesh);
     let opts = SvgOptions::default();
-    render_svg(&s.mesh, &s.topo, &s.strokes, project, &s.view, &opts, &[])
+    render_svg(&s.mesh, &s.topo, &bvh, &s.strokes, &s.cam, &opts, &[])
         .map(|r| r.svg.len())
         .unwrap_or(0)
 }

@@ -243,6 +243,13 @@ impl Camera {
         )
     }
 
+    /// [`Camera::project`] for a point that shows: `None` unless the result is finite and its
+    /// depth is in `[0, 1]` (between the near and far planes, in front of the eye).
+    pub fn project_visible(&self, p: Vec3) -> Option<Vec3> {
+        let q = self.project(p);
+        (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q)
+    }
+
     /// Unit vector from world point `p` toward the eye (`v` of the illumination model); the same
     /// everywhere for an orthographic camera.
     pub fn view_dir_at(&self, p: Vec3) -> Vec3 {

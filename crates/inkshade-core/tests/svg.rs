@@ -521,6 +521,7 @@ fn svg_output_is_well_formed() {
         let diffuse: Vec<f32> = normals.iter().map(|n| n.dot(light)).collect();
         let colors = [Vec4::new(0.2, 0.2, 0.3, 1.0), Vec4::new(0.9, 0.8, 0.7, 0.5)];
         let title = format!("{name} <test> & \"quotes\"");
+        let bvh = Bvh::build(&mesh);
         for mode in [LineMode::Strokes, LineMode::Plotter] {
             let opts = SvgOptions {
                 width: 800,
@@ -543,8 +544,7 @@ fn svg_output_is_well_formed() {
                 }),
                 ..SvgOptions::default()
             };
-            let out = render_svg(&mesh, &topo, &set, cam_project(&cam), &view, &opts, &[])
-                .expect("render");
+            let out = render_svg(&mesh, &topo, &bvh, &set, &cam, &opts, &[]).expect("render");
             assert!(out.svg.starts_with("<?xml"));
             assert!(out.svg.contains("data:image/png;base64,iVBORw"));
             let paths = parse_svg(&out.svg);
@@ -873,7 +873,8 @@ fn models_from_disk() {
         hidden: HiddenLines::Dashed,
         ..SvgOptions::default()
     };
-    let out = render_svg(&mesh, &topo, &set, cam_project(&cam), &view, &opts, &[]).unwrap();
+    let bvh = Bvh::build(&mesh);
+    let out = render_svg(&mesh, &topo, &bvh, &set, &cam, &opts, &[]).unwrap();
     let paths = parse_svg(&out.svg);
     for (d, filled) in &paths {
         check_d(d, *filled);

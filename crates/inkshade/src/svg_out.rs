@@ -5,8 +5,9 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use glam::{Vec3, Vec4};
 use inkshade_core::bands::{BandField, BandOptions, BandSpec};
+use inkshade_core::bvh::Bvh;
 use inkshade_core::illum::{Evaluate, specular_dot};
-use inkshade_core::linework::{Linework, stroke_style, viewpoint};
+use inkshade_core::linework::{Linework, stroke_style};
 use inkshade_core::style::Style;
 use inkshade_core::svg::{BandLayer, HiddenLines, LineMode, SvgOptions, SvgRender, render_svg};
 use inkshade_gpu::Renderer;
@@ -82,9 +83,11 @@ pub fn write(
     view: &View,
     args: &SvgArgs,
 ) -> Result<SvgRender> {
+    let bvh = Bvh::build(&model.prepared.mesh);
     write_frame(
         path,
         model,
+        &bvh,
         raster_png,
         style,
         view,
@@ -93,11 +96,14 @@ pub fn write(
     )
 }
 
-/// [`write`](fn@write) as one frame of an animation: `linework` carries the previous frame's facing
-/// (for `facing_hysteresis_deg`) and its buffers.
+/// [`write`](fn@write) as one frame of an animation: `bvh` is [`Bvh::build`] of the model's
+/// mesh, built once for all frames; `linework` carries the previous frame's facing (for
+/// `facing_hysteresis_deg`) and its buffers.
+#[allow(clippy::too_many_arguments)]
 pub fn write_frame(
     path: &std::path::Path,
     model: &Model,
+    bvh: &Bvh,
     raster_png: Option<Vec<u8>>,
     style: &Style,
     view: &View,
@@ -206,12 +212,9 @@ pub fn write_frame(
     let result = render_svg(
         mesh,
         topo,
+        bvh,
         linework.strokes(),
-        |p| {
-            let q = camera.project(p);
-            (q.z >= 0.0 && q.z <= 1.0 && q.is_finite()).then_some(q)
-        },
-        &viewpoint(&camera),
+        &camera,
         &opts,
         linework.widths(),
     )

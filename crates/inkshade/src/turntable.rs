@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use inkshade_core::bvh::Bvh;
 use inkshade_core::camera::Camera;
 use inkshade_core::stability::{self, FrameChange, LineMask, max_motion_px};
 use inkshade_core::style::Style;
@@ -187,6 +188,8 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
         let mut plain = style.clone();
         plain.lines.enabled = false;
+        // One hierarchy for every frame: the mesh does not move, only the camera.
+        let bvh = Bvh::build(&scene.model.prepared.mesh);
         for k in first..end {
             if crate::signals::interrupted() {
                 bail!("interrupted after {} frames", k - first);
@@ -203,7 +206,7 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
             };
             let path = dir.join(format!("frame_{k:04}.svg"));
             let (model, linework) = scene.model_and_linework();
-            svg_out::write_frame(&path, model, raster, &style, &v, &args.svg, linework)?;
+            svg_out::write_frame(&path, model, &bvh, raster, &style, &v, &args.svg, linework)?;
             if let Some(st) = stability.as_mut() {
                 st.add(k, &mut scene, &mut renderer, &v)?;
             }
