@@ -635,6 +635,12 @@ struct Acc {
 /// rays, and is the eye of [`BandField::Pixel`]. Runs in parallel over triangles, then over
 /// groups.
 ///
+/// In steps (the module docs give the method): check the thresholds (`check_thresholds`), set
+/// up the rays (`ray_offset`), evaluate the field at the vertices (`vertex_field`), gather the
+/// band levels (`band_levels`) and the subdivision settings (`Subdivision`), cut every
+/// front-facing triangle into projected band pieces (`band_pieces`), and merge the pieces of
+/// each band and material into rings (`merge_groups`).
+///
 /// # Errors
 /// [`BandError::ScalarCount`] when a per-vertex slice does not have one value per vertex,
 /// [`BandError::Thresholds`] for bad thresholds, [`BandError::Light`] for a bad light
@@ -647,6 +653,55 @@ pub fn band_polygons(
     view: &Viewpoint,
     opts: &BandOptions,
 ) -> Result<Vec<BandGroup>, BandError> {
+    check_thresholds(spec)?;
+    let caster = RayCaster::new(bvh, view, ray_offset(mesh, opts), false)?;
+    let (eval, corner) = vertex_field(mesh, spec, view)?;
+    let levels = band_levels(spec);
+    let sub = Subdivision::new(opts);
+    let pieces = band_pieces(mesh, &caster, &eval, &corner, &levels, &sub, &project, view);
+    Ok(merge_groups(pieces))
+}
+
+/// Refuses more than [`MAX_THRESHOLDS`] diffuse thresholds, non-finite ones (the highlight's
+/// included) and decreasing ones: the clipping below cuts a part at each threshold in turn,
+/// which needs them in order, and bounds the polygon size by their count.
+fn check_thresholds(spec: &BandSpec<'_>) -> Result<(), BandError> {
+    let th = spec.thresholds;
+    let hl_level = spec.field.highlight_threshold();
+    if th.len() > MAX_THRESHOLDS
+        || th.iter().chain(hl_level.iter()).any(|t| !t.is_finite())
+        || th.windows(2).any(|w| w[0] > w[1])
+    {
+        return Err(BandError::Thresholds(format!("{th:?}")));
+    }
+    Ok(())
+}
+
+/// The offset of the visibility rays from the surface: [`BandOptions::ray_epsilon`] (0 when
+/// negative or not finite) times the scene diagonal, so that it scales with the model and a
+/// ray does not hit the surface it starts on.
+fn ray_offset(mesh: &Mesh, opts: &BandOptions) -> f32 {
+    let eps = if opts.ray_epsilon.is_finite() {
+        opts.ray_epsilon.max(0.0)
+    } else {
+        0.0
+    };
+    eps * scene_diagonal(&mesh.positions)
+}
+
+/// How the field is evaluated between vertices, and per vertex the normal carried into
+/// interpolation (zero for [`BandField::Vertex`]) and the two scalars (diffuse, highlight) at
+/// the vertex: the caller's values, or the shader's evaluation from the vertex normal.
+///
+/// # Errors
+/// [`BandError::ScalarCount`] when a slice does not have one value per vertex,
+/// [`BandError::Light`] for a zero or non-finite light direction.
+#[allow(clippy::type_complexity)]
+fn vertex_field(
+    mesh: &Mesh,
+    spec: &BandSpec<'_>,
+    view: &Viewpoint,
+) -> Result<(Eval, Vec<(Vec3, [f32; 2])>), BandError> {
     let nv = mesh.positions.len();
     let count = |name: &'static str, len: usize| {
         if len == nv {
@@ -659,22 +714,7 @@ pub fn band_polygons(
             })
         }
     };
-    let th = spec.thresholds;
-    let hl_level = spec.field.highlight_threshold();
-    if th.len() > MAX_THRESHOLDS
-        || th.iter().chain(hl_level.iter()).any(|t| !t.is_finite())
-        || th.windows(2).any(|w| w[0] > w[1])
-    {
-        return Err(BandError::Thresholds(format!("{th:?}")));
-    }
-    let eps = if opts.ray_epsilon.is_finite() {
-        opts.ray_epsilon.max(0.0)
-    } else {
-        0.0
-    } * scene_diagonal(&mesh.positions);
-    let caster = RayCaster::new(bvh, view, eps, false)?;
-    // Per vertex: the normal carried into interpolation and the two scalars at the vertex.
-    let (eval, corner): (Eval, Vec<(Vec3, [f32; 2])>) = match spec.field {
+    Ok(match spec.field {
         BandField::Vertex { diffuse, highlight } => {
             count("diffuse", diffuse.len())?;
             if let Some((h, _)) = highlight {
@@ -719,7 +759,14 @@ pub fn band_polygons(
                 .collect();
             (Eval::Pixel(f), corner)
         }
-    };
+    })
+}
+
+/// The levels band edges lie on: the diffuse thresholds and the highlight threshold, which
+/// per pixel is gated by `L·n > 0` (as the shader gates it) unless the specular model is
+/// [`SpecularModel::Paper`].
+fn band_levels(spec: &BandSpec<'_>) -> Levels {
+    let th = spec.thresholds;
     let gated = matches!(
         spec.field,
         BandField::Pixel {
@@ -730,34 +777,83 @@ pub fn band_polygons(
     let mut levels = Levels {
         diffuse: [0.0; MAX_THRESHOLDS],
         count: th.len(),
-        highlight: hl_level.map(|t| (t, gated)),
+        highlight: spec.field.highlight_threshold().map(|t| (t, gated)),
     };
     levels.diffuse[..th.len()].copy_from_slice(th);
-    let refine_opts = Refine {
-        px: if opts.refine_px > 0.0 {
-            opts.refine_px
-        } else {
-            1.0
-        },
-        tol: if opts.refine_tolerance >= 0.0 {
-            opts.refine_tolerance
-        } else {
-            1e-4
-        },
-        max_depth: opts.max_refine_depth.min(MAX_REFINE_DEPTH),
-    };
-    let subdiv_px = if opts.subdiv_px > 0.0 {
-        opts.subdiv_px
-    } else {
-        2.0
-    };
-    let max_depth = opts.max_depth.min(12);
-    let highlight = hl_level.map(|t| (t, gated, (th.len() + 1) as u64));
-    let project = &project;
-    let corner = &corner;
+    levels
+}
 
-    let pieces: Vec<Piece> = mesh
-        .indices
+/// The subdivision settings of [`BandOptions`], with the documented defaults in place of
+/// values that cannot work (zero or negative sizes and tolerances) and the depths capped.
+struct Subdivision {
+    /// Field refinement ([`BandField::Pixel`] only).
+    refine: Refine,
+    /// Parts straddling an occlusion boundary are split down to this projected size.
+    subdiv_px: f32,
+    /// ... or this depth.
+    max_depth: u32,
+}
+
+impl Subdivision {
+    fn new(opts: &BandOptions) -> Self {
+        Self {
+            refine: Refine {
+                px: if opts.refine_px > 0.0 {
+                    opts.refine_px
+                } else {
+                    1.0
+                },
+                tol: if opts.refine_tolerance >= 0.0 {
+                    opts.refine_tolerance
+                } else {
+                    1e-4
+                },
+                max_depth: opts.max_refine_depth.min(MAX_REFINE_DEPTH),
+            },
+            subdiv_px: if opts.subdiv_px > 0.0 {
+                opts.subdiv_px
+            } else {
+                2.0
+            },
+            max_depth: opts.max_depth.min(12),
+        }
+    }
+}
+
+/// Whether the triangle with corners `a`, `b`, `c` faces `view` (its geometric normal, from
+/// the winding, toward the eye; a NaN or edge-on result counts as back-facing): only the
+/// front faces of a closed surface are seen, so the others are skipped before any ray.
+fn front_facing([a, b, c]: [Vec3; 3], view: &Viewpoint) -> bool {
+    let n = (b - a).cross(c - a);
+    let centroid = (a + b + c) / 3.0;
+    let facing = match *view {
+        Viewpoint::Perspective { eye } => n.dot(eye - centroid),
+        Viewpoint::Orthographic { dir_to_eye } => n.dot(dir_to_eye),
+    };
+    !(facing.is_nan() || facing <= 0.0)
+}
+
+/// The projected band pieces of every front-facing triangle, in parallel: its visible parts
+/// ([`visible_parts`]), refined where the exact field strays from linear ([`refine`], per
+/// pixel only), each clipped at every diffuse threshold and then at the highlight
+/// ([`band_piece`]).
+#[allow(clippy::too_many_arguments)]
+fn band_pieces(
+    mesh: &Mesh,
+    caster: &RayCaster<'_>,
+    eval: &Eval,
+    corner: &[(Vec3, [f32; 2])],
+    levels: &Levels,
+    sub: &Subdivision,
+    project: &(impl Fn(Vec3) -> Option<Vec3> + Sync),
+    view: &Viewpoint,
+) -> Vec<Piece> {
+    let th = &levels.diffuse[..levels.count];
+    // The highlight level, whether it is gated, and its band (after the diffuse bands).
+    let highlight = levels
+        .highlight
+        .map(|(t, gated)| (t, gated, (th.len() + 1) as u64));
+    mesh.indices
         .par_iter()
         .enumerate()
         .with_min_len(256)
@@ -770,14 +866,7 @@ pub fn band_polygons(
                 };
                 *c = V { p, n, s };
             }
-            let [a, b, c] = corners.map(|v| v.p);
-            let n = (b - a).cross(c - a);
-            let centroid = (a + b + c) / 3.0;
-            let facing = match *view {
-                Viewpoint::Perspective { eye } => n.dot(eye - centroid),
-                Viewpoint::Orthographic { dir_to_eye } => n.dot(dir_to_eye),
-            };
-            if facing.is_nan() || facing <= 0.0 {
+            if !front_facing(corners.map(|v| v.p), view) {
                 return acc;
             }
             let material = mesh.material_ids.get(t).copied().unwrap_or(0);
@@ -794,13 +883,13 @@ pub fn band_polygons(
                 }
                 let mut rest = poly;
                 for (bi, &level) in th.iter().enumerate() {
-                    let (lo, hi) = split(&rest, &eval, 0, level);
-                    band_piece(&lo, &eval, bi as u64, highlight, material, project, pieces);
+                    let (lo, hi) = split(&rest, eval, 0, level);
+                    band_piece(&lo, eval, bi as u64, highlight, material, project, pieces);
                     rest = hi;
                 }
                 band_piece(
                     &rest,
-                    &eval,
+                    eval,
                     th.len() as u64,
                     highlight,
                     material,
@@ -812,16 +901,23 @@ pub fn band_polygons(
                 Eval::Linear => clip(&tri),
                 Eval::Pixel(_) => refine(
                     tri,
-                    &eval,
-                    &levels,
+                    eval,
+                    levels,
                     project,
-                    &refine_opts,
+                    &sub.refine,
                     refine_stack,
                     &mut clip,
                 ),
             };
             visible_parts(
-                &caster, &skip, corners, &eval, project, subdiv_px, max_depth, visibility,
+                caster,
+                &skip,
+                corners,
+                eval,
+                project,
+                sub.subdiv_px,
+                sub.max_depth,
+                visibility,
                 &mut emit,
             );
             acc
@@ -830,10 +926,12 @@ pub fn band_polygons(
         .reduce(Vec::new, |mut a, mut b| {
             a.append(&mut b);
             a
-        });
+        })
+}
 
-    // Group (band, material), then merge each group in parallel.
-    let mut pieces = pieces;
+/// Sorts the pieces by (band, material) and merges each group into rings ([`merge`]), the
+/// groups in parallel.
+fn merge_groups(mut pieces: Vec<Piece>) -> Vec<BandGroup> {
     pieces.par_sort_unstable_by_key(|p| p.group);
     let mut ranges = Vec::new();
     let mut s = 0;
@@ -846,7 +944,7 @@ pub fn band_polygons(
         ranges.push(s..e);
         s = e;
     }
-    Ok(ranges
+    ranges
         .into_par_iter()
         .map(|r| {
             let group = pieces[r.start].group;
@@ -856,7 +954,7 @@ pub fn band_polygons(
                 rings: merge(&pieces[r]),
             }
         })
-        .collect())
+        .collect()
 }
 
 /// Splits a diffuse-band piece at the highlight level and records the parts. `highlight` is

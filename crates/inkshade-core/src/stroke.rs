@@ -17,7 +17,7 @@
 //! A stroke is the union of the capsules around its segments: every point within the half
 //! width of a segment (the half width is interpolated from one end's to the other's), which
 //! gives round joins and round caps, and a disc for a single point. The outline for SVG ([`stroke_outline`]) is the same
-//! shape as a polygon, with its arcs within [`ARC_TOLERANCE_PX`].
+//! shape as a polygon, with its arcs within `ARC_TOLERANCE_PX` (0.1 px).
 //!
 //! The triangles are two per segment: a quad around the segment, extended at each end, and on
 //! both sides there, by that end's half width plus [`StrokeStyle::aa_px`]. Every vertex carries the

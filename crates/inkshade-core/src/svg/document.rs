@@ -26,7 +26,8 @@ pub struct SvgFill {
 /// The geometry of one stroke path.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SvgShape {
-    /// A variable-width stroke's filled outline rings ([`stroke_outline`]), `fill-rule="nonzero"`.
+    /// A variable-width stroke's filled outline rings
+    /// ([`stroke_outline`](crate::stroke::stroke_outline)), `fill-rule="nonzero"`.
     Outline(Vec<Vec<Vec2>>),
     /// A constant-width centre line, stroked with round caps and joins.
     Line {
