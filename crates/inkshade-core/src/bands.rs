@@ -67,7 +67,7 @@
 //! (a peak narrower than the sampling inside a triangle) can be missed.
 
 use glam::{Vec2, Vec3};
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use crate::bvh::Bvh;
 use crate::illum::{SpecularModel, specular_dot};

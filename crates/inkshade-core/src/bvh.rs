@@ -45,7 +45,7 @@
 //! one surface, not two.
 
 use glam::Vec3;
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use crate::mesh::Mesh;
 use crate::spatial_sort::{morton3, radix_sort};
@@ -1027,7 +1027,7 @@ fn plan(items: &mut [Chunk], e: Extent, depth: u32) -> Plan {
     }
     let (mid, left, right) = split_chunks(items, &e, depth);
     let (l, r) = items.split_at_mut(mid);
-    let (pl, pr) = rayon::join(|| plan(l, left, depth + 1), || plan(r, right, depth + 1));
+    let (pl, pr) = crate::par::join(|| plan(l, left, depth + 1), || plan(r, right, depth + 1));
     Plan::Inner(e.b, Box::new(pl), Box::new(pr))
 }
 

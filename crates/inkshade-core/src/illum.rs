@@ -779,6 +779,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "style")]
     fn toml_round_trip_and_unknown_fields() {
         let text = r#"
             shading = "toon"

@@ -12,10 +12,10 @@
 //!   way of splitting it, into one piece;
 //! - rayon's `fold(identity, op)` yields one accumulator per piece of work; sequentially there is
 //!   one piece, so it yields one accumulator, and the `reduce` after it sees a single item;
-//! - `with_min_len` and `with_max_len` only tune the splitting and do nothing here.
+//! - `with_min_len` only tunes the splitting and does nothing here.
 //!
 //! The sequential iterator [`Seq`] wraps a standard iterator. Its inherent methods shadow the
-//! standard ones whose rayon namesakes take other arguments (`fold`, `reduce`, `try_fold`), and
+//! standard ones whose rayon namesakes take other arguments (`fold`, `reduce`), and
 //! the adaptors return a `Seq` again, so a chain written for rayon keeps compiling; everything
 //! else (`collect`, `sum`, `count`, `for_each`, `min_by_key`, ...) is [`Iterator`]'s.
 
@@ -28,7 +28,9 @@ pub mod prelude {
     pub use rayon::prelude::*;
 
     #[cfg(not(feature = "parallel"))]
-    pub use super::seq::{IntoParallelIterator, ParallelExtend, ParallelSlice, ParallelSliceMut};
+    pub use super::seq::{
+        IntoParallelIterator, MultiZip, ParallelExtend, ParallelSlice, ParallelSliceMut,
+    };
 }
 
 #[cfg(not(feature = "parallel"))]
@@ -97,27 +99,6 @@ mod seq {
         pub fn zip<J: IntoIterator>(self, other: J) -> Seq<std::iter::Zip<I, J::IntoIter>> {
             Seq(self.0.zip(other))
         }
-        /// rayon's `chain`.
-        pub fn chain<J: IntoIterator<Item = I::Item>>(
-            self,
-            other: J,
-        ) -> Seq<std::iter::Chain<I, J::IntoIter>> {
-            Seq(self.0.chain(other))
-        }
-        /// rayon's `copied`.
-        pub fn copied<'a, T: 'a + Copy>(self) -> Seq<std::iter::Copied<I>>
-        where
-            I: Iterator<Item = &'a T>,
-        {
-            Seq(self.0.copied())
-        }
-        /// rayon's `cloned`.
-        pub fn cloned<'a, T: 'a + Clone>(self) -> Seq<std::iter::Cloned<I>>
-        where
-            I: Iterator<Item = &'a T>,
-        {
-            Seq(self.0.cloned())
-        }
         /// rayon's `flat_map_iter`: a standard iterator per item.
         pub fn flat_map_iter<U: IntoIterator, F: FnMut(I::Item) -> U>(
             self,
@@ -125,19 +106,13 @@ mod seq {
         ) -> Seq<std::iter::FlatMap<I, U, F>> {
             Seq(self.0.flat_map(f))
         }
-        /// rayon's `flat_map`.
-        pub fn flat_map<U: IntoIterator, F: FnMut(I::Item) -> U>(
-            self,
-            f: F,
-        ) -> Seq<std::iter::FlatMap<I, U, F>> {
-            Seq(self.0.flat_map(f))
+        /// rayon's `collect_into_vec`: `v` holds the items, in order.
+        pub fn collect_into_vec(self, v: &mut Vec<I::Item>) {
+            v.clear();
+            v.extend(self.0);
         }
         /// Tunes rayon's splitting; nothing to do here.
         pub fn with_min_len(self, _len: usize) -> Self {
-            self
-        }
-        /// Tunes rayon's splitting; nothing to do here.
-        pub fn with_max_len(self, _len: usize) -> Self {
             self
         }
         /// rayon's `fold`: one accumulator per piece of work, and here there is one piece.
@@ -160,14 +135,6 @@ mod seq {
         pub fn reduce_with<F: FnMut(I::Item, I::Item) -> I::Item>(self, f: F) -> Option<I::Item> {
             self.0.reduce(f)
         }
-        /// rayon's `try_fold`: one accumulator (or the first error) for the one piece of work.
-        pub fn try_fold<T, E, ID: Fn() -> T, F: FnMut(T, I::Item) -> Result<T, E>>(
-            mut self,
-            identity: ID,
-            f: F,
-        ) -> Seq<std::iter::Once<Result<T, E>>> {
-            Seq(std::iter::once(self.0.try_fold(identity(), f)))
-        }
     }
 
     /// `into_par_iter` on anything iterable (ranges, vectors).
@@ -178,6 +145,41 @@ mod seq {
         }
     }
     impl<T: IntoIterator> IntoParallelIterator for T {}
+
+    /// rayon's `into_par_iter` on a tuple of iterables (its multi-zip): tuples of items, in
+    /// order, as long as the shortest.
+    pub trait MultiZip {
+        /// The tuples of items.
+        type Item;
+        /// The items of every member in step.
+        fn into_par_iter(self) -> Seq<impl Iterator<Item = Self::Item>>;
+    }
+    impl<A: IntoIterator, B: IntoIterator> MultiZip for (A, B) {
+        type Item = (A::Item, B::Item);
+        fn into_par_iter(self) -> Seq<impl Iterator<Item = Self::Item>> {
+            Seq(self.0.into_iter().zip(self.1))
+        }
+    }
+    impl<A: IntoIterator, B: IntoIterator, C: IntoIterator> MultiZip for (A, B, C) {
+        type Item = (A::Item, B::Item, C::Item);
+        fn into_par_iter(self) -> Seq<impl Iterator<Item = Self::Item>> {
+            Seq(self.0.into_iter().zip(self.1).zip(self.2).map(|((a, b), c)| (a, b, c)))
+        }
+    }
+    impl<A: IntoIterator, B: IntoIterator, C: IntoIterator, D: IntoIterator> MultiZip
+        for (A, B, C, D)
+    {
+        type Item = (A::Item, B::Item, C::Item, D::Item);
+        fn into_par_iter(self) -> Seq<impl Iterator<Item = Self::Item>> {
+            Seq(self
+                .0
+                .into_iter()
+                .zip(self.1)
+                .zip(self.2)
+                .zip(self.3)
+                .map(|(((a, b), c), d)| (a, b, c, d)))
+        }
+    }
 
     /// rayon's slice methods, sequential.
     pub trait ParallelSlice<T> {
@@ -257,7 +259,7 @@ mod seq {
             assert_eq!(
                 Vec::<u64>::new()
                     .par_iter()
-                    .copied()
+                    .map(|&x| x)
                     .reduce(|| 7, |a, b| a + b),
                 7
             );

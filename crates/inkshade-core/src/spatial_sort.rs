@@ -7,7 +7,7 @@
 use std::ops::Range;
 
 use glam::Vec3;
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use crate::mesh::Mesh;
 
@@ -88,7 +88,7 @@ pub fn radix_sort<T: Copy + Default + Send + Sync>(
     const RADIX: usize = 1 << DIGIT;
     let n = items.len();
     let chunk = n
-        .div_ceil(4 * rayon::current_num_threads().max(1))
+        .div_ceil(4 * crate::par::current_num_threads().max(1))
         .max(1 << 14);
     scratch.clear();
     scratch.resize(n, T::default());

@@ -29,6 +29,7 @@ pub const MAX_TEXTURE_SIZE: u32 = 16384;
 
 /// Bytes the PNG decoder may allocate for its own buffers (rows, text and ICC chunks); the
 /// pixels themselves are budgeted separately.
+#[cfg(feature = "io")]
 const PNG_DECODER_BYTES: usize = 64 << 20;
 
 /// Reads and decodes the PNG or JPEG file at `path`, a file the user named directly (the CLI's

@@ -330,6 +330,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "io")]
     fn png_round_trips_and_bad_sizes_are_errors() {
         let path = scratch("px.png");
         let rgba = [255, 0, 0, 255, 0, 255, 0, 128];

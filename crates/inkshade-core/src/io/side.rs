@@ -115,6 +115,7 @@ impl SideFiles {
     }
 
     /// The most bytes read from one side file.
+    #[cfg(feature = "io")]
     pub(crate) fn max_file_bytes(&self) -> u64 {
         self.max_file_bytes
     }

@@ -194,6 +194,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "io")]
     fn a_texture_reaches_every_material_and_warns_without_uvs() {
         let d = dir();
         let png = d.join("red.png");

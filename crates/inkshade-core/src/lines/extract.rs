@@ -13,7 +13,7 @@
 //! ([`brute_force_silhouettes`](super::brute_force_silhouettes)); [`LineExtractor::stats`] tells
 //! how much was skipped.
 
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use super::clusters;
 use super::creases::static_kinds;

@@ -1,7 +1,7 @@
 //! Per-vertex normals of the welded mesh, for stroke darkness.
 
 use glam::Vec3;
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use crate::mesh::Mesh;
 use crate::topology::Topology;
