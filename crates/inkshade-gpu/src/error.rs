@@ -1,21 +1,20 @@
 //! The renderer's error type.
 
-/// Everything that can go wrong in the renderer. Messages say what to do.
+/// Everything that can go wrong in the renderer. Messages say what was wrong; how to install a
+/// driver is for the application to say.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
     /// No usable wgpu adapter (no GPU driver and no software rasterizer).
-    #[error(
-        "no usable GPU adapter for backends {backends} ({tried}). Install a driver or a software \
-         rasterizer: `apt-get install mesa-vulkan-drivers libvulkan1` (Vulkan, lavapipe) or \
-         `apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri` (OpenGL through EGL, llvmpipe); \
-         or pick another backend with --backend / WGPU_BACKEND"
-    )]
+    #[error("no usable GPU adapter for backends {backends} ({tried})")]
     NoAdapter {
         /// The backends that were searched, e.g. `"VULKAN | GL"`.
         backends: String,
         /// What was found and why it was not used.
         tried: String,
     },
+    /// An `INKSHADE_RASTER_TUNING` value other than `software` or `hardware`.
+    #[error("invalid raster tuning: {0}")]
+    InvalidTuning(String),
     /// Style or camera values the renderer refuses (see `ShadingParams::validate`).
     #[error("invalid shading parameters: {0}")]
     InvalidParams(String),
@@ -55,20 +54,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn no_adapter_says_what_to_install() {
+    fn no_adapter_names_the_backends_and_what_was_tried() {
         let e = GpuError::NoAdapter {
             backends: "VULKAN".to_owned(),
             tried: "none found".to_owned(),
         };
         let msg = e.to_string();
-        for want in [
-            "mesa-vulkan-drivers",
-            "libvulkan1",
-            "libegl1",
-            "libgl1-mesa-dri",
-            "VULKAN",
-        ] {
-            assert!(msg.contains(want), "{msg}");
-        }
+        assert!(msg.contains("VULKAN") && msg.contains("none found"), "{msg}");
+        assert!(!msg.contains("apt-get") && !msg.contains("--backend"), "{msg}");
     }
 }

@@ -11,7 +11,7 @@ use inkshade_core::topology::HoleCaps;
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
-use crate::clusters::Cluster;
+use crate::cull::bounds::Cluster;
 use crate::error::GpuError;
 
 /// One interleaved vertex as the shaders read it (48 bytes).
@@ -52,14 +52,14 @@ pub struct GpuMesh {
     pub(crate) vertices: wgpu::Buffer,
     pub(crate) indices: wgpu::Buffer,
     pub(crate) draws: Vec<Draw>,
-    /// Every draw's clusters, in index order (see [`crate::clusters`]).
+    /// Every draw's clusters, in index order (see [`crate::cull::bounds`]).
     pub(crate) clusters: Vec<Cluster>,
     /// The index buffer's contents, from which each culled frame copies the triangles the
     /// GPU may draw.
     pub(crate) cpu_indices: Vec<u32>,
-    /// Each triangle's plane (see [`crate::clusters::planes`]), in index order.
+    /// Each triangle's plane (see [`crate::cull::bounds::planes`]), in index order.
     pub(crate) planes: Vec<glam::Vec4>,
-    /// The vertex positions, for [`crate::clusters::Coverage`].
+    /// The vertex positions, for [`crate::cull::bounds::Coverage`].
     pub(crate) cpu_positions: Vec<Vec3>,
     bounds: Option<Aabb>,
     sphere: Option<(Vec3, f32)>,
@@ -589,7 +589,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
             ],
         });
         let first = clusters.len();
-        clusters.extend(crate::clusters::build(&positions, &indices, range.clone()));
+        clusters.extend(crate::cull::bounds::build(&positions, &indices, range.clone()));
         draws.push(Draw {
             clusters: first..clusters.len(),
             indices: range,
@@ -597,7 +597,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
             textured: texture_view.is_some(),
         });
     }
-    let planes = crate::clusters::planes(&positions, &indices);
+    let planes = crate::cull::bounds::planes(&positions, &indices);
     Ok(GpuMesh {
         vertices: vbuf,
         indices: ibuf,

@@ -23,7 +23,7 @@ use std::collections::HashMap;
 use bytemuck::{Pod, Zeroable};
 use inkshade_core::stroke::{StrokeMesh, StrokeVertex};
 
-use crate::renderer::COLOR_FORMAT;
+use crate::targets::COLOR_FORMAT;
 
 const STROKE_WGSL: &str = include_str!("shaders/stroke.wgsl");
 const COMPOSITE_WGSL: &str = include_str!("shaders/composite.wgsl");
