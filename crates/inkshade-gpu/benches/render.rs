@@ -69,10 +69,10 @@ fn main() {
             let mut all: Vec<(FrameTimings, Duration)> = Vec::new();
             for _ in 0..FRAMES {
                 let t = Instant::now();
-                if r.render(&gpu, &camera, &params, &opts).is_err() {
+                let Ok(frame) = r.render(&gpu, &camera, &params, &opts) else {
                     return;
-                }
-                all.push((r.last_timings(), t.elapsed()));
+                };
+                all.push((frame.report.timings, t.elapsed()));
             }
             let pick = |f: fn(&(FrameTimings, Duration)) -> Duration| {
                 median(all.iter().map(|x| ms(f(x))).collect())

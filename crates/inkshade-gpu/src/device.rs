@@ -56,11 +56,7 @@ pub fn adapter_rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
         wgpu::DeviceType::Cpu => 3,
         wgpu::DeviceType::Other => 4,
     };
-    let kind = if is_software(info) {
-        kind.max(3)
-    } else {
-        kind
-    };
+    let kind = if is_software(info) { kind.max(3) } else { kind };
     let backend = match info.backend {
         wgpu::Backend::Vulkan => 0,
         wgpu::Backend::Metal | wgpu::Backend::Dx12 => 1,
@@ -134,7 +130,11 @@ pub(crate) fn open(
 mod tests {
     use super::*;
 
-    fn info(name: &str, device_type: wgpu::DeviceType, backend: wgpu::Backend) -> wgpu::AdapterInfo {
+    fn info(
+        name: &str,
+        device_type: wgpu::DeviceType,
+        backend: wgpu::Backend,
+    ) -> wgpu::AdapterInfo {
         wgpu::AdapterInfo {
             name: name.to_owned(),
             ..wgpu::AdapterInfo::new(device_type, backend)
@@ -144,8 +144,16 @@ mod tests {
     #[test]
     fn software_is_cpu_or_llvmpipe_and_ranks_after_gpus() {
         use wgpu::{Backend, DeviceType};
-        let lavapipe = info("llvmpipe (LLVM 15.0.6, 256 bits)", DeviceType::Cpu, Backend::Vulkan);
-        let gl = info("llvmpipe (LLVM 15.0.6, 256 bits)", DeviceType::Other, Backend::Gl);
+        let lavapipe = info(
+            "llvmpipe (LLVM 15.0.6, 256 bits)",
+            DeviceType::Cpu,
+            Backend::Vulkan,
+        );
+        let gl = info(
+            "llvmpipe (LLVM 15.0.6, 256 bits)",
+            DeviceType::Other,
+            Backend::Gl,
+        );
         let gpu = info("Some GPU", DeviceType::DiscreteGpu, Backend::Vulkan);
         assert!(is_software(&lavapipe) && is_software(&gl) && !is_software(&gpu));
         assert_eq!(adapter_rank(&gl).0, 4);

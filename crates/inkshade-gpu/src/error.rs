@@ -60,7 +60,13 @@ mod tests {
             tried: "none found".to_owned(),
         };
         let msg = e.to_string();
-        assert!(msg.contains("VULKAN") && msg.contains("none found"), "{msg}");
-        assert!(!msg.contains("apt-get") && !msg.contains("--backend"), "{msg}");
+        assert!(
+            msg.contains("VULKAN") && msg.contains("none found"),
+            "{msg}"
+        );
+        assert!(
+            !msg.contains("apt-get") && !msg.contains("--backend"),
+            "{msg}"
+        );
     }
 }

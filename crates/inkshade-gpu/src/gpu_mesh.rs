@@ -589,7 +589,11 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
             ],
         });
         let first = clusters.len();
-        clusters.extend(crate::cull::bounds::build(&positions, &indices, range.clone()));
+        clusters.extend(crate::cull::bounds::build(
+            &positions,
+            &indices,
+            range.clone(),
+        ));
         draws.push(Draw {
             clusters: first..clusters.len(),
             indices: range,

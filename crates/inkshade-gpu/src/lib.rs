@@ -66,10 +66,10 @@ pub use error::GpuError;
 pub use gpu_mesh::GpuMesh;
 pub use overlay::{Overlay, OverlayContext};
 pub use renderer::{Frame, FrameOptions, FrameReport, FrameTimings, Renderer, ViewTarget, WarmUp};
-pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, Image};
-pub use tuning::{Present, RasterTuning, TUNING_ENV};
 pub use srgb::{linear_to_srgb, srgb_to_linear};
 pub use strokes::StrokeDepth;
+pub use targets::{COLOR_FORMAT, DEPTH_FORMAT, Image};
+pub use tuning::{Present, RasterTuning, TUNING_ENV};
 /// The wgpu version this crate uses, for [`Overlay`] implementations.
 pub use wgpu;
 

@@ -19,8 +19,7 @@ use crate::overlay::{Overlay, OverlayContext, StrokeOverlay};
 use crate::pipelines::{FrameUniform, PipelineKey, Pipelines, ShaderSpec};
 use crate::strokes::{StrokeDepth, StrokeLayer};
 use crate::targets::{
-    COLOR_FORMAT, DEPTH_FORMAT, Image, MSAA_SAMPLES, Readback, Targets, msaa_supported,
-    padded_row,
+    COLOR_FORMAT, DEPTH_FORMAT, Image, MSAA_SAMPLES, Readback, Targets, msaa_supported, padded_row,
 };
 use crate::tuning::RasterTuning;
 
@@ -402,8 +401,7 @@ impl Renderer {
                     crate::memory::human_bytes(need),
                     crate::memory::human_bytes(available),
                     crate::memory::pixels_that_fit(available, software),
-                    side = crate::memory::square_side_that_fits(available, software)
-                        .min(max),
+                    side = crate::memory::square_side_that_fits(available, software).min(max),
                 )
             } else {
                 return Ok(());
@@ -473,7 +471,8 @@ impl Renderer {
         opts: &FrameOptions,
         overlay: Option<&mut dyn Overlay>,
     ) -> Result<Frame, GpuError> {
-        let (image, report) = self.guarded(mesh, camera, params, opts, overlay, Output::Readback)?;
+        let (image, report) =
+            self.guarded(mesh, camera, params, opts, overlay, Output::Readback)?;
         let image = image.ok_or_else(|| GpuError::Device {
             stage: "readback",
             message: "no image was read back".to_owned(),
@@ -713,7 +712,10 @@ impl Renderer {
             stage: "render target allocation",
             message: format!("no {what}"),
         };
-        let targets = self.targets.as_ref().ok_or_else(|| missing("render target"))?;
+        let targets = self
+            .targets
+            .as_ref()
+            .ok_or_else(|| missing("render target"))?;
         match output {
             Output::View(t) => Ok((targets, None, t.view)),
             Output::Readback => {
@@ -773,7 +775,14 @@ impl Renderer {
         let uniform = FrameUniform::new(camera, params);
         self.pipelines.write_frame(&self.queue, &uniform);
         let scratch = std::mem::take(&mut self.scratch);
-        let mut plan = DrawPlan::new(mesh, camera, (width, height), samples, &self.tuning, scratch);
+        let mut plan = DrawPlan::new(
+            mesh,
+            camera,
+            (width, height),
+            samples,
+            &self.tuning,
+            scratch,
+        );
         let index_buffer = self.index_buffer(mesh, &plan);
         self.scratch = plan.take_scratch();
         let format = match output {
@@ -791,9 +800,11 @@ impl Renderer {
         };
         for textured in [false, true] {
             if mesh.draws.iter().any(|d| d.textured == textured) {
-                self.pipelines.prepare(&self.device, key(textured, plan.cull));
+                self.pipelines
+                    .prepare(&self.device, key(textured, plan.cull));
                 if !plan.redraw.is_empty() {
-                    self.pipelines.prepare(&self.device, key(textured, Cull::Front));
+                    self.pipelines
+                        .prepare(&self.device, key(textured, Cull::Front));
                 }
             }
         }

@@ -118,8 +118,14 @@ mod tests {
 
     #[test]
     fn names_parse_and_others_are_refused() {
-        assert_eq!(RasterTuning::parse("software").ok(), Some(RasterTuning::software()));
-        assert_eq!(RasterTuning::parse(" Hardware ").ok(), Some(RasterTuning::hardware()));
+        assert_eq!(
+            RasterTuning::parse("software").ok(),
+            Some(RasterTuning::software())
+        );
+        assert_eq!(
+            RasterTuning::parse(" Hardware ").ok(),
+            Some(RasterTuning::hardware())
+        );
         let e = RasterTuning::parse("fast").expect_err("refused");
         assert!(e.to_string().contains(TUNING_ENV), "{e}");
         assert_eq!(RasterTuning::software().name(), "software");
@@ -133,7 +139,13 @@ mod tests {
         }
         let cpu = wgpu::AdapterInfo::new(wgpu::DeviceType::Cpu, wgpu::Backend::Vulkan);
         let gpu = wgpu::AdapterInfo::new(wgpu::DeviceType::DiscreteGpu, wgpu::Backend::Vulkan);
-        assert_eq!(RasterTuning::for_adapter(&cpu).ok(), Some(RasterTuning::software()));
-        assert_eq!(RasterTuning::for_adapter(&gpu).ok(), Some(RasterTuning::hardware()));
+        assert_eq!(
+            RasterTuning::for_adapter(&cpu).ok(),
+            Some(RasterTuning::software())
+        );
+        assert_eq!(
+            RasterTuning::for_adapter(&gpu).ok(),
+            Some(RasterTuning::hardware())
+        );
     }
 }

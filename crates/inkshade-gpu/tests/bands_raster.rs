@@ -74,7 +74,7 @@ fn raster_counts(
         background: [0.0; 4],
         ..FrameOptions::default()
     };
-    let img = r.render(&gpu, cam, p, &opts).expect("render");
+    let img = r.render(&gpu, cam, p, &opts).expect("render").image;
     // The tones of the toon model (Eq. 3 and 5): ambient, ambient + diffuse, and the highlight
     // added on top (clamped, as the 8-bit target stores it).
     let ambient = p.ambient_light * BASE;

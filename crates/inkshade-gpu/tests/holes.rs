@@ -10,7 +10,7 @@ use inkshade_core::illum::{AaMode, ShadingParams};
 use inkshade_core::mesh::Mesh;
 use inkshade_core::procedural;
 use inkshade_core::topology::{CapRefusal, HoleCaps, Prepared, prepare};
-use inkshade_gpu::{FrameOptions, Image, Renderer};
+use inkshade_gpu::{Frame, FrameOptions, Image, Renderer};
 
 const SIZE: u32 = 256;
 
@@ -36,7 +36,7 @@ fn prepared(mesh: Mesh) -> Prepared {
     prepare(mesh, &Default::default()).expect("prepare")
 }
 
-fn frame(r: &mut Renderer, mesh: &inkshade_gpu::GpuMesh, cam: &Camera) -> Image {
+fn frame(r: &mut Renderer, mesh: &inkshade_gpu::GpuMesh, cam: &Camera) -> Frame {
     let p = ShadingParams {
         aa: AaMode::None,
         ..ShadingParams::default()
@@ -83,17 +83,18 @@ fn check(
         };
         let cam = Camera::frame_sphere(sphere.0, sphere.1, &params, SIZE, SIZE);
         let reference = frame(r, &plain, &cam);
-        assert!(!r.last_culled(), "{name}: no patches, no culling");
-        let img = frame(r, &with, &cam);
-        culled += usize::from(r.last_culled());
+        assert!(!reference.report.culled, "{name}: no patches, no culling");
+        let reference = reference.image;
+        let Frame { image: img, report } = frame(r, &with, &cam);
+        culled += usize::from(report.culled);
         // Culling never sends more than twice the mesh (else the frame is drawn unculled).
-        let [sent, again] = r.last_drawn_triangles();
+        let [sent, again] = report.drawn_triangles;
         assert!(
             sent + again <= 2 * p.mesh.triangle_count(),
             "{name}: {sent} + {again}"
         );
-        redrawn += usize::from(!r.last_hole_redraw().is_empty());
-        let redraw = r.last_hole_redraw().to_vec();
+        redrawn += usize::from(!report.hole_redraw.is_empty());
+        let redraw = &report.hole_redraw;
         let n = differing(&reference, &img);
         // As for closed meshes: a pixel on a silhouette may see the front face and the back
         // face folded behind it at nearly equal depth, and rounding may pick either.
@@ -101,9 +102,9 @@ fn check(
             n <= (SIZE * SIZE / 10_000) as usize,
             "{name} yaw {yaw} pitch {pitch}: {n} pixels differ from the unculled frame \
              (culled {}, redraw {redraw:?})",
-            r.last_culled()
+            report.culled
         );
-        worst_closed = worst_closed.max(differing(&reference, &frame(r, &closed, &cam)));
+        worst_closed = worst_closed.max(differing(&reference, &frame(r, &closed, &cam).image));
     }
     eprintln!(
         "{name}: {culled} of {} views culled, {redrawn} with a redraw; culling without it \

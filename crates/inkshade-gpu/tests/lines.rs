@@ -63,7 +63,7 @@ fn render(shading: &ShadingParams, lines: &LineStyle, surface: bool) -> Option<I
         Some(strokes),
         StrokeDepth::default(),
     ) {
-        Ok(img) => Some(img),
+        Ok(frame) => Some(frame.image),
         Err(e) => {
             eprintln!("SKIP: this adapter cannot draw strokes ({e})");
             None

@@ -86,29 +86,29 @@ fn overlay_runs_after_the_mesh_pass() {
             calls: 0,
             samples: 0,
         };
-        let img = r
+        let frame = r
             .render_with(&mesh, &cam, &params, &opts, Some(&mut overlay))
             .expect("render with overlay");
+        let img = frame.image;
         assert_eq!(overlay.calls, 1);
         // lavapipe and llvmpipe both support 4x; a GPU without it renders single-sampled.
         assert!(overlay.samples == samples || overlay.samples == 1);
         assert!(img.rgba8.chunks_exact(4).all(|p| p == [255, 0, 0, 255]));
         // What the renderer reports and predicts is what the overlay was given.
-        assert_eq!(r.last_sample_count(), overlay.samples, "{aa:?}");
+        assert_eq!(frame.report.samples, overlay.samples, "{aa:?}");
         assert_eq!(r.sample_count_for(aa, true), overlay.samples, "{aa:?}");
         // On GL only frames with an overlay give up MSAA.
         if aa.msaa() && r.is_gl() {
             assert_eq!(overlay.samples, 1);
         }
         // Without an overlay the same request gets what the adapter can do.
-        r.render(&mesh, &cam, &params, &opts).expect("render");
-        assert_eq!(
-            r.last_sample_count(),
-            r.sample_count_for(aa, false),
-            "{aa:?}"
-        );
+        let report = r
+            .render(&mesh, &cam, &params, &opts)
+            .expect("render")
+            .report;
+        assert_eq!(report.samples, r.sample_count_for(aa, false), "{aa:?}");
         if aa == AaMode::None {
-            assert_eq!(r.last_sample_count(), 1);
+            assert_eq!(report.samples, 1);
         }
     }
 }
@@ -125,10 +125,10 @@ fn surface_off_draws_only_the_background() {
         ..Default::default()
     };
     let params = ShadingParams::default();
-    let shaded = r.render(&mesh, &cam, &params, &opts).expect("render");
+    let shaded = r.render(&mesh, &cam, &params, &opts).expect("render").image;
     assert!(shaded.rgba8.chunks_exact(4).any(|p| p != [0, 0, 255, 255]));
     opts.surface = false;
-    let img = r.render(&mesh, &cam, &params, &opts).expect("render");
+    let img = r.render(&mesh, &cam, &params, &opts).expect("render").image;
     assert!(img.rgba8.chunks_exact(4).all(|p| p == [0, 0, 255, 255]));
 }
 
@@ -202,7 +202,8 @@ fn opaque_backgrounds_give_opaque_images() {
                         Some(&strokes),
                         StrokeDepth::default(),
                     )
-                    .expect("render");
+                    .expect("render")
+                    .image;
                 assert!(
                     img.rgba8.chunks_exact(4).all(|p| p[3] == 255),
                     "{aa:?} surface {surface} background {background:?}"
@@ -253,7 +254,7 @@ fn strokes_are_hidden_by_the_surface() {
                 Some(&near),
                 StrokeDepth::default(),
             ) {
-                Ok(img) => img,
+                Ok(frame) => frame.image,
                 // stroke.wgsl loads from a depth texture, which naga cannot write as GLSL.
                 Err(e) if r.adapter_summary().contains("Gl,") => {
                     eprintln!("SKIP: the stroke layer does not run on the GL backend: {e}");
@@ -276,7 +277,8 @@ fn strokes_are_hidden_by_the_surface() {
                     Some(&far),
                     StrokeDepth::default(),
                 )
-                .expect("render far stroke");
+                .expect("render far stroke")
+                .image;
             assert!(
                 dark(&img, 2),
                 "{aa:?} surface {surface}: stroke beside the sphere"
@@ -319,6 +321,7 @@ fn the_stroke_layer_keeps_nothing_of_earlier_frames() {
             Some(strokes),
             StrokeDepth::default(),
         )
+        .map(|f| f.image)
     };
     // In the 16-pixel tile row (48..64) of an earlier stroke at row 50: the composite reads
     // that tile again, so a stroke left there would show.

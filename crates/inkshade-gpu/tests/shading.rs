@@ -15,7 +15,7 @@ use inkshade_core::illum::{
 };
 use inkshade_core::mesh::{Material, Mesh, Texture};
 use inkshade_core::procedural;
-use inkshade_gpu::{FrameOptions, GpuError, GpuMesh, Image, Renderer};
+use inkshade_gpu::{Frame, FrameOptions, GpuError, GpuMesh, Image, RasterTuning, Renderer};
 
 const SIZE: u32 = 512;
 const BASE: Vec3 = Vec3::new(0.8, 0.3, 0.2);
@@ -58,6 +58,11 @@ fn flat_params(t_h: f32) -> ShadingParams {
 }
 
 fn render(r: &mut Renderer, mesh: &GpuMesh, cam: &Camera, p: &ShadingParams) -> Image {
+    frame(r, mesh, cam, p).image
+}
+
+/// The frame, with its report.
+fn frame(r: &mut Renderer, mesh: &GpuMesh, cam: &Camera, p: &ShadingParams) -> Frame {
     r.render(mesh, cam, p, &transparent()).expect("render")
 }
 
@@ -491,7 +496,7 @@ fn background_and_alpha() {
             background: bg,
             ..transparent()
         };
-        let img = r.render(&mesh, &cam, &p, &opts).expect("render");
+        let img = r.render(&mesh, &cam, &p, &opts).expect("render").image;
         assert_eq!(img.pixel(0, 0), Some(want), "background {bg:?}");
         assert_eq!(img.pixel(SIZE / 2, SIZE / 2).map(|c| c[3]), Some(255));
     }
@@ -504,9 +509,9 @@ fn steady_frames_reuse_targets_and_repeat_exactly() {
     let cam = ortho_camera(0.0);
     let p = ShadingParams::default();
     let a = render(&mut r, &mesh, &cam, &p);
-    let b = render(&mut r, &mesh, &cam, &p);
+    let Frame { image: b, report } = frame(&mut r, &mesh, &cam, &p);
     assert_eq!(a, b);
-    let t = r.last_timings();
+    let t = report.timings;
     assert!(t.render > std::time::Duration::ZERO && t.readback > std::time::Duration::ZERO);
     // Another size, then back.
     let small = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 48);
@@ -515,7 +520,10 @@ fn steady_frames_reuse_targets_and_repeat_exactly() {
         height: 48,
         ..Default::default()
     };
-    let img = r.render(&mesh, &small, &p, &opts).expect("render small");
+    let img = r
+        .render(&mesh, &small, &p, &opts)
+        .expect("render small")
+        .image;
     assert_eq!(
         (img.width, img.height, img.rgba8.len()),
         (64, 48, 64 * 48 * 4)
@@ -639,9 +647,12 @@ fn coverage_culling_changes_no_pixel() {
                 ..Default::default()
             };
             let mut shot = |on: bool| {
-                r.set_coverage_culling(on);
-                let img = r.render(&gpu, &cam, &p, &opts).expect("render");
-                (img, r.last_drawn_triangles()[0], r.last_sample_count())
+                r.set_raster_tuning(RasterTuning {
+                    coverage_cull: on,
+                    ..RasterTuning::software()
+                });
+                let Frame { image, report } = r.render(&gpu, &cam, &p, &opts).expect("render");
+                (image, report.drawn_triangles[0], report.samples)
             };
             let (all, sent_all, samples) = shot(false);
             let (some, sent_some, _) = shot(true);
@@ -710,16 +721,17 @@ fn culling_closed_meshes_keeps_the_image() {
             } else {
                 Camera::frame(bounds, &params, SIZE, SIZE)
             };
-            let a = render(&mut r, &open, &cam, &p);
+            let a = frame(&mut r, &open, &cam, &p);
             assert!(
-                !r.last_culled(),
+                !a.report.culled,
                 "a mesh not declared closed is never culled"
             );
-            let b = render(&mut r, &closed, &cam, &p);
-            assert!(r.last_culled(), "{builtin} yaw {yaw} tight {tight}: culled");
+            let a = a.image;
+            let Frame { image: b, report } = frame(&mut r, &closed, &cam, &p);
+            assert!(report.culled, "{builtin} yaw {yaw} tight {tight}: culled");
             // Clusters that all face away are not even sent (the image check below shows that
             // none that faces the eye is lost); the cube's 12 triangles make one cluster.
-            let [sent, again] = r.last_drawn_triangles();
+            let [sent, again] = report.drawn_triangles;
             assert!(
                 (sent < closed.triangle_count() || builtin == "cube") && again == 0,
                 "{builtin}: {sent} of {} sent",
@@ -755,8 +767,8 @@ fn culling_closed_meshes_keeps_the_image() {
                 ..Default::default()
             };
             let cam = Camera::frame(bounds, &params, SIZE, SIZE);
-            let b = render(&mut r, &closed, &cam, &flat_params(0.5));
-            assert!(!r.last_culled(), "not culled from inside");
+            let Frame { image: b, report } = frame(&mut r, &closed, &cam, &flat_params(0.5));
+            assert!(!report.culled, "not culled from inside");
             let covered = b.rgba8.chunks_exact(4).filter(|p| p[3] == 255).count();
             assert_eq!(
                 covered,

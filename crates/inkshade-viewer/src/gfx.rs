@@ -44,9 +44,10 @@ pub(crate) struct Gfx {
     pub adapter: String,
 }
 
-/// Whether `info` is a software rasterizer (lavapipe, llvmpipe, SwiftShader, WARP).
-fn is_software(info: &wgpu::AdapterInfo) -> bool {
-    inkshade_gpu::adapter_rank(info).0 == 3
+/// How the raster tuning of `info` presents ([`inkshade_gpu::RasterTuning::for_adapter`]).
+fn present_of(info: &wgpu::AdapterInfo) -> Result<inkshade_gpu::Present, String> {
+    let tuning = inkshade_gpu::RasterTuning::for_adapter(info).map_err(|e| e.to_string())?;
+    Ok(tuning.present)
 }
 
 /// The adapters of `backend`, best first ([`inkshade_gpu::adapter_rank`]).
@@ -85,7 +86,9 @@ fn soft_gfx(
     let adapters = ranked_adapters(instance, backend);
     match adapters.first() {
         None => return Err("no wgpu adapter to draw the UI with".to_owned()),
-        Some(a) if !forced && !is_software(&a.get_info()) => return Ok(None),
+        Some(a) if !forced && present_of(&a.get_info())? == inkshade_gpu::Present::Surface => {
+            return Ok(None);
+        }
         Some(_) => {}
     }
     let context = softbuffer::Context::new(window.clone())

@@ -46,7 +46,7 @@ use inkshade_core::stroke::StrokeMesh;
 use inkshade_core::style::Style;
 use inkshade_core::topology::{HoleCaps, Prepared};
 use inkshade_gpu::{
-    BackendChoice, FrameOptions, GpuMesh, GpuOptions, Image, Renderer, StrokeDepth,
+    BackendChoice, Frame, FrameOptions, GpuMesh, GpuOptions, Image, Renderer, StrokeDepth,
 };
 
 use crate::model::{catch_panic, load_model};
@@ -539,7 +539,7 @@ fn render_thread(
         }
     };
     let adapter = renderer.adapter_summary();
-    let want = workers.unwrap_or(if renderer.is_software() { 2 } else { 1 });
+    let want = workers.unwrap_or(renderer.raster_tuning().render_workers);
     let (first_tx, first_rx) = mpsc::channel::<Stage>();
     let mut list = vec![Worker {
         stages: first_tx.clone(),
@@ -694,10 +694,12 @@ fn draw(
             let t0 = Instant::now();
             let r = render_frame(renderer, m, &camera, &req, strokes.as_ref());
             info.render = t0.elapsed();
-            info.readback = renderer.last_timings().readback;
-            info.msaa = renderer.last_sample_count() > 1;
-            info.triangles_sent = renderer.last_drawn_triangles().iter().sum();
-            r
+            r.map(|frame| {
+                info.readback = frame.report.timings.readback;
+                info.msaa = frame.report.samples > 1;
+                info.triangles_sent = frame.report.drawn_triangles.iter().sum();
+                frame.image
+            })
         }
     };
     if let Some(s) = strokes {
@@ -731,7 +733,7 @@ fn render_frame(
     camera: &Camera,
     req: &FrameRequest,
     strokes: Option<&StrokeMesh>,
-) -> Result<Image, String> {
+) -> Result<Frame, String> {
     let opts = FrameOptions {
         width: req.width,
         height: req.height,

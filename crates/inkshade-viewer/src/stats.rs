@@ -8,7 +8,7 @@ pub(crate) struct FrameInfo {
     /// Mesh triangles.
     pub triangles: usize,
     /// Triangles the renderer sent to the GPU (fewer when clusters facing away are culled; see
-    /// `Renderer::last_drawn_triangles`).
+    /// `FrameReport::drawn_triangles`).
     pub triangles_sent: usize,
     /// Line edges extracted (all enabled line types).
     pub line_edges: usize,

@@ -62,7 +62,7 @@ fn child(spec: &str) -> ExitCode {
 /// on a software rasterizer); `None` when no adapter opens here.
 fn expected_stats() -> Option<[&'static str; 2]> {
     let r = inkshade_gpu::Renderer::new(&inkshade_gpu::GpuOptions::default()).ok()?;
-    Some(if r.is_software() {
+    Some(if r.raster_tuning().render_workers == 2 {
         [" on 2 workers,", "presented by softbuffer"]
     } else {
         [" on 1 worker,", "window: "]

@@ -139,7 +139,7 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
                 bar.set_message(spec.clone());
                 let result = model.and_then(|model| {
                     let mut scene = Scene::new(model, &mut renderer)?;
-                    scene.frame(&mut renderer, &style, &view)
+                    Ok(scene.frame(&mut renderer, &style, &view)?.image)
                 });
                 match result {
                     Ok(image) => {

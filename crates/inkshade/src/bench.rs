@@ -193,14 +193,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             let image = scene.frame(renderer, &style, &view)?;
             Ok((image, t.elapsed()))
         };
-        let (image, first) = frame(&mut renderer, &mut scene)?;
+        let (first_frame, first) = frame(&mut renderer, &mut scene)?;
+        let image = first_frame.image;
         row.first_frame_ms = ms(first);
         let (mut render, mut readback, mut total) = (vec![], vec![], vec![]);
         let mut cull = vec![];
         let (mut extract, mut chain, mut tess) = (vec![], vec![], vec![]);
+        let mut report = first_frame.report;
         for _ in 0..args.frames.max(1) {
-            let (_, t) = frame(&mut renderer, &mut scene)?;
-            let timings = renderer.last_timings();
+            let (f, t) = frame(&mut renderer, &mut scene)?;
+            report = f.report;
+            let timings = report.timings;
             render.push(ms(timings.render));
             cull.push(ms(timings.cull));
             readback.push(ms(timings.readback));
@@ -210,8 +213,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             chain.push(ms(s.chain));
             tess.push(ms(s.tessellate));
         }
-        row.culled = renderer.last_culled();
-        row.triangles_sent = renderer.last_drawn_triangles().iter().sum();
+        row.culled = report.culled;
+        row.triangles_sent = report.drawn_triangles.iter().sum();
         row.steady_render_ms = median(render);
         row.steady_cull_ms = median(cull);
         row.steady_readback_ms = median(readback);

@@ -150,7 +150,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         let style = panel.style(&base);
         let mut v = view;
         v.surface = panel.shading.is_some();
-        let image = scene.frame(&mut renderer, &style, &v)?;
+        let image = scene.frame(&mut renderer, &style, &v)?.image;
         let x0 = i as u32 * pw;
         for y in 0..ph {
             let src = (y * pw * 4) as usize..((y + 1) * pw * 4) as usize;

@@ -257,13 +257,13 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
     let waited = t_gpu.elapsed();
     let (load_time, topology_time) = (model.load_time, model.topology_time);
     let mut scene = Scene::new(model, &mut renderer)?;
-    let image = scene.frame(&mut renderer, &style, &view)?;
+    let inkshade_gpu::Frame { image, report } = scene.frame(&mut renderer, &style, &view)?;
     let t_png = Instant::now();
     output::write_png(&cmd.output, image.width, image.height, &image.rgba8)?;
     let png = t_png.elapsed();
     let triangles = scene.model.prepared.mesh.triangle_count();
     if cmd.timings {
-        let t = renderer.last_timings();
+        let t = report.timings;
         let l = scene.line_stats();
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         eprintln!("adapter:    {}", renderer.adapter_summary());
@@ -291,11 +291,11 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
         eprintln!(
             "render:     {:8.1} ms ({}{})",
             ms(t.render),
-            match renderer.last_sample_count() {
+            match report.samples {
                 1 => "1 sample per pixel".to_owned(),
                 n => format!("{n}x MSAA"),
             },
-            match (renderer.last_culled(), renderer.last_hole_redraw()) {
+            match (report.culled, report.hole_redraw.as_slice()) {
                 (false, _) => String::new(),
                 (true, []) => ", back faces culled".to_owned(),
                 (true, rects) => format!(
@@ -308,7 +308,7 @@ fn run_one(cmd: &RenderCmd, spec: &str) -> Result<()> {
                 ),
             }
         );
-        let [main, again] = renderer.last_drawn_triangles();
+        let [main, again] = report.drawn_triangles;
         eprintln!(
             "triangles:  {main} of {} sent to the GPU{}",
             triangles,

@@ -6,7 +6,7 @@ use glam::Vec4;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::linework::{LineStats, Linework};
 use inkshade_core::style::Style;
-use inkshade_gpu::{FrameOptions, GpuMesh, Image, Renderer, StrokeDepth};
+use inkshade_gpu::{Frame, FrameOptions, GpuMesh, Renderer, StrokeDepth};
 
 use crate::model::Model;
 
@@ -96,8 +96,9 @@ impl Scene {
         Ok(())
     }
 
-    /// Renders one frame: lines are recomputed for this camera (Eq. 6 every frame).
-    pub fn frame(&mut self, renderer: &mut Renderer, style: &Style, view: &View) -> Result<Image> {
+    /// Renders one frame, with its report: lines are recomputed for this camera (Eq. 6 every
+    /// frame).
+    pub fn frame(&mut self, renderer: &mut Renderer, style: &Style, view: &View) -> Result<Frame> {
         let camera = self.camera(view);
         let mesh = &self.model.prepared.mesh;
         let topo = &self.model.prepared.topology;

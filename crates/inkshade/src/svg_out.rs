@@ -66,7 +66,7 @@ pub fn raster_fill(
     let mut plain = style.clone();
     plain.lines.enabled = false;
     let mut scene = Scene::new(model, renderer)?;
-    let image = scene.frame(renderer, &plain, view)?;
+    let image = scene.frame(renderer, &plain, view)?.image;
     let mut png = Vec::new();
     output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
     Ok((scene.model, png))

@@ -194,7 +194,7 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
             let v = view_at(k);
             // Only the raster fill needs the GPU; the lines are exact, on the CPU.
             let raster = if svg_out::needs_gpu(&args.svg) {
-                let image = scene.frame(&mut renderer, &plain, &v)?;
+                let image = scene.frame(&mut renderer, &plain, &v)?.image;
                 let mut png = Vec::new();
                 output::encode_png(&mut png, image.width, image.height, &image.rgba8)?;
                 Some(png)
@@ -230,7 +230,9 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
                     break;
                 }
                 let v = view_at(k);
-                let frame = scene.frame(&mut renderer, &style, &v).map(|i| i.rgba8);
+                let frame = scene
+                    .frame(&mut renderer, &style, &v)
+                    .map(|f| f.image.rgba8);
                 let frame = match frame {
                     Ok(f) => f,
                     Err(e) => {
@@ -388,7 +390,7 @@ impl Stability {
         let mut lines_only = *v;
         lines_only.surface = false;
         lines_only.background = glam::Vec4::ONE;
-        let image = scene.frame(renderer, &self.style, &lines_only)?;
+        let image = scene.frame(renderer, &self.style, &lines_only)?.image;
         let Some(mask) = LineMask::from_dark_lines(image.width, image.height, &image.rgba8) else {
             bail!("the line image has the wrong size");
         };

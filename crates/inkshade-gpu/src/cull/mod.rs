@@ -114,7 +114,12 @@ impl Gather<'_> {
     /// `keep` accepts, whole clusters that face the right way and the triangles of mixed
     /// clusters that may (see [`EyeSide`]). `front`: the main draw (back faces culled);
     /// otherwise the back faces, for the redraw behind holes. Per draw, its range in `out`.
-    fn gather(&self, out: &mut Vec<u32>, front: bool, keep: &dyn Fn(usize, &Cluster) -> bool) -> Ranges {
+    fn gather(
+        &self,
+        out: &mut Vec<u32>,
+        front: bool,
+        keep: &dyn Fn(usize, &Cluster) -> bool,
+    ) -> Ranges {
         if !self.cpu {
             return self.all();
         }

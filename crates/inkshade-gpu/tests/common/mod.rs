@@ -1,6 +1,8 @@
 //! Helpers shared by the GPU tests.
 #![allow(dead_code, reason = "each test file uses a different subset")]
 
+pub mod scenes;
+
 use glam::Vec3;
 use inkshade_core::mesh::Aabb;
 use inkshade_gpu::{GpuOptions, Renderer, linear_to_srgb};
