@@ -155,6 +155,16 @@ enum Output<'a> {
     View(ViewTarget<'a>),
 }
 
+impl Output<'_> {
+    /// The format of the colour image.
+    fn format(&self) -> wgpu::TextureFormat {
+        match self {
+            Output::Readback => COLOR_FORMAT,
+            Output::View(t) => t.format,
+        }
+    }
+}
+
 /// The offscreen renderer: one wgpu device, its pipelines, and reusable targets.
 pub struct Renderer {
     /// The adapter, when the renderer opened the device itself.
@@ -415,23 +425,20 @@ impl Renderer {
     }
 
     fn ensure_targets(&mut self, (width, height, samples): (u32, u32, u32), output: Output<'_>) {
-        let format = match output {
-            Output::Readback => COLOR_FORMAT,
-            Output::View(t) => t.format,
-        };
-        if !self
+        let format = output.format();
+        if self
             .targets
             .as_ref()
-            .is_some_and(|t| t.fits(width, height, samples, format))
+            .is_none_or(|t| !t.fits(width, height, samples, format))
         {
             let size = (width, height, samples);
             self.targets = Some(Targets::new(&self.device, size, format, self.gl));
         }
         if matches!(output, Output::Readback)
-            && !self
+            && self
                 .readback
                 .as_ref()
-                .is_some_and(|r| (r.width, r.height) == (width, height))
+                .is_none_or(|r| (r.width, r.height) != (width, height))
         {
             self.readback = Some(Readback::new(&self.device, width, height));
         }
@@ -785,10 +792,7 @@ impl Renderer {
         );
         let index_buffer = self.index_buffer(mesh, &plan);
         self.scratch = plan.take_scratch();
-        let format = match output {
-            Output::Readback => COLOR_FORMAT,
-            Output::View(t) => t.format,
-        };
+        let format = output.format();
         let key = |textured: bool, cull: Cull| PipelineKey {
             format,
             samples,
