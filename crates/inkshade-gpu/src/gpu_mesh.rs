@@ -160,7 +160,7 @@ struct Geometry {
 /// Renumbers `vertices` in the order `indices` first uses them (and rewrites `indices` to
 /// match); vertices no triangle uses go last. With the triangles in Morton order, consecutive
 /// triangles then read vertices that lie together in memory: the GPU's vertex fetch and the
-/// per-frame coverage test (`clusters::Coverage`) stop missing the cache on every corner, as
+/// per-frame coverage test (`cull::bounds::Coverage`) stop missing the cache on every corner, as
 /// they did in a scanned model's file order.
 fn first_use_order(vertices: Vec<Vertex>, indices: &mut [u32]) -> Vec<Vertex> {
     const UNSEEN: u32 = u32::MAX;
