@@ -19,7 +19,7 @@ use crate::stroke::{
     ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, project_strokes, stroke_widths,
 };
 use crate::style::{LineDarkness, LineStyle};
-use crate::topology::Topology;
+use crate::topology::{Generation, Topology};
 
 /// How far stroke points move toward the eye before projection, as a fraction of the model's
 /// bounding radius, so lines on the surface win the depth test against their own faces.
@@ -49,7 +49,7 @@ pub struct Linework {
     chainer: Chainer,
     set: StrokeSet,
     normals: Vec<Vec3>,
-    normals_for: Option<(usize, usize, usize)>,
+    normals_for: Option<(Generation, usize, usize)>,
     widths: Vec<f32>,
     screen: ScreenStrokes,
     tess: StrokeTessellator,
@@ -180,7 +180,7 @@ impl Linework {
     /// once per mesh.
     pub fn welded_normals(&mut self, mesh: &Mesh, topo: &Topology) -> &[Vec3] {
         let key = (
-            mesh.indices.as_ptr() as usize,
+            topo.generation,
             mesh.indices.len(),
             topo.welded_positions.len(),
         );

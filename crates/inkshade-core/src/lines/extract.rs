@@ -23,33 +23,26 @@ use super::{
     facing_code, is_silhouette, view_vector,
 };
 use crate::mesh::Mesh;
-use crate::topology::Topology;
+use crate::topology::{Generation, Topology};
 
-/// Identity of a buffer: its address and length.
-fn buffer_id<T>(v: &[T]) -> (usize, usize) {
-    (v.as_ptr() as usize, v.len())
-}
-
-/// What the clusters were built from; a mismatch triggers a rebuild.
+/// What the clusters were built from, a mismatch triggers a rebuild: the topology's
+/// generation (see [`Topology::generation`]), and the buffers' lengths as a cheap guard against
+/// a mesh paired with another mesh's topology.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct GeometryKey {
-    positions: (usize, usize),
-    indices: (usize, usize),
-    normals: (usize, usize),
-    edges: (usize, usize),
-    edge_face_start: (usize, usize),
-    edge_faces: (usize, usize),
+    generation: Generation,
+    positions: usize,
+    indices: usize,
+    edges: usize,
 }
 
 impl GeometryKey {
     fn new(mesh: &Mesh, topo: &Topology) -> Self {
         Self {
-            positions: buffer_id(&mesh.positions),
-            indices: buffer_id(&mesh.indices),
-            normals: buffer_id(&topo.face_normals),
-            edges: buffer_id(&topo.edges),
-            edge_face_start: buffer_id(&topo.edge_face_start),
-            edge_faces: buffer_id(&topo.edge_faces),
+            generation: topo.generation,
+            positions: mesh.positions.len(),
+            indices: mesh.indices.len(),
+            edges: topo.edges.len(),
         }
     }
 }
@@ -58,7 +51,7 @@ impl GeometryKey {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct StaticKey {
     geometry: GeometryKey,
-    materials: (usize, usize),
+    materials: usize,
     crease_angle_bits: u32,
     mask: LineKinds,
 }
@@ -67,7 +60,7 @@ impl StaticKey {
     fn new(mesh: &Mesh, topo: &Topology, opts: &LineOptions) -> Self {
         Self {
             geometry: GeometryKey::new(mesh, topo),
-            materials: buffer_id(&mesh.material_ids),
+            materials: mesh.material_ids.len(),
             crease_angle_bits: opts.crease_angle_deg.to_bits(),
             mask: opts.types.mask(),
         }
@@ -122,10 +115,10 @@ pub struct ExtractStats {
 /// # Caching
 ///
 /// The clusters and the view-independent data (boundaries, creases, material borders) are
-/// computed by [`LineExtractor::prepare_static`], called automatically when the mesh or
-/// topology buffers (their addresses and lengths) or the options change (a change of options
-/// alone keeps the clusters). **Call it yourself after editing positions or topology in place**
-/// (e.g. a deforming mesh), which the automatic check cannot see.
+/// computed by [`LineExtractor::prepare_static`], called automatically when the topology's
+/// [`generation`](Topology::generation) or the options change (a change of options alone keeps
+/// the clusters). **After editing positions or topology in place** (e.g. a deforming mesh), call
+/// [`Topology::touch`] or this method yourself.
 #[derive(Debug, Default)]
 pub struct LineExtractor {
     key: Option<StaticKey>,

@@ -36,6 +36,28 @@ pub use prepare::{MeshError, PrepareOptions, PrepareReport, Prepared, prepare};
 /// with one flag bit, must fit in 32 bits.
 pub const MAX_TRIANGLES: usize = (u32::MAX / 6) as usize;
 
+/// An identity for one state of a mesh and its [`Topology`], unique in the process.
+///
+/// Caches compare generations, never buffer addresses: an address can be reused by a new buffer
+/// of the same length after the old one is freed, and a buffer edited in place keeps its address.
+/// [`Generation::default`] is a fresh generation, like [`Generation::next`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Generation(u64);
+
+impl Generation {
+    /// A generation no other value in this process has had.
+    pub fn next() -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        Generation(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+impl Default for Generation {
+    fn default() -> Self {
+        Generation::next()
+    }
+}
+
 /// Edge -> faces adjacency over welded vertices.
 ///
 /// Edges are undirected and unique. The faces of edge `e` are
@@ -45,6 +67,11 @@ pub const MAX_TRIANGLES: usize = (u32::MAX / 6) as usize;
 /// edge's faces by triangle id, so the result is deterministic.
 #[derive(Clone, Debug, Default)]
 pub struct Topology {
+    /// Which state of the mesh and its topology this is: caches built from them
+    /// ([`crate::lines::LineExtractor`], [`crate::linework::Linework`]) are keyed by it. A new
+    /// topology gets a new generation; **after editing the mesh or the topology in place, call
+    /// [`Topology::touch`]** so that those caches rebuild.
+    pub generation: Generation,
     /// For each mesh vertex, its welded vertex id.
     pub weld: Vec<u32>,
     /// Position of each welded vertex (the position of its lowest-numbered mesh vertex).
@@ -74,6 +101,12 @@ pub struct Topology {
 }
 
 impl Topology {
+    /// Marks the mesh or this topology as edited in place: a new [`Topology::generation`], so
+    /// caches keyed by the old one rebuild.
+    pub fn touch(&mut self) {
+        self.generation = Generation::next();
+    }
+
     /// The triangles that share edge `e`.
     pub fn faces_of(&self, e: usize) -> &[u32] {
         let s = self.edge_face_start[e] as usize;
@@ -153,6 +186,7 @@ impl Topology {
         orientation: orient::Orientation,
     ) -> Topology {
         Topology {
+            generation: Generation::next(),
             weld,
             welded_positions,
             edges: adj.edges,
