@@ -402,7 +402,7 @@ impl Viewer {
                                 if done.seq > self.shown_seq {
                                     self.shown_seq = done.seq;
                                     self.stats.frame(done.info);
-                                    self.gfx.comp.upload_view(image);
+                                    self.gfx.presenter.upload_view(image);
                                 } else {
                                     self.stats.dropped();
                                 }
@@ -749,10 +749,10 @@ impl Viewer {
         );
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
-        if self.gfx.comp.has_view() {
+        if self.gfx.presenter.has_view() {
             painter.add(egui_wgpu::Callback::new_paint_callback(
                 rect,
-                crate::compose::ViewCallback,
+                crate::present::ViewCallback,
             ));
         } else {
             painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));

@@ -26,14 +26,13 @@
 
 mod app;
 mod command;
-mod compose;
-mod cpu_compose;
 mod error;
 mod gfx;
 mod model;
 mod orbit;
 mod panel;
 mod pipeline;
+mod present;
 mod snapshot;
 mod stats;
 

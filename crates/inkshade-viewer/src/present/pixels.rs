@@ -1,6 +1,6 @@
 //! The window's picture composed on the CPU, for presenting through softbuffer (see
-//! `gfx.rs`): egui's cached layers (read back from the window's device when they change) and the
-//! 3D view's image, written into a window-sized buffer of `0x00RRGGBB` pixels.
+//! `software.rs`): egui's cached layers (read back from the window's device when they change)
+//! and the 3D view's image, written into a window-sized buffer of `0x00RRGGBB` pixels.
 //!
 //! **Why.** On a software rasterizer the wgpu surface path copies every frame three times
 //! before it is on screen: the view into the swapchain image (on the window device's queue
@@ -17,47 +17,32 @@
 
 use inkshade_gpu::Image;
 
-/// A pixel rectangle `[x, y, w, h]`.
-pub(crate) type PxRect = [u32; 4];
+use super::rect::PixelRect;
 
-/// Where the 3D view goes: its viewport in window pixels `[x, y, w, h]` (which may reach
+/// Where the 3D view goes: its viewport in window pixels `[x, y, w, h]` (signed: it may reach
 /// outside the window) and the rectangle it is clipped to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct ViewPlace {
     /// The viewport the image is scaled to fill.
     pub viewport: [i32; 4],
     /// The clip rectangle (already inside the window).
-    pub clip: PxRect,
+    pub clip: PixelRect,
 }
 
 impl ViewPlace {
     /// The window pixels the view covers: the viewport, clipped.
-    pub fn visible(&self) -> Option<PxRect> {
-        let [vx, vy, vw, vh] = self.viewport;
-        let x0 = i64::from(vx).max(i64::from(self.clip[0]));
-        let y0 = i64::from(vy).max(i64::from(self.clip[1]));
-        let x1 =
-            (i64::from(vx) + i64::from(vw)).min(i64::from(self.clip[0]) + i64::from(self.clip[2]));
-        let y1 =
-            (i64::from(vy) + i64::from(vh)).min(i64::from(self.clip[1]) + i64::from(self.clip[3]));
-        (x1 > x0 && y1 > y0).then(|| [x0 as u32, y0 as u32, (x1 - x0) as u32, (y1 - y0) as u32])
+    pub fn visible(&self) -> Option<PixelRect> {
+        let [vx, vy, vw, vh] = self.viewport.map(i64::from);
+        let r = self.clip.clamp([vx, vy, vx + vw, vy + vh]);
+        (!r.is_empty()).then_some(r)
     }
 }
 
-/// The intersection of two rectangles, or `None` when it is empty.
-pub(crate) fn intersect(a: PxRect, b: PxRect) -> Option<PxRect> {
-    let x0 = a[0].max(b[0]);
-    let y0 = a[1].max(b[1]);
-    let x1 = (u64::from(a[0]) + u64::from(a[2])).min(u64::from(b[0]) + u64::from(b[2]));
-    let y1 = (u64::from(a[1]) + u64::from(a[3])).min(u64::from(b[1]) + u64::from(b[3]));
-    (x1 > u64::from(x0) && y1 > u64::from(y0)).then(|| {
-        [
-            x0,
-            y0,
-            (x1 - u64::from(x0)) as u32,
-            (y1 - u64::from(y0)) as u32,
-        ]
-    })
+/// Whether `image` has pixels, and the bytes its size says (a malformed frame is never shown).
+pub(crate) fn well_formed(image: &Image) -> bool {
+    image.width > 0
+        && image.height > 0
+        && image.rgba8.len() == image.width as usize * image.height as usize * 4
 }
 
 /// What goes into the window: all of it window-sized except the view's image.
@@ -71,39 +56,35 @@ pub(crate) struct Sources<'a> {
     pub view: Option<(&'a Image, ViewPlace)>,
     /// egui's output above the view (premultiplied `0xAARRGGBB`, window-sized) and the
     /// disjoint rectangles where it has anything.
-    pub above: Option<(&'a [u32], &'a [PxRect])>,
+    pub above: Option<(&'a [u32], &'a [PixelRect])>,
 }
 
 /// Writes the window's pixels inside `dirty` and inside the `above` rectangles into `out`
 /// (`size[0] * size[1]` pixels, `0x00RRGGBB`): the layer beneath, the view over it, the layer
 /// above blended on top. Pixels elsewhere are left as they are. Overlapping `dirty`
 /// rectangles are fine (each pixel is rebuilt from its sources, never blended twice).
-pub(crate) fn compose(out: &mut [u32], src: &Sources, dirty: &[PxRect]) {
+pub(crate) fn compose(out: &mut [u32], src: &Sources, dirty: &[PixelRect]) {
     let [w, h] = src.size;
-    let window = [0, 0, w, h];
+    let window = PixelRect::of_size(src.size);
     if out.len() < w as usize * h as usize {
         return;
     }
     let view = src.view.and_then(|(image, place)| {
-        let ok = image.width > 0
-            && image.height > 0
-            && image.rgba8.len() == image.width as usize * image.height as usize * 4
-            && place.viewport[2] > 0
-            && place.viewport[3] > 0;
-        let visible = intersect(place.visible()?, window)?;
+        let ok = well_formed(image) && place.viewport[2] > 0 && place.viewport[3] > 0;
+        let visible = place.visible()?.intersect(window)?;
         ok.then_some((image, place, visible))
     });
     let above_rects = src.above.map_or(&[][..], |(_, r)| r);
     for &r in dirty.iter().chain(above_rects) {
-        let Some([x, y, rw, rh]) = intersect(r, window) else {
+        let Some(r) = r.intersect(window) else {
             continue;
         };
-        for row in y..y + rh {
-            let (x0, x1) = (x, x + rw);
+        for row in r.y0()..r.y1() {
+            let (x0, x1) = (r.x0(), r.x1());
             let line = row as usize * w as usize;
             // The view's span on this row, if any.
             let span = view.and_then(|(_, _, v)| {
-                (row >= v[1] && row < v[1] + v[3]).then(|| (x0.max(v[0]), x1.min(v[0] + v[2])))
+                (row >= v.y0() && row < v.y1()).then(|| (x0.max(v.x0()), x1.min(v.x1())))
             });
             match span {
                 Some((s0, s1)) if s1 > s0 => {
@@ -125,12 +106,12 @@ pub(crate) fn compose(out: &mut [u32], src: &Sources, dirty: &[PxRect]) {
     }
     if let Some((pixels, rects)) = src.above {
         for &r in rects {
-            let Some([x, y, rw, rh]) = intersect(r, window) else {
+            let Some(r) = r.intersect(window) else {
                 continue;
             };
-            for row in y..y + rh {
-                let a = row as usize * w as usize + x as usize;
-                let b = a + rw as usize;
+            for row in r.y0()..r.y1() {
+                let a = row as usize * w as usize + r.x0() as usize;
+                let b = a + r.width() as usize;
                 if let (Some(d), Some(s)) = (out.get_mut(a..b), pixels.get(a..b)) {
                     blend_over(d, s);
                 }
@@ -235,6 +216,10 @@ pub(crate) fn blend_over(dst: &mut [u32], src: &[u32]) {
 mod tests {
     use super::*;
 
+    fn r(x: u32, y: u32, w: u32, h: u32) -> PixelRect {
+        PixelRect::from_origin_size(x, y, w, h)
+    }
+
     fn image(w: u32, h: u32) -> Image {
         let mut rgba8 = Vec::new();
         for y in 0..h {
@@ -250,30 +235,13 @@ mod tests {
     }
 
     #[test]
-    fn rectangles_intersect_or_not() {
-        assert_eq!(
-            intersect([0, 0, 10, 10], [5, 5, 10, 10]),
-            Some([5, 5, 5, 5])
-        );
-        assert_eq!(intersect([0, 0, 10, 10], [10, 0, 5, 5]), None);
-        assert_eq!(
-            intersect([2, 3, 4, 5], [0, 0, 100, 100]),
-            Some([2, 3, 4, 5])
-        );
-        assert_eq!(
-            intersect([u32::MAX - 1, 0, u32::MAX, 4], [0, 0, 9, 9]),
-            None
-        );
-    }
-
-    #[test]
     fn the_view_lands_in_its_viewport_and_the_layer_around_it() {
         let (w, h) = (12u32, 8u32);
         let under: Vec<u32> = (0..w * h).map(|i| 0xff00_0000 | (i * 7)).collect();
         let img = image(5, 4);
         let place = ViewPlace {
             viewport: [3, 2, 5, 4],
-            clip: [0, 0, w, h],
+            clip: r(0, 0, w, h),
         };
         let mut out = vec![0xdead_beef; (w * h) as usize];
         let src = Sources {
@@ -282,7 +250,7 @@ mod tests {
             view: Some((&img, place)),
             above: None,
         };
-        compose(&mut out, &src, &[[0, 0, w, h]]);
+        compose(&mut out, &src, &[r(0, 0, w, h)]);
         for y in 0..h {
             for x in 0..w {
                 let got = out[(y * w + x) as usize];
@@ -309,9 +277,9 @@ mod tests {
             size: [w, h],
             under: &under,
             view: None,
-            above: Some((&above, &[[6, 6, 2, 2]])),
+            above: Some((&above, &[r(6, 6, 2, 2)])),
         };
-        compose(&mut out, &src, &[[0, 0, 2, 1]]);
+        compose(&mut out, &src, &[r(0, 0, 2, 1)]);
         let written: Vec<usize> = (0..out.len()).filter(|&i| out[i] != 0x0012_3456).collect();
         let mut want = vec![0, 1, 66, 67, 76, 77];
         want.sort();
@@ -333,11 +301,11 @@ mod tests {
             size: [w, h],
             under: &under,
             view: None,
-            above: Some((&above, &[[0, 0, 4, 4]])),
+            above: Some((&above, &[r(0, 0, 4, 4)])),
         };
-        compose(&mut once, &src, &[[0, 0, 4, 4], [1, 1, 2, 2]]);
+        compose(&mut once, &src, &[r(0, 0, 4, 4), r(1, 1, 2, 2)]);
         let mut twice = once.clone();
-        compose(&mut twice, &src, &[[0, 0, 4, 4]]);
+        compose(&mut twice, &src, &[r(0, 0, 4, 4)]);
         assert_eq!(once, twice);
         // Half-transparent black over 0x80 grey: 0x80 * 127 / 255, rounded.
         assert_eq!(once[5], 0x0040_4040);
@@ -365,7 +333,7 @@ mod tests {
         let img = image(2, 2);
         let place = ViewPlace {
             viewport: [0, 0, 4, 4],
-            clip: [0, 0, 4, 4],
+            clip: r(0, 0, 4, 4),
         };
         let mut out = vec![0; 16];
         let src = Sources {
@@ -374,7 +342,7 @@ mod tests {
             view: Some((&img, place)),
             above: None,
         };
-        compose(&mut out, &src, &[[0, 0, 4, 4]]);
+        compose(&mut out, &src, &[r(0, 0, 4, 4)]);
         for y in 0..4u32 {
             for x in 0..4u32 {
                 let (ix, iy) = (x / 2, y / 2);
@@ -401,7 +369,7 @@ mod tests {
         ] {
             let place = ViewPlace {
                 viewport,
-                clip: [1, 1, 3, 3],
+                clip: r(1, 1, 3, 3),
             };
             let mut out = vec![7; 25];
             let src = Sources {
@@ -410,7 +378,7 @@ mod tests {
                 view: Some((image, place)),
                 above: None,
             };
-            compose(&mut out, &src, &[[0, 0, 5, 5]]);
+            compose(&mut out, &src, &[r(0, 0, 5, 5)]);
             for y in 0..5 {
                 for x in 0..5 {
                     let inside_clip = (1..4).contains(&x) && (1..4).contains(&y);
@@ -429,7 +397,7 @@ mod tests {
             view: None,
             above: None,
         };
-        compose(&mut small, &src, &[[0, 0, 5, 5]]);
+        compose(&mut small, &src, &[r(0, 0, 5, 5)]);
         assert_eq!(small, vec![9; 3]);
     }
 }

@@ -1,0 +1,2 @@
+mod render;
+pub(crate) use render::{Event, FrameRequest, Job, ModelInfo, Pipeline, Purpose};
