@@ -10,8 +10,8 @@
 //! egui, presenting), a lines thread (silhouette extraction, chaining, stroke widths and
 //! tessellation for frame `k + 1`) and a render worker (the GPU frame `k`, read back). On a
 //! software rasterizer two render workers, each with its own device, take frames in turn. See
-//! `pipeline.rs`. On a software rasterizer the window itself is composed on the CPU and
-//! presented through softbuffer ([`Present`]).
+//! `pipeline/mod.rs`. On a software rasterizer the window itself is composed on the CPU and
+//! presented through softbuffer ([`Present`], `present/mod.rs`).
 //!
 //! ```no_run
 //! use inkshade_viewer::{ViewerOptions, run};

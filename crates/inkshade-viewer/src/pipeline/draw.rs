@@ -1,0 +1,91 @@
+//! One frame on a render worker: the GPU frame with its strokes, read back, and saved for a
+//! screenshot.
+
+use std::sync::mpsc::Sender;
+use std::time::Instant;
+
+use inkshade_core::camera::Camera;
+use inkshade_core::stroke::StrokeMesh;
+use inkshade_gpu::{FrameOptions, GpuMesh, Image, Renderer, StrokeDepth};
+
+use super::messages::{FrameDone, FrameRequest, Purpose};
+use super::stage::LinesDone;
+use crate::model::catch_panic;
+use crate::snapshot::write_png_atomic;
+
+/// Draws a frame whose lines are done, and saves it for a screenshot.
+pub(super) fn draw(
+    renderer: &mut Renderer,
+    mesh: Option<&GpuMesh>,
+    done: LinesDone,
+    recycle: &Sender<StrokeMesh>,
+) -> Result<Box<FrameDone>, (u64, String)> {
+    let LinesDone {
+        req,
+        camera,
+        strokes,
+        mut info,
+    } = done;
+    let seq = req.seq;
+    let result = match mesh {
+        None => Err("no model is uploaded".to_owned()),
+        Some(m) => {
+            let t0 = Instant::now();
+            let r = render_frame(renderer, m, &camera, &req, strokes.as_ref());
+            info.render = t0.elapsed();
+            info.readback = renderer.last_timings().readback;
+            info.msaa = renderer.last_sample_count() > 1;
+            info.triangles_sent = renderer.last_drawn_triangles().iter().sum();
+            r
+        }
+    };
+    if let Some(s) = strokes {
+        let _ = recycle.send(s);
+    }
+    let done = result.and_then(|image| match &req.purpose {
+        Purpose::View => Ok(Box::new(FrameDone {
+            image: Some(image),
+            saved: None,
+            info,
+            seq,
+        })),
+        Purpose::Screenshot(path) => {
+            write_png_atomic(path, image.width, image.height, &image.rgba8)
+                .map_err(|e| e.to_string())?;
+            Ok(Box::new(FrameDone {
+                image: None,
+                saved: Some(path.clone()),
+                info,
+                seq,
+            }))
+        }
+    });
+    done.map_err(|e| (seq, e))
+}
+
+/// One GPU frame with its strokes (depth-tested against the surface), read back.
+fn render_frame(
+    renderer: &mut Renderer,
+    mesh: &GpuMesh,
+    camera: &Camera,
+    req: &FrameRequest,
+    strokes: Option<&StrokeMesh>,
+) -> Result<Image, String> {
+    let opts = FrameOptions {
+        width: req.width,
+        height: req.height,
+        background: req.background,
+        surface: true,
+    };
+    catch_panic("render", || {
+        renderer.render_lines(
+            mesh,
+            camera,
+            &req.style.shading,
+            &opts,
+            strokes,
+            StrokeDepth::default(),
+        )
+    })?
+    .map_err(|e| e.to_string())
+}
