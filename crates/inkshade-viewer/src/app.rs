@@ -14,10 +14,10 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::window::{Window, WindowId};
 
-use crate::ViewerOptions;
 use crate::command::{CommandSpec, render_command};
 use crate::error::ViewerError;
 use crate::gfx::Gfx;
+use crate::options::ViewerOptions;
 use crate::orbit::Orbit;
 use crate::panel::{Actions, PanelState, panel_ui};
 use crate::pipeline::{Event, FrameRequest, Job, ModelInfo, Pipeline, Purpose};
@@ -90,7 +90,7 @@ fn validate(opts: &ViewerOptions) -> Result<(), ViewerError> {
     Ok(())
 }
 
-/// Runs the viewer (see [`crate::run`]).
+/// Runs the viewer (see `inkshade_viewer::run` in `lib.rs`).
 pub(crate) fn run(opts: ViewerOptions) -> Result<(), ViewerError> {
     validate(&opts)?;
     let event_loop = EventLoop::<Wake>::with_user_event()

@@ -11,8 +11,8 @@ use inkshade_gpu::BackendChoice;
 use winit::event_loop::ActiveEventLoop;
 use winit::window::Window;
 
-use crate::Present;
 use crate::error::ViewerError;
+use crate::options::Present;
 use crate::present::{
     Presenter, SoftwarePresenter, SoftwareSurface, SurfacePresenter, surface_config,
 };

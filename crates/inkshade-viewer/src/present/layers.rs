@@ -114,7 +114,7 @@ impl Layers {
         let over = texture_pipeline(
             device,
             "inkshade ui over",
-            include_str!("shaders/ui_over.wgsl"),
+            include_str!("../shaders/ui_over.wgsl"),
             &over_layout,
             format,
             &[],

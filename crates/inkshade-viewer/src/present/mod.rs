@@ -1,5 +1,5 @@
 //! Presenting the window: egui's output and the latest 3D frame, put on screen one of two ways
-//! ([`Presenter`]), chosen in `gfx.rs` from [`crate::Present`] and the adapter.
+//! ([`Presenter`]), chosen in `gfx.rs` from `Present` and the adapter.
 //!
 //! - [`Presenter::Surface`], the wgpu surface: the window's device composes each frame into the
 //!   swapchain (`gpu_compose.rs`: the view copied in and egui's output cached in layers where

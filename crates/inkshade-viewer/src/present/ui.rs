@@ -9,7 +9,7 @@ pub(crate) struct UiRenderer {
     pub queue: wgpu::Queue,
     /// The format of the targets egui draws into.
     pub format: wgpu::TextureFormat,
-    /// egui's renderer (its callback resources hold [`super::view_blit::ViewBlit`] on the
+    /// egui's renderer (its callback resources hold `ViewBlit` on the
     /// surface path).
     pub egui: egui_wgpu::Renderer,
 }

@@ -20,7 +20,7 @@ impl ViewBlit {
         let pipeline = texture_pipeline(
             device,
             "inkshade view blit",
-            include_str!("shaders/view_blit.wgsl"),
+            include_str!("../shaders/view_blit.wgsl"),
             &layout,
             format,
             &constants,
