@@ -24,7 +24,7 @@ pub(crate) enum Purpose {
 pub(crate) struct FrameRequest {
     /// Increasing id, echoed back.
     pub seq: u64,
-    /// The camera state; the lines thread turns it into a [`Camera`] for the current model.
+    /// The camera state; the lines thread turns it into a [`Camera`](inkshade_core::camera::Camera) for the current model.
     pub orbit: Orbit,
     /// Image size in pixels.
     pub width: u32,
@@ -81,7 +81,7 @@ pub(crate) struct FrameDone {
 pub(crate) enum Event {
     /// The renderer is up, on this adapter, with this many render workers (1 or 2).
     Ready {
-        /// [`Renderer::adapter_summary`].
+        /// [`inkshade_gpu::Renderer::adapter_summary`].
         adapter: String,
         /// Render workers, each with its own device, taking frames in turn.
         workers: u32,
