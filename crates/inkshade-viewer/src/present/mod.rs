@@ -46,7 +46,7 @@ pub(crate) enum Presenter {
 
 impl Presenter {
     /// egui's renderer, whichever the path.
-    fn ui(&mut self) -> &mut UiRenderer {
+    fn ui_mut(&mut self) -> &mut UiRenderer {
         match self {
             Presenter::Surface(s) => s.comp.as_mut(),
             Presenter::Software(s) => s.comp.as_mut(),
@@ -106,7 +106,7 @@ impl Presenter {
         ppp: f32,
     ) -> Result<(), String> {
         let jobs = ctx.tessellate(shapes, ppp);
-        let textures_changed = self.ui().update_textures(&mut textures);
+        let textures_changed = self.ui_mut().update_textures(&mut textures);
         let panel_fill = ctx.global_style().visuals.panel_fill;
         let result = match self {
             Presenter::Surface(s) => {
@@ -115,7 +115,7 @@ impl Presenter {
             }
             Presenter::Software(s) => s.paint(window, &jobs, ppp, panel_fill, textures_changed),
         };
-        self.ui().free_textures(&mut textures);
+        self.ui_mut().free_textures(&mut textures);
         result
     }
 }
