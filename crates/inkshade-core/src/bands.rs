@@ -66,8 +66,8 @@
 //! coplanar duplicates). A highlight or band that no edge midpoint or centroid sample shows
 //! (a peak narrower than the sampling inside a triangle) can be missed.
 
-use glam::{Vec2, Vec3};
 use crate::par::prelude::*;
+use glam::{Vec2, Vec3};
 
 use crate::bvh::Bvh;
 use crate::illum::{SpecularModel, specular_dot};

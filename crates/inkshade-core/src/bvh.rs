@@ -44,8 +44,8 @@
 //! merges hits of the same facing at nearly equal distances, so a ray through an edge counts
 //! one surface, not two.
 
-use glam::Vec3;
 use crate::par::prelude::*;
+use glam::Vec3;
 
 use crate::mesh::Mesh;
 use crate::spatial_sort::{morton3, radix_sort};

@@ -163,12 +163,15 @@ mod seq {
     impl<A: IntoIterator, B: IntoIterator, C: IntoIterator> MultiZip for (A, B, C) {
         type Item = (A::Item, B::Item, C::Item);
         fn into_par_iter(self) -> Seq<impl Iterator<Item = Self::Item>> {
-            Seq(self.0.into_iter().zip(self.1).zip(self.2).map(|((a, b), c)| (a, b, c)))
+            Seq(self
+                .0
+                .into_iter()
+                .zip(self.1)
+                .zip(self.2)
+                .map(|((a, b), c)| (a, b, c)))
         }
     }
-    impl<A: IntoIterator, B: IntoIterator, C: IntoIterator, D: IntoIterator> MultiZip
-        for (A, B, C, D)
-    {
+    impl<A: IntoIterator, B: IntoIterator, C: IntoIterator, D: IntoIterator> MultiZip for (A, B, C, D) {
         type Item = (A::Item, B::Item, C::Item, D::Item);
         fn into_par_iter(self) -> Seq<impl Iterator<Item = Self::Item>> {
             Seq(self

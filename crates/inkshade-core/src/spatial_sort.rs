@@ -6,8 +6,8 @@
 
 use std::ops::Range;
 
-use glam::Vec3;
 use crate::par::prelude::*;
+use glam::Vec3;
 
 use crate::mesh::Mesh;
 

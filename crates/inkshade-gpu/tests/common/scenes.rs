@@ -8,7 +8,6 @@ use inkshade_core::procedural::Builtin;
 use inkshade_core::style::LineStyle;
 use inkshade_core::topology::Prepared;
 
-
 /// Where a case's mesh comes from.
 pub enum Model {
     /// A procedural built-in, as the CLI spells it (`"sphere"`, `"torus:32"`).
@@ -122,8 +121,10 @@ pub fn load(model: &Model) -> Option<Prepared> {
                 .unwrap_or_else(|e| panic!("{e}"))
                 .mesh;
             if let Model::Textured(_, tex) = model {
-                let tex = inkshade_core::io::image::load_texture_file(&inkshade_testkit::models_dir().join(tex))
-                    .unwrap_or_else(|e| panic!("{tex}: {e}"));
+                let tex = inkshade_core::io::image::load_texture_file(
+                    &inkshade_testkit::models_dir().join(tex),
+                )
+                .unwrap_or_else(|e| panic!("{tex}: {e}"));
                 for m in &mut mesh.materials {
                     m.texture = Some(tex.clone());
                 }
