@@ -52,8 +52,10 @@
 //!
 //! # Files
 //!
-//! - `extract.rs`: [`LineExtractor`], the per-frame extraction (clusters in `clusters.rs`,
-//!   creases and material borders in `creases.rs`);
+//! - `extract.rs`: [`LineExtractor`], the per-frame extraction; `clusters.rs`, the face
+//!   clusters that let it skip most faces; `creases.rs`, the creases and material borders of
+//!   edges with many faces in `O(k log k)`, exactly as the pair loop finds them (the proof is
+//!   in that file);
 //! - `reference.rs`: the brute-force passes ([`brute_force_silhouettes`],
 //!   [`brute_force_silhouettes_with_history`], [`brute_force_static_kinds`]), the plain rule
 //!   the fast paths are tested against;
