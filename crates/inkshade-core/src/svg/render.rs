@@ -205,14 +205,14 @@ pub fn render_svg(
         topo,
         strokes,
         widths,
-        &project,
+        project,
         view,
         &vopts,
         &mut pieces,
     )?;
     let fills = match &opts.bands {
         Some(layer) => {
-            let groups = band_polygons(mesh, bvh, &layer.spec, &project, view, &layer.options)?;
+            let groups = band_polygons(mesh, bvh, &layer.spec, project, view, &layer.options)?;
             let nb = layer.spec.band_count();
             groups
                 .into_iter()
