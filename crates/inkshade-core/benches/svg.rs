@@ -39,10 +39,11 @@ struct Scene {
 fn scene(name: &str, mesh: Mesh) -> Option<Scene> {
     let prepared = prepare(mesh, &PrepareOptions::default()).ok()?;
     let (mesh, topo) = (prepared.mesh, prepared.topology);
-    let params = CameraParams {
-        yaw_deg: 25.0,
-        pitch_deg: 15.0,
-        ..CameraParams::default()
+    let params = {
+        let mut o = CameraParams::default();
+        o.yaw_deg = 25.0;
+        o.pitch_deg = 15.0;
+        o
     };
     let cam = Camera::frame(mesh.bounds()?, &params, 1024, 1024);
     let view = Viewpoint::Perspective { eye: cam.eye };
@@ -74,9 +75,10 @@ fn cast(s: &Scene, bvh: &Bvh, exact_qi: bool) -> usize {
         let q = cam.project(p);
         (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q)
     };
-    let opts = VisibilityOptions {
-        exact_qi,
-        ..VisibilityOptions::default()
+    let opts = {
+        let mut o = VisibilityOptions::default();
+        o.exact_qi = exact_qi;
+        o
     };
     let mut pieces = Pieces::default();
     Visibility::new()

@@ -54,11 +54,12 @@ fn run(model: &str, out: &str) -> Result<String, Box<dyn std::error::Error>> {
 
     // Exact hidden-line removal against a BVH of the mesh (built once per mesh).
     let bvh = Bvh::build(mesh);
-    let opts = SvgOptions {
-        width: camera.viewport.x,
-        height: camera.viewport.y,
-        style: stroke_style(&style),
-        ..SvgOptions::default()
+    let opts = {
+        let mut o = SvgOptions::default();
+        o.width = camera.viewport.x;
+        o.height = camera.viewport.y;
+        o.style = stroke_style(&style);
+        o
     };
     let svg = render_svg(
         mesh,

@@ -152,6 +152,7 @@ impl BandSpec<'_> {
 
 /// Options of [`band_polygons`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct BandOptions {
     /// Triangles whose visibility samples disagree are subdivided until a part projects smaller
     /// than this many pixels (its longest edge). Default: `2.0`.

@@ -21,6 +21,7 @@ const PITCH_LIMIT_DEG: f32 = 89.0;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
+#[non_exhaustive]
 pub struct CameraParams {
     /// Turn about world `+Y`, in degrees. Default: 0.
     pub yaw_deg: f32,

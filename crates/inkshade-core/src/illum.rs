@@ -189,6 +189,7 @@ impl Default for Rim {
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
+#[non_exhaustive]
 pub struct ShadingParams {
     /// Toon or the Phong baseline. Default: [`ShadingModel::Toon`].
     pub shading: ShadingModel,

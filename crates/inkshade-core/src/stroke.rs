@@ -62,6 +62,7 @@ const MIN_JOIN_RAD: f32 = 1e-4;
 
 /// How strokes look.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct StrokeStyle {
     /// Width in pixels where the surface is fully lit (`darkness = 0`). Default: `1.0`.
     pub width_min: f32,

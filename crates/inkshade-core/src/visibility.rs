@@ -39,6 +39,7 @@ use crate::topology::Topology;
 
 /// Options of [`Visibility::split`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct VisibilityOptions {
     /// Largest projected distance between samples along an edge, in pixels (edges are also
     /// sampled at both ends). Default: `2.0`.

@@ -249,15 +249,17 @@ const SHADES: [Shade; 2] = [
 
 fn views() -> [CameraParams; 2] {
     [
-        CameraParams {
-            yaw_deg: 25.0,
-            pitch_deg: 15.0,
-            ..CameraParams::default()
+        {
+            let mut o = CameraParams::default();
+            o.yaw_deg = 25.0;
+            o.pitch_deg = 15.0;
+            o
         },
-        CameraParams {
-            yaw_deg: -110.0,
-            pitch_deg: -20.0,
-            ..CameraParams::default()
+        {
+            let mut o = CameraParams::default();
+            o.yaw_deg = -110.0;
+            o.pitch_deg = -20.0;
+            o
         },
     ]
 }

@@ -53,27 +53,28 @@ fn stl_copies(copies: usize) -> Mesh {
 
 /// Every static type and silhouettes.
 fn all_types(crease_angle_deg: f32) -> LineOptions {
-    LineOptions {
-        types: LineTypes {
-            silhouette: true,
-            boundary: true,
-            crease: true,
-            material: true,
-        },
-        crease_angle_deg,
-        ..LineOptions::default()
-    }
+    let mut o = LineOptions::default();
+    o.types = {
+        let mut o = LineTypes::none();
+        o.silhouette = true;
+        o.boundary = true;
+        o.crease = true;
+        o.material = true;
+        o
+    };
+    o.crease_angle_deg = crease_angle_deg;
+    o
 }
 
 /// Static types only (what [`brute_force_static_kinds`] returns, unmasked).
 fn static_types(crease_angle_deg: f32) -> LineOptions {
-    LineOptions {
-        types: LineTypes {
-            silhouette: false,
-            ..all_types(crease_angle_deg).types
-        },
-        ..all_types(crease_angle_deg)
-    }
+    let mut o = all_types(crease_angle_deg);
+    o.types = {
+        let mut o = all_types(crease_angle_deg).types;
+        o.silhouette = false;
+        o
+    };
+    o
 }
 
 /// The lines of `view`, checked edge by edge against the plain rules: silhouettes against
@@ -179,10 +180,11 @@ fn the_issue_fan_prepares_to_two_triangles_and_draws() {
         |e| brute_force_static_kinds(&p.mesh, &p.topology, e, &all_types(60.0)),
     );
     assert_eq!(lines.len(), 5);
-    let style = LineStyle {
-        enabled: true,
-        crease: true,
-        ..LineStyle::default()
+    let style = {
+        let mut o = LineStyle::default();
+        o.enabled = true;
+        o.crease = true;
+        o
     };
     frame_lines(&p.mesh, &p.topology, &style);
 }
@@ -231,11 +233,12 @@ fn the_issue_fan_as_built_extracts_exact_lines() {
         &all_types(95.0),
         |e| LineKinds::from_bits_truncate(expect(e).bits() & !LineKinds::CREASE.bits()),
     );
-    let style = LineStyle {
-        enabled: true,
-        crease: true,
-        material: true,
-        ..LineStyle::default()
+    let style = {
+        let mut o = LineStyle::default();
+        o.enabled = true;
+        o.crease = true;
+        o.material = true;
+        o
     };
     frame_lines(&fan, &topo, &style);
 }
@@ -256,9 +259,10 @@ fn copies_of_one_triangle_are_dropped_but_one() {
     assert!(!r.is_closed());
     // The first copy is the one kept.
     assert_eq!(p.mesh.indices[0], [0, 1, 2]);
-    let style = LineStyle {
-        enabled: true,
-        ..LineStyle::default()
+    let style = {
+        let mut o = LineStyle::default();
+        o.enabled = true;
+        o
     };
     let (edges, strokes) = frame_lines(&p.mesh, &p.topology, &style);
     assert_eq!((edges, strokes), (3, 1), "one closed boundary loop");
@@ -407,12 +411,14 @@ fn a_star_of_boundary_edges_chains_through_its_centre() {
     let m = mesh(positions, indices);
     let p = prepare(m, &PrepareOptions::default()).expect("prepare");
     assert_eq!(p.report.boundary_edges, 3 * n as usize);
-    let opts = LineOptions {
-        types: LineTypes {
-            silhouette: false,
-            ..LineTypes::default()
-        },
-        ..LineOptions::default()
+    let opts = {
+        let mut o = LineOptions::default();
+        o.types = {
+            let mut o = LineTypes::default();
+            o.silhouette = false;
+            o
+        };
+        o
     };
     let mut ex = LineExtractor::new();
     let lines = ex

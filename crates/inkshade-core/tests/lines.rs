@@ -31,15 +31,13 @@ fn chain(lines: &[LineEdge], topo: &Topology) -> StrokeSet {
 }
 
 fn sil_only() -> LineOptions {
-    LineOptions {
-        types: LineTypes {
-            silhouette: true,
-            boundary: false,
-            crease: false,
-            material: false,
-        },
-        ..LineOptions::default()
-    }
+    let mut o = LineOptions::default();
+    o.types = {
+        let mut o = LineTypes::none();
+        o.silhouette = true;
+        o
+    };
+    o
 }
 
 /// The welded endpoint positions of an edge.
@@ -320,15 +318,15 @@ fn non_manifold_fin_is_classified() {
 
 #[test]
 fn cube_creases_are_its_twelve_edges() {
-    let opts = |angle| LineOptions {
-        types: LineTypes {
-            silhouette: false,
-            boundary: false,
-            crease: true,
-            material: false,
-        },
-        crease_angle_deg: angle,
-        ..LineOptions::default()
+    let opts = |angle| {
+        let mut o = LineOptions::default();
+        o.types = {
+            let mut o = LineTypes::none();
+            o.crease = true;
+            o
+        };
+        o.crease_angle_deg = angle;
+        o
     };
     let view = Viewpoint::Perspective {
         eye: Vec3::new(3.0, 4.0, 5.0),
@@ -380,14 +378,15 @@ fn material_borders_between_two_materials() {
         mesh.material_ids[t] = u32::from(cx > 2.0);
     }
     let topo = build_topology(&mesh);
-    let opts = LineOptions {
-        types: LineTypes {
-            silhouette: false,
-            boundary: false,
-            crease: true,
-            material: true,
-        },
-        ..LineOptions::default()
+    let opts = {
+        let mut o = LineOptions::default();
+        o.types = {
+            let mut o = LineTypes::none();
+            o.crease = true;
+            o.material = true;
+            o
+        };
+        o
     };
     let lines = extract(
         &mesh,
@@ -479,15 +478,17 @@ fn extractor_reuses_its_buffers_after_warm_up() {
     let mesh = blob(96);
     let topo = build_topology(&mesh);
     let mut ex = LineExtractor::new();
-    let opts = LineOptions {
-        types: LineTypes {
-            silhouette: true,
-            boundary: true,
-            crease: true,
-            material: false,
-        },
-        crease_angle_deg: 20.0,
-        ..LineOptions::default()
+    let opts = {
+        let mut o = LineOptions::default();
+        o.types = {
+            let mut o = LineTypes::none();
+            o.silhouette = true;
+            o.boundary = true;
+            o.crease = true;
+            o
+        };
+        o.crease_angle_deg = 20.0;
+        o
     };
     let views = [
         Viewpoint::Perspective {
@@ -576,9 +577,10 @@ fn widths_grow_with_darkness() {
     assert_eq!(style.width(0.0), style.width_min);
     assert_eq!(style.width(1.0), style.width_max);
     assert_eq!(style.width(f32::NAN), style.width_min);
-    let constant = StrokeStyle {
-        constant: true,
-        ..style
+    let constant = {
+        let mut o = style;
+        o.constant = true;
+        o
     };
     assert_eq!(constant.width(0.0), constant.width(1.0));
 
@@ -802,9 +804,10 @@ fn tessellated_strokes_cover_their_capsules() {
         });
     assert_eq!((lo, hi), (Vec2::new(-2.5, -2.5), Vec2::new(22.5, 2.5)));
     // A taper thins the ends to the floor.
-    let tapered = StrokeStyle {
-        taper_px: 10.0,
-        ..style
+    let tapered = {
+        let mut o = style;
+        o.taper_px = 10.0;
+        o
     };
     let mut t = StrokeMesh::default();
     StrokeTessellator::new().tessellate(
@@ -960,7 +963,11 @@ proptest! {
                 sp(x, y, w)
             })
             .collect();
-        let style = StrokeStyle { taper_px: taper, ..StrokeStyle::default() };
+        let style = {
+            let mut o = StrokeStyle::default();
+            o.taper_px = taper;
+            o
+        };
         let mut m = StrokeMesh::default();
         StrokeTessellator::new().tessellate(&points, closed, 0, &style, &mut m);
         check_mesh(&m);
@@ -1041,14 +1048,16 @@ fn same_lines_with_the_real_topology_builder() {
                 .map(|l| (edge_key(ends(topo, l.edge)), l.kinds))
                 .collect::<BTreeSet<_>>()
         };
-        let opts = LineOptions {
-            types: LineTypes {
-                silhouette: true,
-                boundary: true,
-                crease: true,
-                material: false,
-            },
-            ..LineOptions::default()
+        let opts = {
+            let mut o = LineOptions::default();
+            o.types = {
+                let mut o = LineTypes::none();
+                o.silhouette = true;
+                o.boundary = true;
+                o.crease = true;
+                o
+            };
+            o
         };
         let a = extract(&mesh, &ours, view, &opts);
         let b = extract(&mesh, &real, view, &opts);

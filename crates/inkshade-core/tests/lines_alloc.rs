@@ -39,13 +39,15 @@ static GLOBAL: Counting = Counting;
 fn extraction_allocates_nothing_after_warm_up() {
     let mesh = blob(160);
     let topo = support::build_topology(&mesh);
-    let opts = LineOptions {
-        types: LineTypes {
-            crease: true,
-            ..LineTypes::default()
-        },
-        crease_angle_deg: 15.0,
-        ..LineOptions::default()
+    let opts = {
+        let mut o = LineOptions::default();
+        o.types = {
+            let mut o = LineTypes::default();
+            o.crease = true;
+            o
+        };
+        o.crease_angle_deg = 15.0;
+        o
     };
     let views: Vec<Viewpoint> = (0..6)
         .map(|k| {

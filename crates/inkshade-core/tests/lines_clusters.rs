@@ -49,15 +49,13 @@ impl Rng {
 }
 
 fn sil_only() -> LineOptions {
-    LineOptions {
-        types: LineTypes {
-            silhouette: true,
-            boundary: false,
-            crease: false,
-            material: false,
-        },
-        ..LineOptions::default()
-    }
+    let mut o = LineOptions::default();
+    o.types = {
+        let mut o = LineTypes::none();
+        o.silhouette = true;
+        o
+    };
+    o
 }
 
 fn bounds(mesh: &Mesh) -> (Vec3, f32) {
@@ -187,22 +185,27 @@ fn check(name: &str, mesh: &Mesh, topo: &Topology, views: &[Viewpoint]) -> usize
         with_lines += usize::from(!want.is_empty());
     }
     // With the view-independent lines on, the same silhouettes merged in edge order.
-    let all = LineOptions {
-        types: LineTypes {
-            silhouette: true,
-            boundary: true,
-            crease: true,
-            material: true,
-        },
-        crease_angle_deg: 30.0,
-        ..LineOptions::default()
+    let all = {
+        let mut o = LineOptions::default();
+        o.types = {
+            let mut o = LineTypes::none();
+            o.silhouette = true;
+            o.boundary = true;
+            o.crease = true;
+            o.material = true;
+            o
+        };
+        o.crease_angle_deg = 30.0;
+        o
     };
-    let no_sil = LineOptions {
-        types: LineTypes {
-            silhouette: false,
-            ..all.types
-        },
-        ..all
+    let no_sil = {
+        let mut o = all;
+        o.types = {
+            let mut o = all.types;
+            o.silhouette = false;
+            o
+        };
+        o
     };
     let static_lines = LineExtractor::new()
         .extract(mesh, topo, &views[0], &no_sil)
@@ -517,9 +520,10 @@ fn check_history(
     views: &[Viewpoint],
     deg: f32,
 ) -> (usize, usize, usize) {
-    let opts = LineOptions {
-        facing_hysteresis_deg: deg,
-        ..sil_only()
+    let opts = {
+        let mut o = sil_only();
+        o.facing_hysteresis_deg = deg;
+        o
     };
     let sin_h = opts.hysteresis_sin();
     let mut ex = LineExtractor::new();
@@ -612,9 +616,10 @@ fn hysteresis_on_real_models_matches_its_reference() {
 fn reset_history_makes_the_next_frame_plain() {
     let mesh = blob(120);
     let topo = real_topology(&mesh);
-    let opts = LineOptions {
-        facing_hysteresis_deg: 10.0,
-        ..sil_only()
+    let opts = {
+        let mut o = sil_only();
+        o.facing_hysteresis_deg = 10.0;
+        o
     };
     let views = orbit(&mesh, 12, 2.0, false);
     let mut ex = LineExtractor::new();

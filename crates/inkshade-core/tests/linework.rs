@@ -34,9 +34,10 @@ fn min_length_drops_only_short_strokes() {
     let mesh = two_spheres(small);
     let topo = Topology::build(&mesh, 1e-6);
     let bounds = mesh.bounds().expect("bounds");
-    let params = CameraParams {
-        ortho: true,
-        ..CameraParams::default()
+    let params = {
+        let mut o = CameraParams::default();
+        o.ortho = true;
+        o
     };
     let camera = Camera::frame(bounds, &params, 512, 512);
     // Orthographic from +Z: each sphere's silhouette is its equator, a closed loop of

@@ -262,14 +262,11 @@ fn qi_counts_two_spheres() {
         0.5,
     );
     // Without exact counting, hidden pieces report "at least one".
-    let fast = split(
-        &mesh,
-        &set,
-        &VisibilityOptions {
-            exact_qi: false,
-            ..VisibilityOptions::default()
-        },
-    );
+    let fast = split(&mesh, &set, &{
+        let mut o = VisibilityOptions::default();
+        o.exact_qi = false;
+        o
+    });
     let qis: Vec<u32> = fast.pieces.iter().map(|p| p.qi).collect();
     assert_eq!(qis, [0, 1, 0]);
 }
@@ -318,11 +315,12 @@ fn ray_epsilon_is_relative_to_scene_size() {
 }
 
 fn camera_for(mesh: &Mesh, yaw: f32, pitch: f32, ortho: bool) -> Camera {
-    let params = CameraParams {
-        yaw_deg: yaw,
-        pitch_deg: pitch,
-        ortho,
-        ..CameraParams::default()
+    let params = {
+        let mut o = CameraParams::default();
+        o.yaw_deg = yaw;
+        o.pitch_deg = pitch;
+        o.ortho = ortho;
+        o
     };
     Camera::frame(mesh.bounds().unwrap(), &params, 800, 600)
 }
@@ -508,12 +506,10 @@ fn svg_output_is_well_formed() {
         let (mesh, topo) = (prepared.mesh, prepared.topology);
         let cam = camera_for(&mesh, 35.0, 25.0, false);
         let view = viewpoint(&cam);
-        let lopts = LineOptions {
-            types: inkshade_core::lines::LineTypes {
-                crease: true,
-                ..Default::default()
-            },
-            ..LineOptions::default()
+        let lopts = {
+            let mut o = LineOptions::default();
+            o.types.crease = true;
+            o
         };
         let set = strokes_for(&mesh, &topo, &view, &lopts);
         let light = Vec3::new(0.3, 0.8, 0.5).normalize();
@@ -523,15 +519,16 @@ fn svg_output_is_well_formed() {
         let title = format!("{name} <test> & \"quotes\"");
         let bvh = Bvh::build(&mesh);
         for mode in [LineMode::Strokes, LineMode::Plotter] {
-            let opts = SvgOptions {
-                width: 800,
-                height: 600,
-                mode,
-                hidden: HiddenLines::Dashed,
-                background: Some(Vec4::ONE),
-                raster_png: Some(&[0x89, b'P', b'N', b'G']),
-                title: Some(&title),
-                bands: Some(BandLayer {
+            let opts = {
+                let mut o = SvgOptions::default();
+                o.width = 800;
+                o.height = 600;
+                o.mode = mode;
+                o.hidden = HiddenLines::Dashed;
+                o.background = Some(Vec4::ONE);
+                o.raster_png = Some(&[0x89, b'P', b'N', b'G']);
+                o.title = Some(&title);
+                o.bands = Some(BandLayer {
                     spec: BandSpec {
                         field: BandField::Vertex {
                             diffuse: &diffuse,
@@ -541,8 +538,8 @@ fn svg_output_is_well_formed() {
                     },
                     colors: &colors,
                     options: BandOptions::default(),
-                }),
-                ..SvgOptions::default()
+                });
+                o
             };
             let out = render_svg(&mesh, &topo, &bvh, &set, &cam, &opts, &[]).expect("render");
             assert!(out.svg.starts_with("<?xml"));
@@ -862,11 +859,12 @@ fn models_from_disk() {
     let cam = camera_for(&mesh, 20.0, 10.0, false);
     let view = viewpoint(&cam);
     let set = strokes_for(&mesh, &topo, &view, &LineOptions::default());
-    let opts = SvgOptions {
-        width: 800,
-        height: 600,
-        hidden: HiddenLines::Dashed,
-        ..SvgOptions::default()
+    let opts = {
+        let mut o = SvgOptions::default();
+        o.width = 800;
+        o.height = 600;
+        o.hidden = HiddenLines::Dashed;
+        o
     };
     let bvh = Bvh::build(&mesh);
     let out = render_svg(&mesh, &topo, &bvh, &set, &cam, &opts, &[]).unwrap();

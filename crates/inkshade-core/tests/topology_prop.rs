@@ -45,11 +45,13 @@ fn options() -> impl Strategy<Value = PrepareOptions> {
         any::<bool>(),
         any::<bool>(),
     )
-        .prop_map(|(w, c, f, g)| PrepareOptions {
-            weld_tolerance: w,
-            crease_angle_deg: c,
-            fix_orientation: f,
-            generate_normals: g,
+        .prop_map(|(w, c, f, g)| {
+            let mut o = PrepareOptions::default();
+            o.weld_tolerance = w;
+            o.crease_angle_deg = c;
+            o.fix_orientation = f;
+            o.generate_normals = g;
+            o
         })
 }
 
@@ -78,7 +80,13 @@ proptest! {
         let Ok(caps) = HoleCaps::build(&p) else { return Ok(()); };
         prop_assert!(caps.hole_count() > 0 && caps.triangle_count() >= caps.hole_count());
         let Some(b) = p.mesh.bounds() else { return Ok(()); };
-        let params = CameraParams { yaw_deg: yaw, pitch_deg: pitch, ortho, ..Default::default() };
+        let params = {
+            let mut o = CameraParams::default();
+            o.yaw_deg = yaw;
+            o.pitch_deg = pitch;
+            o.ortho = ortho;
+            o
+        };
         let cam = Camera::frame(b, &params, 64, 48);
         for r in caps.facing_rects(&cam) {
             prop_assert!(r[0] < r[2] && r[1] < r[3] && r[2] <= 64 && r[3] <= 48, "{:?}", r);
@@ -110,7 +118,14 @@ proptest! {
         let caps = HoleCaps::build(&p).expect("one flat hole is patched");
         prop_assert_eq!(caps.hole_count(), 1);
         let b = p.mesh.bounds().expect("bounds");
-        let params = CameraParams { yaw_deg: yaw, pitch_deg: pitch, ortho, distance, ..Default::default() };
+        let params = {
+            let mut o = CameraParams::default();
+            o.yaw_deg = yaw;
+            o.pitch_deg = pitch;
+            o.ortho = ortho;
+            o.distance = distance;
+            o
+        };
         let cam = Camera::frame(b, &params, 64, 48);
         for r in caps.facing_rects(&cam) {
             prop_assert!(r[0] < r[2] && r[1] < r[3] && r[2] <= 64 && r[3] <= 48, "{:?}", r);
@@ -209,9 +224,10 @@ fn closed_meshes_are_reported_closed() {
     let p = prepare(open, &opts).expect("prepare");
     assert!(p.report.boundary_edges > 0 && !p.report.is_closed());
     // Without the orientation pass, nothing says the faces point outward.
-    let unoriented = PrepareOptions {
-        fix_orientation: false,
-        ..PrepareOptions::default()
+    let unoriented = {
+        let mut o = PrepareOptions::default();
+        o.fix_orientation = false;
+        o
     };
     let p = prepare(procedural::uv_sphere(8, 16), &unoriented).expect("prepare");
     assert!(!p.report.is_closed());

@@ -51,14 +51,16 @@ fn main() {
             ms(gpu.upload_time())
         );
         for aa in [AaMode::None, AaMode::All] {
-            let params = ShadingParams {
-                aa,
-                ..ShadingParams::default()
+            let params = {
+                let mut o = ShadingParams::default();
+                o.aa = aa;
+                o
             };
-            let opts = FrameOptions {
-                width: w,
-                height: h,
-                ..Default::default()
+            let opts = {
+                let mut o = FrameOptions::default();
+                o.width = w;
+                o.height = h;
+                o
             };
             let t = Instant::now();
             if let Err(e) = r.render(&gpu, &camera, &params, &opts) {

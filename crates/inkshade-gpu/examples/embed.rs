@@ -71,16 +71,18 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     mesh.set_closed(prepared.report.is_closed());
     let bounds = prepared.mesh.bounds().ok_or("the knot has no vertices")?;
 
-    let opts = FrameOptions {
-        width: SIZE,
-        height: SIZE,
-        ..FrameOptions::default()
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = SIZE;
+        o.height = SIZE;
+        o
     };
     let shading = ShadingParams::default();
     for frame in 0..4 {
-        let params = CameraParams {
-            yaw_deg: 30.0 * frame as f32,
-            ..CameraParams::default()
+        let params = {
+            let mut o = CameraParams::default();
+            o.yaw_deg = 30.0 * frame as f32;
+            o
         };
         let camera = Camera::frame(bounds, &params, SIZE, SIZE);
         let target = ViewTarget {

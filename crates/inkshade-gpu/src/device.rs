@@ -21,6 +21,7 @@ pub enum BackendChoice {
 
 /// How to create a [`Renderer`](crate::Renderer).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct GpuOptions {
     /// The backend; `None` means [`BackendChoice::Auto`]. An explicit Vulkan or GL choice wins
     /// over the `WGPU_BACKEND` environment variable. Ignored by

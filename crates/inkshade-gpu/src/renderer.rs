@@ -25,6 +25,7 @@ use crate::tuning::RasterTuning;
 
 /// What one frame should look like.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct FrameOptions {
     /// Image width in pixels (1 to the device's `max_texture_dimension_2d`). Default: 512.
     pub width: u32,
@@ -628,9 +629,10 @@ impl Renderer {
             return Ok(());
         };
         const SIDE: u32 = 16;
-        let camera_params = CameraParams {
-            ortho: kind.ortho,
-            ..CameraParams::default()
+        let camera_params = {
+            let mut o = CameraParams::default();
+            o.ortho = kind.ortho;
+            o
         };
         let camera = Camera::frame(bounds, &camera_params, SIDE, SIDE);
         let opts = FrameOptions {

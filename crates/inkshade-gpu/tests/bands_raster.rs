@@ -50,12 +50,11 @@ fn camera(mesh: &Mesh, params: &CameraParams) -> Camera {
 
 /// Toon shading, hard band edges (no anti-aliasing), optionally with the highlight.
 fn toon(specular: bool) -> ShadingParams {
-    ShadingParams {
-        shading: ShadingModel::Toon,
-        aa: AaMode::None,
-        specular_enabled: specular,
-        ..ShadingParams::default()
-    }
+    let mut o = ShadingParams::default();
+    o.shading = ShadingModel::Toon;
+    o.aa = AaMode::None;
+    o.specular_enabled = specular;
+    o
 }
 
 /// Pixels per band (shadow, lit, highlight when enabled) of the GPU rendering: each opaque
@@ -68,11 +67,12 @@ fn raster_counts(
     p: &ShadingParams,
 ) -> (Vec<f64>, usize) {
     let gpu = r.upload(mesh).expect("upload");
-    let opts = FrameOptions {
-        width: SIZE,
-        height: SIZE,
-        background: [0.0; 4],
-        ..FrameOptions::default()
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = SIZE;
+        o.height = SIZE;
+        o.background = [0.0; 4];
+        o
     };
     let img = r.render(&gpu, cam, p, &opts).expect("render").image;
     // The tones of the toon model (Eq. 3 and 5): ambient, ambient + diffuse, and the highlight
@@ -234,10 +234,11 @@ const HIGHLIGHT_BOUND: f64 = 0.01;
 
 fn views() -> Vec<CameraParams> {
     [(0.0, 0.0), (40.0, 20.0), (-120.0, -10.0)]
-        .map(|(yaw_deg, pitch_deg)| CameraParams {
-            yaw_deg,
-            pitch_deg,
-            ..CameraParams::default()
+        .map(|(yaw_deg, pitch_deg)| {
+            let mut o = CameraParams::default();
+            o.yaw_deg = yaw_deg;
+            o.pitch_deg = pitch_deg;
+            o
         })
         .to_vec()
 }

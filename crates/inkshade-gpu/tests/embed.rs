@@ -59,19 +59,21 @@ fn a_view_of_the_callers_device_gets_the_read_back_image() {
         host.upload(&mesh).expect("upload"),
     );
     let cam = Camera::frame(common::unit_bounds(), &CameraParams::default(), SIZE, SIZE);
-    let opts = FrameOptions {
-        width: SIZE,
-        height: SIZE,
-        ..Default::default()
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = SIZE;
+        o.height = SIZE;
+        o
     };
     for format in [
         wgpu::TextureFormat::Rgba8UnormSrgb,
         wgpu::TextureFormat::Bgra8UnormSrgb,
     ] {
         for aa in [AaMode::None, AaMode::All] {
-            let p = ShadingParams {
-                aa,
-                ..ShadingParams::default()
+            let p = {
+                let mut o = ShadingParams::default();
+                o.aa = aa;
+                o
             };
             let want = own.render(&a, &cam, &p, &opts).expect("render");
             let texture = device.create_texture(&wgpu::TextureDescriptor {

@@ -117,11 +117,12 @@ fn golden_images() {
         let gpu = renderer.upload(mesh).expect("upload");
         let bounds = gpu.bounds().unwrap_or(common::unit_bounds());
         let camera = Camera::frame(bounds, &case.camera, SIZE, SIZE);
-        let opts = FrameOptions {
-            width: SIZE,
-            height: SIZE,
-            background: [1.0, 1.0, 1.0, 1.0],
-            ..Default::default()
+        let opts = {
+            let mut o = FrameOptions::default();
+            o.width = SIZE;
+            o.height = SIZE;
+            o.background = [1.0, 1.0, 1.0, 1.0];
+            o
         };
         let mut linework = Linework::new();
         let strokes = case.lines.as_ref().map(|l| {

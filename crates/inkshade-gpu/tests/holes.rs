@@ -37,15 +37,17 @@ fn prepared(mesh: Mesh) -> Prepared {
 }
 
 fn frame(r: &mut Renderer, mesh: &inkshade_gpu::GpuMesh, cam: &Camera) -> Frame {
-    let p = ShadingParams {
-        aa: AaMode::None,
-        ..ShadingParams::default()
+    let p = {
+        let mut o = ShadingParams::default();
+        o.aa = AaMode::None;
+        o
     };
-    let opts = FrameOptions {
-        width: SIZE,
-        height: SIZE,
-        background: [0.0; 4],
-        ..Default::default()
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = SIZE;
+        o.height = SIZE;
+        o.background = [0.0; 4];
+        o
     };
     r.render(mesh, cam, &p, &opts).expect("render")
 }
@@ -76,10 +78,11 @@ fn check(
     let sphere = p.mesh.bounding_sphere().expect("a sphere");
     let (mut culled, mut redrawn, mut worst_closed) = (0, 0, 0);
     for &(yaw, pitch) in views {
-        let params = CameraParams {
-            yaw_deg: yaw,
-            pitch_deg: pitch,
-            ..Default::default()
+        let params = {
+            let mut o = CameraParams::default();
+            o.yaw_deg = yaw;
+            o.pitch_deg = pitch;
+            o
         };
         let cam = Camera::frame_sphere(sphere.0, sphere.1, &params, SIZE, SIZE);
         let reference = frame(r, &plain, &cam);

@@ -37,9 +37,10 @@ fn render(shading: &ShadingParams, lines: &LineStyle, surface: bool) -> Option<I
     let prepared = prepare(uv_sphere(48, 96), &PrepareOptions::default()).expect("sphere");
     let camera = Camera::frame(
         common::unit_bounds(),
-        &CameraParams {
-            ortho: true,
-            ..CameraParams::default()
+        &{
+            let mut o = CameraParams::default();
+            o.ortho = true;
+            o
         },
         SIZE,
         SIZE,
@@ -49,11 +50,13 @@ fn render(shading: &ShadingParams, lines: &LineStyle, surface: bool) -> Option<I
         .frame(&prepared.mesh, &prepared.topology, &camera, shading, lines)
         .expect("lines");
     let gpu = renderer.upload(&prepared.mesh).expect("upload");
-    let opts = FrameOptions {
-        width: SIZE,
-        height: SIZE,
-        background: [1.0; 4],
-        surface,
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = SIZE;
+        o.height = SIZE;
+        o.background = [1.0; 4];
+        o.surface = surface;
+        o
     };
     match renderer.render_lines(
         &gpu,
@@ -74,17 +77,19 @@ fn render(shading: &ShadingParams, lines: &LineStyle, surface: bool) -> Option<I
 #[test]
 fn strokes_are_thicker_on_the_dark_side() {
     // Light from the right of the image: the left silhouette is in the shadow tone.
-    let shading = ShadingParams {
-        light: glam::Vec3::X,
-        diffuse_threshold: 0.0,
-        ..ShadingParams::default()
+    let shading = {
+        let mut o = ShadingParams::default();
+        o.light = glam::Vec3::X;
+        o.diffuse_threshold = 0.0;
+        o
     };
-    let lines = LineStyle {
-        enabled: true,
-        width_min: 1.5,
-        width_max: 7.0,
-        taper_px: 0.0,
-        ..LineStyle::default()
+    let lines = {
+        let mut o = LineStyle::default();
+        o.enabled = true;
+        o.width_min = 1.5;
+        o.width_max = 7.0;
+        o.taper_px = 0.0;
+        o
     };
     let Some(img) = render(&shading, &lines, false) else {
         return;
@@ -105,10 +110,11 @@ fn strokes_are_thicker_on_the_dark_side() {
     );
 
     // Constant width: both sides the same.
-    let flat = LineStyle {
-        stylized: false,
-        width_min: 4.0,
-        ..lines
+    let flat = {
+        let mut o = lines;
+        o.stylized = false;
+        o.width_min = 4.0;
+        o
     };
     let Some(img) = render(&shading, &flat, false) else {
         return;
@@ -126,11 +132,12 @@ fn silhouette_hugs_the_shaded_disk() {
     // Toon shading plus lines: the outline is centred on the sphere's edge, so the shaded
     // disk meets the stroke with no background gap between them, on every row.
     let shading = ShadingParams::default();
-    let lines = LineStyle {
-        enabled: true,
-        width_min: 3.0,
-        width_max: 3.0,
-        ..LineStyle::default()
+    let lines = {
+        let mut o = LineStyle::default();
+        o.enabled = true;
+        o.width_min = 3.0;
+        o.width_max = 3.0;
+        o
     };
     let Some(img) = render(&shading, &lines, true) else {
         return;

@@ -72,15 +72,17 @@ fn overlay_runs_after_the_mesh_pass() {
     let Some(mut r) = renderer() else { return };
     let mesh = r.upload(&procedural::uv_sphere(16, 32)).expect("upload");
     let cam = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 64);
-    let opts = FrameOptions {
-        width: 64,
-        height: 64,
-        ..Default::default()
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = 64;
+        o.height = 64;
+        o
     };
     for (aa, samples) in [(AaMode::None, 1), (AaMode::All, 4)] {
-        let params = ShadingParams {
-            aa,
-            ..ShadingParams::default()
+        let params = {
+            let mut o = ShadingParams::default();
+            o.aa = aa;
+            o
         };
         let mut overlay = ClearToRed {
             calls: 0,
@@ -118,11 +120,12 @@ fn surface_off_draws_only_the_background() {
     let Some(mut r) = renderer() else { return };
     let mesh = r.upload(&procedural::uv_sphere(16, 32)).expect("upload");
     let cam = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 64);
-    let mut opts = FrameOptions {
-        width: 64,
-        height: 64,
-        background: [0.0, 0.0, 1.0, 1.0],
-        ..Default::default()
+    let mut opts = {
+        let mut o = FrameOptions::default();
+        o.width = 64;
+        o.height = 64;
+        o.background = [0.0, 0.0, 1.0, 1.0];
+        o
     };
     let params = ShadingParams::default();
     let shaded = r.render(&mesh, &cam, &params, &opts).expect("render").image;
@@ -183,15 +186,18 @@ fn opaque_backgrounds_give_opaque_images() {
     for aa in [AaMode::None, AaMode::Msaa, AaMode::All] {
         for surface in [true, false] {
             for background in [[1.0, 1.0, 1.0, 1.0], [0.2, 0.5, 0.9, 1.0]] {
-                let opts = FrameOptions {
-                    width: size,
-                    height: size,
-                    surface,
-                    background,
+                let opts = {
+                    let mut o = FrameOptions::default();
+                    o.width = size;
+                    o.height = size;
+                    o.surface = surface;
+                    o.background = background;
+                    o
                 };
-                let params = ShadingParams {
-                    aa,
-                    ..ShadingParams::default()
+                let params = {
+                    let mut o = ShadingParams::default();
+                    o.aa = aa;
+                    o
                 };
                 let img = r
                     .render_lines(
@@ -229,16 +235,18 @@ fn strokes_are_hidden_by_the_surface() {
     let (mesh, cam) = sphere_scene(&mut r, size);
     let y = size as f32 / 2.0;
     for aa in [AaMode::None, AaMode::All] {
-        let params = ShadingParams {
-            aa,
-            ..ShadingParams::default()
+        let params = {
+            let mut o = ShadingParams::default();
+            o.aa = aa;
+            o
         };
         for surface in [true, false] {
-            let opts = FrameOptions {
-                width: size,
-                height: size,
-                surface,
-                ..Default::default()
+            let opts = {
+                let mut o = FrameOptions::default();
+                o.width = size;
+                o.height = size;
+                o.surface = surface;
+                o
             };
             let dark = |img: &inkshade_gpu::Image, x: u32| {
                 img.pixel(x, y as u32)
@@ -302,10 +310,11 @@ fn the_stroke_layer_keeps_nothing_of_earlier_frames() {
     let size = 96;
     let (mesh, cam) = sphere_scene(&mut r, size);
     let (fresh_mesh, _) = sphere_scene(&mut fresh, size);
-    let opts = FrameOptions {
-        width: size,
-        height: size,
-        ..Default::default()
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = size;
+        o.height = size;
+        o
     };
     let params = ShadingParams::default();
     let draw = |r: &mut inkshade_gpu::Renderer,
@@ -335,10 +344,11 @@ fn the_stroke_layer_keeps_nothing_of_earlier_frames() {
         Err(e) => panic!("render: {e}"),
     };
     // Other strokes, no strokes, and another size first.
-    let small = FrameOptions {
-        width: 64,
-        height: 48,
-        ..opts
+    let small = {
+        let mut o = opts;
+        o.width = 64;
+        o.height = 48;
+        o
     };
     let small_cam = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 48);
     let empty = inkshade_core::stroke::StrokeMesh::default();

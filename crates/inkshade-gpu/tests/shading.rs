@@ -27,34 +27,33 @@ fn sphere(r: &mut Renderer) -> GpuMesh {
 }
 
 fn ortho_camera(yaw: f32) -> Camera {
-    let p = CameraParams {
-        ortho: true,
-        yaw_deg: yaw,
-        ..Default::default()
+    let p = {
+        let mut o = CameraParams::default();
+        o.ortho = true;
+        o.yaw_deg = yaw;
+        o
     };
     Camera::frame(unit_bounds(), &p, SIZE, SIZE)
 }
 
 fn transparent() -> FrameOptions {
-    FrameOptions {
-        width: SIZE,
-        height: SIZE,
-        background: [0.0; 4],
-        ..Default::default()
-    }
+    let mut o = FrameOptions::default();
+    o.width = SIZE;
+    o.height = SIZE;
+    o.background = [0.0; 4];
+    o
 }
 
 /// Toon, no highlight, no AA, head-on light.
 fn flat_params(t_h: f32) -> ShadingParams {
-    ShadingParams {
-        shading: ShadingModel::Toon,
-        diffuse_threshold: t_h,
-        specular_enabled: false,
-        aa: AaMode::None,
-        light: Vec3::Z,
-        light_space: LightSpace::View,
-        ..ShadingParams::default()
-    }
+    let mut o = ShadingParams::default();
+    o.shading = ShadingModel::Toon;
+    o.diffuse_threshold = t_h;
+    o.specular_enabled = false;
+    o.aa = AaMode::None;
+    o.light = Vec3::Z;
+    o.light_space = LightSpace::View;
+    o
 }
 
 fn render(r: &mut Renderer, mesh: &GpuMesh, cam: &Camera, p: &ShadingParams) -> Image {
@@ -113,9 +112,10 @@ fn flat_colour_at_threshold_ends() {
     let mesh = sphere(&mut r);
     let cam = ortho_camera(0.0);
     for (t_h, want_lit) in [(-1.0f32, true), (1.0, false)] {
-        let p = ShadingParams {
-            light: Vec3::new(1.0, 0.3, 0.2),
-            ..flat_params(t_h)
+        let p = {
+            let mut o = flat_params(t_h);
+            o.light = Vec3::new(1.0, 0.3, 0.2);
+            o
         };
         let img = render(&mut r, &mesh, &cam, &p);
         let (n_sphere, _) = sphere_radius(&img);
@@ -138,11 +138,12 @@ fn phong_highlight_disk_radius() {
     let mesh = sphere(&mut r);
     let cam = ortho_camera(0.0);
     for t_s in [0.95f32, 0.5] {
-        let p = ShadingParams {
-            specular_enabled: true,
-            specular: SpecularModel::Phong,
-            specular_threshold: t_s,
-            ..flat_params(-1.0)
+        let p = {
+            let mut o = flat_params(-1.0);
+            o.specular_enabled = true;
+            o.specular = SpecularModel::Phong;
+            o.specular_threshold = t_s;
+            o
         };
         let img = render(&mut r, &mesh, &cam, &p);
         let (_, big_r) = sphere_radius(&img);
@@ -212,32 +213,37 @@ fn gpu_matches_cpu_shade() {
     let mesh = sphere(&mut r);
     let light = Vec3::new(1.0, 1.0, 2.0);
     let cases = [
-        ShadingParams {
-            aa: AaMode::None,
-            light,
-            ..ShadingParams::default()
+        {
+            let mut o = ShadingParams::default();
+            o.aa = AaMode::None;
+            o.light = light;
+            o
         },
-        ShadingParams {
-            aa: AaMode::All,
-            light,
-            ..ShadingParams::default()
+        {
+            let mut o = ShadingParams::default();
+            o.aa = AaMode::All;
+            o.light = light;
+            o
         },
-        ShadingParams {
-            shading: ShadingModel::Phong,
-            aa: AaMode::None,
-            light,
-            ..ShadingParams::default()
+        {
+            let mut o = ShadingParams::default();
+            o.shading = ShadingModel::Phong;
+            o.aa = AaMode::None;
+            o.light = light;
+            o
         },
-        ShadingParams {
-            specular: SpecularModel::Blinn,
-            specular_threshold: 0.97,
-            diffuse_material: Some(Vec3::new(0.1, 0.5, 0.9)),
-            aa: AaMode::None,
-            light: Vec3::new(-1.0, 0.5, 1.0),
-            ..ShadingParams::default()
+        {
+            let mut o = ShadingParams::default();
+            o.specular = SpecularModel::Blinn;
+            o.specular_threshold = 0.97;
+            o.diffuse_material = Some(Vec3::new(0.1, 0.5, 0.9));
+            o.aa = AaMode::None;
+            o.light = Vec3::new(-1.0, 0.5, 1.0);
+            o
         },
-        ShadingParams {
-            bands: vec![
+        {
+            let mut o = ShadingParams::default();
+            o.bands = vec![
                 Band {
                     threshold: 0.1,
                     color: Vec3::splat(0.4),
@@ -246,24 +252,25 @@ fn gpu_matches_cpu_shade() {
                     threshold: 0.6,
                     color: Vec3::new(1.0, 0.9, 0.8),
                 },
-            ],
-            rim: Some(Rim {
+            ];
+            o.rim = Some(Rim {
                 color: Vec3::new(0.0, 0.2, 0.4),
                 threshold: 0.5,
                 lit_only: true,
-            }),
-            ambient_material: Some(Vec3::new(0.2, 0.2, 0.5)),
-            aa: AaMode::None,
-            light,
-            ..ShadingParams::default()
+            });
+            o.ambient_material = Some(Vec3::new(0.2, 0.2, 0.5));
+            o.aa = AaMode::None;
+            o.light = light;
+            o
         },
         // The paper's per-vertex colour, Gouraud-interpolated: exact away from band edges
         // (a triangle spans up to about 0.035 in L·n and 0.07 in R·v here).
-        ShadingParams {
-            evaluate: Evaluate::Vertex,
-            aa: AaMode::None,
-            light,
-            ..ShadingParams::default()
+        {
+            let mut o = ShadingParams::default();
+            o.evaluate = Evaluate::Vertex;
+            o.aa = AaMode::None;
+            o.light = light;
+            o
         },
     ];
     for p in &cases {
@@ -306,9 +313,10 @@ fn analytic_aa_softens_only_band_edges() {
 
     // Analytic AA only: intermediate tones appear on a ring at the band edge, nowhere else,
     // and the silhouette stays hard (no MSAA).
-    let soft = ShadingParams {
-        aa: AaMode::Analytic,
-        ..hard.clone()
+    let soft = {
+        let mut o = hard.clone();
+        o.aa = AaMode::Analytic;
+        o
     };
     let img = render(&mut r, &mesh, &cam, &soft);
     let (_, big_r) = sphere_radius(&img);
@@ -342,9 +350,10 @@ fn analytic_aa_softens_only_band_edges() {
     );
 
     // MSAA: the silhouette gets partial coverage.
-    let msaa = ShadingParams {
-        aa: AaMode::Msaa,
-        ..hard
+    let msaa = {
+        let mut o = hard;
+        o.aa = AaMode::Msaa;
+        o
     };
     let img = render(&mut r, &mesh, &cam, &msaa);
     let partial = img
@@ -371,18 +380,20 @@ fn world_and_view_light_spaces() {
             .collect();
         xs.iter().sum::<f32>() / xs.len().max(1) as f32
     };
-    let world = ShadingParams {
-        light: Vec3::Z,
-        light_space: LightSpace::World,
-        ..flat_params(0.5)
+    let world = {
+        let mut o = flat_params(0.5);
+        o.light = Vec3::Z;
+        o.light_space = LightSpace::World;
+        o
     };
     let lit = srgb8(shade(&world, Vec3::Z, Vec3::Z, Vec3::Z, BASE));
     let img = render(&mut r, &mesh, &cam, &world);
     assert!(mean_lit_x(&img, lit) < SIZE as f32 * 0.4);
-    let view = ShadingParams {
-        light: Vec3::X,
-        light_space: LightSpace::View,
-        ..flat_params(0.5)
+    let view = {
+        let mut o = flat_params(0.5);
+        o.light = Vec3::X;
+        o.light_space = LightSpace::View;
+        o
     };
     let img = render(&mut r, &mesh, &cam, &view);
     assert!(mean_lit_x(&img, lit) > SIZE as f32 * 0.6);
@@ -492,9 +503,10 @@ fn background_and_alpha() {
         // Straight alpha in, straight alpha out.
         ([1.0, 0.0, 0.0, 0.5], [255, 0, 0, 128]),
     ] {
-        let opts = FrameOptions {
-            background: bg,
-            ..transparent()
+        let opts = {
+            let mut o = transparent();
+            o.background = bg;
+            o
         };
         let img = r.render(&mesh, &cam, &p, &opts).expect("render").image;
         assert_eq!(img.pixel(0, 0), Some(want), "background {bg:?}");
@@ -515,10 +527,11 @@ fn steady_frames_reuse_targets_and_repeat_exactly() {
     assert!(t.render > std::time::Duration::ZERO && t.readback > std::time::Duration::ZERO);
     // Another size, then back.
     let small = Camera::frame(unit_bounds(), &CameraParams::default(), 64, 48);
-    let opts = FrameOptions {
-        width: 64,
-        height: 48,
-        ..Default::default()
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = 64;
+        o.height = 48;
+        o
     };
     let img = r
         .render(&mesh, &small, &p, &opts)
@@ -565,17 +578,20 @@ fn bad_values_are_refused() {
     let mesh = sphere(&mut r);
     let cam = ortho_camera(0.0);
     for bad in [
-        ShadingParams {
-            diffuse_threshold: 1.5,
-            ..Default::default()
+        {
+            let mut o = ShadingParams::default();
+            o.diffuse_threshold = 1.5;
+            o
         },
-        ShadingParams {
-            diffuse_threshold: -1.5,
-            ..Default::default()
+        {
+            let mut o = ShadingParams::default();
+            o.diffuse_threshold = -1.5;
+            o
         },
-        ShadingParams {
-            specular_threshold: f32::NAN,
-            ..Default::default()
+        {
+            let mut o = ShadingParams::default();
+            o.specular_threshold = f32::NAN;
+            o
         },
     ] {
         match r.render(&mesh, &cam, &bad, &transparent()) {
@@ -585,10 +601,11 @@ fn bad_values_are_refused() {
     }
     let max = r.max_image_side();
     for (w, h) in [(0, 10), (10, 0), (max + 1, 10)] {
-        let opts = FrameOptions {
-            width: w,
-            height: h,
-            ..Default::default()
+        let opts = {
+            let mut o = FrameOptions::default();
+            o.width = w;
+            o.height = h;
+            o
         };
         match r.render(&mesh, &cam, &ShadingParams::default(), &opts) {
             Err(e @ GpuError::InvalidSize { .. }) => {
@@ -629,22 +646,25 @@ fn coverage_culling_changes_no_pixel() {
             (97, 203, 140.0, true, AaMode::Analytic),
             (320, 240, 75.0, false, AaMode::All),
         ] {
-            let params = CameraParams {
-                yaw_deg: yaw,
-                pitch_deg: 25.0,
-                ortho,
-                ..Default::default()
+            let params = {
+                let mut o = CameraParams::default();
+                o.yaw_deg = yaw;
+                o.pitch_deg = 25.0;
+                o.ortho = ortho;
+                o
             };
             let cam = Camera::frame(bounds, &params, w, h);
-            let p = ShadingParams {
-                aa,
-                ..ShadingParams::default()
+            let p = {
+                let mut o = ShadingParams::default();
+                o.aa = aa;
+                o
             };
-            let opts = FrameOptions {
-                width: w,
-                height: h,
-                background: [0.0; 4],
-                ..Default::default()
+            let opts = {
+                let mut o = FrameOptions::default();
+                o.width = w;
+                o.height = h;
+                o.background = [0.0; 4];
+                o
             };
             let mut shot = |on: bool| {
                 r.set_raster_tuning(RasterTuning {
@@ -707,14 +727,16 @@ fn culling_closed_meshes_keeps_the_image() {
             (200.0, -40.0, AaMode::All, false),
             (45.0, 35.0, AaMode::None, true),
         ] {
-            let p = ShadingParams {
-                aa,
-                ..ShadingParams::default()
+            let p = {
+                let mut o = ShadingParams::default();
+                o.aa = aa;
+                o
             };
-            let params = CameraParams {
-                yaw_deg: yaw,
-                pitch_deg: pitch,
-                ..Default::default()
+            let params = {
+                let mut o = CameraParams::default();
+                o.yaw_deg = yaw;
+                o.pitch_deg = pitch;
+                o
             };
             let cam = if tight {
                 Camera::frame_sphere(sphere.0, sphere.1, &params, SIZE, SIZE)
@@ -762,9 +784,10 @@ fn culling_closed_meshes_keeps_the_image() {
         // The eye at the centre of the bounding box: inside the cube, every face is a back
         // face, so a culled frame would be empty.
         if builtin == "cube" {
-            let params = CameraParams {
-                distance: Some(1e-3),
-                ..Default::default()
+            let params = {
+                let mut o = CameraParams::default();
+                o.distance = Some(1e-3);
+                o
             };
             let cam = Camera::frame(bounds, &params, SIZE, SIZE);
             let Frame { image: b, report } = frame(&mut r, &closed, &cam, &flat_params(0.5));
@@ -822,10 +845,11 @@ fn vertex_evaluation_lights_back_faces_like_pixel_evaluation() {
     for yaw in [0.0, 180.0] {
         let cam = Camera::frame(
             bounds,
-            &CameraParams {
-                ortho: true,
-                yaw_deg: yaw,
-                ..Default::default()
+            &{
+                let mut o = CameraParams::default();
+                o.ortho = true;
+                o.yaw_deg = yaw;
+                o
             },
             SIZE,
             SIZE,

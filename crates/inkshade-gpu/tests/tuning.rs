@@ -8,7 +8,7 @@ mod common;
 
 use common::scenes::{cases, load};
 use inkshade_core::camera::Camera;
-use inkshade_core::illum::{AaMode, ShadingParams};
+use inkshade_core::illum::AaMode;
 use inkshade_core::linework::Linework;
 use inkshade_core::topology::HoleCaps;
 use inkshade_gpu::{FrameOptions, RasterTuning, StrokeDepth};
@@ -30,15 +30,17 @@ fn both_tunings_render_the_golden_scenes_alike() {
         gpu.set_hole_caps(HoleCaps::build(&prepared).ok());
         let bounds = gpu.bounds().unwrap_or(common::unit_bounds());
         let camera = Camera::frame(bounds, &case.camera, SIZE, SIZE);
-        let opts = FrameOptions {
-            width: SIZE,
-            height: SIZE,
-            ..Default::default()
+        let opts = {
+            let mut o = FrameOptions::default();
+            o.width = SIZE;
+            o.height = SIZE;
+            o
         };
         for aa in [case.style.aa, AaMode::None] {
-            let style = ShadingParams {
-                aa,
-                ..case.style.clone()
+            let style = {
+                let mut o = case.style.clone();
+                o.aa = aa;
+                o
             };
             let mut linework = Linework::new();
             let strokes = case.lines.as_ref().map(|l| {

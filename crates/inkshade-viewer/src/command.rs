@@ -96,12 +96,13 @@ mod tests {
 
     #[test]
     fn command_carries_camera_and_style() {
-        let cam = CameraParams {
-            yaw_deg: -32.5,
-            pitch_deg: 12.0,
-            distance: Some(3.25),
-            ortho: true,
-            ..CameraParams::default()
+        let cam = {
+            let mut o = CameraParams::default();
+            o.yaw_deg = -32.5;
+            o.pitch_deg = 12.0;
+            o.distance = Some(3.25);
+            o.ortho = true;
+            o
         };
         let cmd = render_command(&CommandSpec {
             model: "/tmp/a b.obj",

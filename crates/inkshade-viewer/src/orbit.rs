@@ -158,11 +158,12 @@ mod tests {
     #[test]
     fn pan_moves_the_model_with_the_pointer() {
         for ortho in [false, true] {
-            let mut o = Orbit::new(CameraParams {
-                ortho,
-                yaw_deg: 30.0,
-                pitch_deg: 20.0,
-                ..Default::default()
+            let mut o = Orbit::new({
+                let mut o = CameraParams::default();
+                o.ortho = ortho;
+                o.yaw_deg = 30.0;
+                o.pitch_deg = 20.0;
+                o
             });
             let cam = o.camera(unit_box(), 400, 300);
             let before = cam.project(Vec3::ZERO);
@@ -220,10 +221,11 @@ mod tests {
 
     #[test]
     fn ortho_zoom_magnifies_and_reset_returns_home() {
-        let home = CameraParams {
-            ortho: true,
-            yaw_deg: 10.0,
-            ..Default::default()
+        let home = {
+            let mut o = CameraParams::default();
+            o.ortho = true;
+            o.yaw_deg = 10.0;
+            o
         };
         let mut o = Orbit::new(home);
         let cam = o.camera(unit_box(), 200, 200);

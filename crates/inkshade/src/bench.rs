@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use inkshade_core::camera::CameraParams;
 use inkshade_core::illum::ShadingParams;
-use inkshade_core::style::{LineStyle, Style};
+use inkshade_core::style::Style;
 use inkshade_core::topology::PrepareOptions;
 use inkshade_gpu::Renderer;
 use serde::Serialize;
@@ -181,12 +181,15 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             background: glam::Vec4::ONE,
             surface: true,
         };
-        let style = Style {
-            shading: shading.clone(),
-            lines: LineStyle {
-                enabled: args.lines,
-                ..base.lines.clone()
-            },
+        let style = {
+            let mut o = Style::default();
+            o.shading = shading.clone();
+            o.lines = {
+                let mut o = base.lines.clone();
+                o.enabled = args.lines;
+                o
+            };
+            o
         };
         let frame = |renderer: &mut Renderer, scene: &mut Scene| -> Result<_> {
             let t = Instant::now();

@@ -27,9 +27,9 @@ pub fn backend_choice(backend: BackendArg) -> BackendChoice {
 
 /// The wgpu options for `--backend`.
 pub fn gpu_options(backend: BackendArg) -> GpuOptions {
-    GpuOptions {
-        backend: Some(backend_choice(backend)),
-    }
+    let mut o = GpuOptions::default();
+    o.backend = Some(backend_choice(backend));
+    o
 }
 
 /// What a user can do when no renderer starts on `backend`: install a software rasterizer, or

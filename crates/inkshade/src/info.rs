@@ -73,9 +73,10 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             PrepareOptions::default().weld_tolerance
         );
     }
-    let opts = PrepareOptions {
-        weld_tolerance: args.weld_tolerance,
-        ..PrepareOptions::default()
+    let opts = {
+        let mut o = PrepareOptions::default();
+        o.weld_tolerance = args.weld_tolerance;
+        o
     };
     let m = load_model(&args.model, None, &opts)?;
     let mesh = &m.prepared.mesh;

@@ -398,13 +398,14 @@ impl RenderArgs {
 
     /// The camera flags.
     pub fn camera(&self) -> anyhow::Result<CameraParams> {
-        let params = CameraParams {
-            yaw_deg: self.yaw,
-            pitch_deg: self.pitch,
-            distance: self.distance,
-            fov_deg: self.fov,
-            ortho: self.ortho,
-            ..CameraParams::default()
+        let params = {
+            let mut o = CameraParams::default();
+            o.yaw_deg = self.yaw;
+            o.pitch_deg = self.pitch;
+            o.distance = self.distance;
+            o.fov_deg = self.fov;
+            o.ortho = self.ortho;
+            o
         };
         params.validate().map_err(anyhow::Error::msg)?;
         Ok(params)

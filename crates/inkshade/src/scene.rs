@@ -111,11 +111,13 @@ impl Scene {
         } else {
             None
         };
-        let opts = FrameOptions {
-            width: view.size.0,
-            height: view.size.1,
-            background: view.background.to_array(),
-            surface: view.surface,
+        let opts = {
+            let mut o = FrameOptions::default();
+            o.width = view.size.0;
+            o.height = view.size.1;
+            o.background = view.background.to_array();
+            o.surface = view.surface;
+            o
         };
         Ok(renderer.render_lines(
             &self.gpu_mesh,

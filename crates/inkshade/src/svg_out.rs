@@ -183,31 +183,32 @@ pub fn write_frame(
     let (width, height) = view.size;
     let bg = view.background;
     let title = format!("inkshade: {}", model.spec);
-    let opts = SvgOptions {
-        width,
-        height,
-        style: stroke_style(&style.lines),
-        mode: if args.svg_plotter {
+    let opts = {
+        let mut o = SvgOptions::default();
+        o.width = width;
+        o.height = height;
+        o.style = stroke_style(&style.lines);
+        o.mode = if args.svg_plotter {
             LineMode::Plotter
         } else {
             LineMode::Strokes
-        },
-        hidden: match args.hidden_lines {
+        };
+        o.hidden = match args.hidden_lines {
             HiddenArg::None => HiddenLines::None,
             HiddenArg::Dashed => HiddenLines::Dashed,
-        },
-        background: (bg.w > 0.0).then_some(bg),
-        raster_png: raster_png.as_deref(),
-        bands: (args.svg_fill == SvgFill::Bands).then(|| BandLayer {
+        };
+        o.background = (bg.w > 0.0).then_some(bg);
+        o.raster_png = raster_png.as_deref();
+        o.bands = (args.svg_fill == SvgFill::Bands).then(|| BandLayer {
             spec: BandSpec {
                 field,
                 thresholds: &thresholds,
             },
             colors: &colors,
             options: BandOptions::default(),
-        }),
-        title: Some(&title),
-        ..SvgOptions::default()
+        });
+        o.title = Some(&title);
+        o
     };
     let result = render_svg(
         mesh,

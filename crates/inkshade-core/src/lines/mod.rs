@@ -157,6 +157,7 @@ impl std::ops::BitOrAssign for LineKinds {
 
 /// Which line types to extract.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub struct LineTypes {
     /// View-dependent silhouettes (Eq. 6). Default: `true`.
     pub silhouette: bool,
@@ -180,6 +181,16 @@ impl Default for LineTypes {
 }
 
 impl LineTypes {
+    /// No line type: enable the ones wanted by setting their fields.
+    pub const fn none() -> Self {
+        LineTypes {
+            silhouette: false,
+            boundary: false,
+            crease: false,
+            material: false,
+        }
+    }
+
     /// The enabled types as a [`LineKinds`] mask.
     pub fn mask(&self) -> LineKinds {
         let mut k = LineKinds::NONE;
@@ -199,6 +210,7 @@ impl LineTypes {
 
 /// Options of [`LineExtractor::extract`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct LineOptions {
     /// Which line types to extract. Default: [`LineTypes::default`] (silhouettes and boundaries).
     pub types: LineTypes,

@@ -48,6 +48,7 @@ pub enum LineDarkness {
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
+#[non_exhaustive]
 pub struct LineStyle {
     /// Whether lines are drawn at all. Default: false (the `--lines` flag turns them on).
     pub enabled: bool,
@@ -176,6 +177,7 @@ impl LineStyle {
 #[derive(Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
+#[non_exhaustive]
 pub struct Style {
     /// The illumination model's parameters.
     pub shading: ShadingParams,

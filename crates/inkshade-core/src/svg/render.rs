@@ -52,6 +52,7 @@ pub struct BandLayer<'a> {
 
 /// Options of [`render_svg`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct SvgOptions<'a> {
     /// Canvas width in pixels (normally the camera's viewport width). Default: `1024`.
     pub width: u32,

@@ -21,6 +21,7 @@ const DEGENERATE_RELATIVE_HEIGHT: f64 = 1e-10;
 
 /// Options for [`prepare`].
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct PrepareOptions {
     /// Positions closer than this fraction of the bounding-box diagonal are welded for adjacency.
     ///

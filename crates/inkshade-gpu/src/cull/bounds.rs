@@ -429,10 +429,11 @@ mod tests {
             min: Vec3::splat(-1.0),
             max: Vec3::splat(1.0),
         };
-        let p = CameraParams {
-            ortho,
-            yaw_deg: yaw,
-            ..Default::default()
+        let p = {
+            let mut o = CameraParams::default();
+            o.ortho = ortho;
+            o.yaw_deg = yaw;
+            o
         };
         Camera::frame(b, &p, 64, 64)
     }
@@ -573,11 +574,12 @@ mod tests {
         let clusters = build(&p, &idx, 0..idx.len() as u32);
         for ortho in [false, true] {
             for k in 0..12 {
-                let params = CameraParams {
-                    ortho,
-                    yaw_deg: k as f32 * 31.0,
-                    pitch_deg: (k as f32 * 47.0) % 170.0 - 85.0,
-                    ..Default::default()
+                let params = {
+                    let mut o = CameraParams::default();
+                    o.ortho = ortho;
+                    o.yaw_deg = k as f32 * 31.0;
+                    o.pitch_deg = (k as f32 * 47.0) % 170.0 - 85.0;
+                    o
                 };
                 let b = mesh.bounds().expect("bounds");
                 let cam = Camera::frame(b, &params, 256, 256);

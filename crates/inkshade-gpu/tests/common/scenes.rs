@@ -32,10 +32,9 @@ fn toon() -> ShadingParams {
 }
 
 fn phong() -> ShadingParams {
-    ShadingParams {
-        shading: ShadingModel::Phong,
-        ..ShadingParams::default()
-    }
+    let mut o = ShadingParams::default();
+    o.shading = ShadingModel::Phong;
+    o
 }
 
 fn front() -> CameraParams {
@@ -43,11 +42,10 @@ fn front() -> CameraParams {
 }
 
 fn above() -> CameraParams {
-    CameraParams {
-        yaw_deg: 30.0,
-        pitch_deg: 35.0,
-        ..CameraParams::default()
-    }
+    let mut o = CameraParams::default();
+    o.yaw_deg = 30.0;
+    o.pitch_deg = 35.0;
+    o
 }
 
 fn case(name: &'static str, model: Model, camera: CameraParams, style: ShadingParams) -> Case {
@@ -61,19 +59,19 @@ fn case(name: &'static str, model: Model, camera: CameraParams, style: ShadingPa
 }
 
 fn with_lines(mut c: Case) -> Case {
-    c.lines = Some(LineStyle {
-        enabled: true,
-        ..LineStyle::default()
+    c.lines = Some({
+        let mut o = LineStyle::default();
+        o.enabled = true;
+        o
     });
     c
 }
 
 fn side() -> CameraParams {
-    CameraParams {
-        yaw_deg: 120.0,
-        pitch_deg: 10.0,
-        ..CameraParams::default()
-    }
+    let mut o = CameraParams::default();
+    o.yaw_deg = 120.0;
+    o.pitch_deg = 10.0;
+    o
 }
 
 /// The golden cases: one line each.

@@ -73,11 +73,13 @@ fn render_frame(
     req: &FrameRequest,
     strokes: Option<&StrokeMesh>,
 ) -> Result<Frame, String> {
-    let opts = FrameOptions {
-        width: req.width,
-        height: req.height,
-        background: req.background,
-        surface: true,
+    let opts = {
+        let mut o = FrameOptions::default();
+        o.width = req.width;
+        o.height = req.height;
+        o.background = req.background;
+        o.surface = true;
+        o
     };
     catch_panic("render", || {
         renderer.render_lines(

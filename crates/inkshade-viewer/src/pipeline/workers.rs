@@ -65,8 +65,10 @@ pub(super) fn render_thread(
     register: Sender<Vec<Worker>>,
     out: Outbox,
 ) {
-    let options = GpuOptions {
-        backend: Some(backend),
+    let options = {
+        let mut o = GpuOptions::default();
+        o.backend = Some(backend);
+        o
     };
     let renderer = match Renderer::new(&options) {
         Ok(r) => r,

@@ -25,9 +25,10 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     // Only shading uses the mesh's vertex normals (stroke widths sample welded normals the
     // line stage makes itself), so plain vector output skips generating them.
     let shades = !is_svg || cmd.svg.svg_fill != crate::svg_out::SvgFill::None;
-    let prepare = PrepareOptions {
-        generate_normals: shades,
-        ..PrepareOptions::default()
+    let prepare = {
+        let mut o = PrepareOptions::default();
+        o.generate_normals = shades;
+        o
     };
     let gpu = (!is_svg).then(|| GpuStart::spawn(cmd.render.backend, &style, &view));
     let model = load_model(spec, cmd.render.texture.as_deref(), &prepare)?;
