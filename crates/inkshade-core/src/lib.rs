@@ -36,12 +36,9 @@
 //!
 //! // SVG with exact hidden-line removal: ray casts against a BVH of the mesh.
 //! let bvh = Bvh::build(mesh);
-//! let opts = SvgOptions {
-//!     width: 400,
-//!     height: 300,
-//!     style: stroke_style(&LineStyle::default()),
-//!     ..SvgOptions::default()
-//! };
+//! let mut opts = SvgOptions::default();
+//! (opts.width, opts.height) = (400, 300);
+//! opts.style = stroke_style(&LineStyle::default());
 //! let svg = render_svg(mesh, topo, &bvh, &strokes, &camera, &opts, &[])?;
 //! assert!(svg.svg.starts_with("<?xml") && svg.visible_pieces > 0);
 //! # Ok(())

@@ -40,8 +40,12 @@ pub struct BenchArgs {
     #[arg(long, value_name = "PRESET|FILE.toml")]
     pub style: Option<String>,
     /// Print JSON instead of a table.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "markdown")]
     pub json: bool,
+    /// Print one dated Markdown table with the adapter and this command line, in the form of
+    /// `docs/performance.md`, instead of the per-model report.
+    #[arg(long)]
+    pub markdown: bool,
     /// Runs of `inkshade render MODEL -o FILE.png` timed end to end per model, as a separate
     /// process, as a user would run it (the median is reported; 0 skips them).
     #[arg(long, value_name = "N", default_value_t = 3)]
@@ -152,7 +156,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let t_init = Instant::now();
     let mut renderer = gpu::start(args.backend)?;
     let init = t_init.elapsed();
-    if !args.json {
+    let verbose = !args.json && !args.markdown;
+    if verbose {
         println!("adapter: {}", gpu::adapter_summary(&renderer));
         println!("gpu init (instance + adapter + device): {:.1} ms", ms(init));
         println!("size: {width}x{height}, {} steady frames", args.frames);
@@ -251,7 +256,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             }
             row.process_measured_ms = Some(median(runs));
         }
-        if !args.json {
+        if verbose {
             println!();
             println!("{} ({} triangles)", row.model, row.triangles);
             println!("  load            {:8.1} ms", row.load_ms);
@@ -305,5 +310,119 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     }
+    if args.markdown {
+        print!(
+            "{}",
+            markdown(args, &gpu::adapter_summary(&renderer), &rows)
+        );
+    }
     Ok(())
+}
+
+/// The rows as a section of `docs/performance.md`: a dated heading, the adapter, the command
+/// that made it, and one table.
+fn markdown(args: &BenchArgs, adapter: &str, rows: &[Row]) -> String {
+    use std::fmt::Write as _;
+    let command: Vec<String> = std::env::args()
+        .skip(1)
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$`\\*?".contains(c)) {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            } else {
+                a
+            }
+        })
+        .collect();
+    let (w, h) = args.size;
+    let mut out = String::new();
+    let _ = writeln!(out, "## {}: `inkshade bench`\n", utc_now());
+    let _ = writeln!(
+        out,
+        "Adapter: {adapter}. {w}x{h}, the median of {} steady frames.\n",
+        args.frames
+    );
+    let _ = writeln!(out, "```sh\ninkshade {}\n```\n", command.join(" "));
+    let lines = args.lines;
+    let _ = write!(
+        out,
+        "| model | triangles | load | topology | upload | first frame | steady frame | cull | triangles sent |"
+    );
+    if lines {
+        out.push_str(" extract | chain | tessellate |");
+    }
+    out.push_str(" `inkshade render` |\n|");
+    let columns = 10 + if lines { 3 } else { 0 };
+    out.push_str(&" --- |".repeat(columns));
+    out.push('\n');
+    for r in rows {
+        let _ = write!(
+            out,
+            "| {} | {} | {:.1} ms | {:.1} ms | {:.1} ms | {:.1} ms | {:.1} ms | {:.1} ms | {} |",
+            r.model,
+            r.triangles,
+            r.load_ms,
+            r.topology_ms,
+            r.upload_ms,
+            r.first_frame_ms,
+            r.steady_frame_ms,
+            r.steady_cull_ms,
+            r.triangles_sent
+        );
+        if lines {
+            let _ = write!(
+                out,
+                " {:.2} ms | {:.2} ms | {:.2} ms |",
+                r.extract_ms, r.chain_ms, r.tessellate_ms
+            );
+        }
+        match r.process_measured_ms {
+            Some(m) => {
+                let _ = writeln!(out, " {m:.0} ms |");
+            }
+            None => out.push_str(" not run |\n"),
+        }
+    }
+    out
+}
+
+/// The current time as `YYYY-MM-DD HH:MM UTC`, from the system clock.
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rest) = (secs / 86_400, secs % 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02} UTC",
+        rest / 3600,
+        rest % 3600 / 60
+    )
+}
+
+/// The proleptic Gregorian date of `days` since 1970-01-01 (Howard Hinnant's algorithm:
+/// eras of 400 years, each 146,097 days, with March as the first month of a year).
+fn civil_from_days(days: i64) -> (i64, u32, u32) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::civil_from_days;
+
+    #[test]
+    fn civil_dates_of_known_days() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+        assert_eq!(civil_from_days(20_805), (2026, 12, 18));
+        assert_eq!(civil_from_days(-1), (1969, 12, 31));
+    }
 }
