@@ -5,7 +5,7 @@
 
 use inkshade_gpu::Image;
 
-use super::layers::{Layers, refresh, touched_rects, view_split};
+use super::layers::{Layers, callback_in_pixels, refresh, touched_rects, view_split};
 use super::pixels::{Sources, ViewPlace, compose, well_formed};
 use super::rect::PixelRect;
 use super::textures::read_layer;
@@ -231,14 +231,7 @@ impl CpuCompositor {
 
 /// Where egui's callback at `rect`, clipped to `clip`, puts the view in a `size` window.
 fn view_place(rect: egui::Rect, clip: egui::Rect, ppp: f32, size: [u32; 2]) -> ViewPlace {
-    let info = egui::PaintCallbackInfo {
-        viewport: rect,
-        clip_rect: clip,
-        pixels_per_point: ppp,
-        screen_size_px: size,
-    };
-    let v = info.viewport_in_pixels();
-    let c = info.clip_rect_in_pixels();
+    let (v, c) = callback_in_pixels(rect, clip, ppp, size);
     let [x, y, w, h] = [c.left_px, c.top_px, c.width_px, c.height_px].map(i64::from);
     ViewPlace {
         viewport: [v.left_px, v.top_px, v.width_px, v.height_px],

@@ -14,7 +14,7 @@
 
 use inkshade_gpu::Image;
 
-use super::layers::{Layers, refresh, touched_rects, view_split};
+use super::layers::{Layers, callback_in_pixels, refresh, touched_rects, view_split};
 use super::pixels::well_formed;
 use super::rect::PixelRect;
 use super::textures::{copy_rect, pass};
@@ -320,14 +320,7 @@ fn view_rect(
     if view.texture.format() != frame.format() {
         return None;
     }
-    let info = egui::PaintCallbackInfo {
-        viewport: rect,
-        clip_rect: clip,
-        pixels_per_point: ppp,
-        screen_size_px: size,
-    };
-    let v = info.viewport_in_pixels();
-    let c = info.clip_rect_in_pixels();
+    let (v, c) = callback_in_pixels(rect, clip, ppp, size);
     let inside = v.left_px >= c.left_px.max(0)
         && v.top_px >= c.top_px.max(0)
         && v.left_px + v.width_px <= (c.left_px + c.width_px).min(size[0] as i32)

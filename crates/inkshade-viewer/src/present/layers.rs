@@ -260,6 +260,26 @@ pub(crate) fn refresh(
     true
 }
 
+/// egui's paint callback at `rect`, clipped to `clip`, in the pixels of a `size` window at
+/// `ppp` pixels per point: its viewport and its clip rectangle.
+pub(super) fn callback_in_pixels(
+    rect: egui::Rect,
+    clip: egui::Rect,
+    ppp: f32,
+    size: [u32; 2],
+) -> (
+    egui::epaint::ViewportInPixels,
+    egui::epaint::ViewportInPixels,
+) {
+    let info = egui::PaintCallbackInfo {
+        viewport: rect,
+        clip_rect: clip,
+        pixels_per_point: ppp,
+        screen_size_px: size,
+    };
+    (info.viewport_in_pixels(), info.clip_rect_in_pixels())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
