@@ -6,15 +6,18 @@
 //! ```
 //!
 //! A game engine or an editor would present the texture or sample it in its own passes; here
-//! the example renders a few frames of a turning knot and prints what each frame did.
+//! the example renders a few frames of a turning knot with its ink lines and prints what each
+//! frame did.
 
 use std::process::ExitCode;
 
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::ShadingParams;
+use inkshade_core::linework::Linework;
 use inkshade_core::procedural::Builtin;
+use inkshade_core::style::LineStyle;
 use inkshade_core::{PrepareOptions, prepare};
-use inkshade_gpu::{FrameOptions, GpuOptions, Renderer, ViewTarget};
+use inkshade_gpu::{FrameOptions, GpuOptions, Renderer, StrokeDepth, ViewTarget};
 
 const SIZE: u32 = 512;
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Bgra8UnormSrgb;
@@ -78,6 +81,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         o
     };
     let shading = ShadingParams::default();
+    let mut lines = LineStyle::default();
+    lines.enabled = true;
+    // The lines are recomputed per view (silhouettes by Eq. 6), on the CPU.
+    let mut linework = Linework::new();
     for frame in 0..4 {
         let params = {
             let mut o = CameraParams::default();
@@ -89,9 +96,26 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             view: &view,
             format: FORMAT,
         };
-        let report = renderer.render_to_view(target, &mesh, &camera, &shading, &opts, None)?;
+        let strokes = linework.frame(
+            &prepared.mesh,
+            &prepared.topology,
+            &camera,
+            &shading,
+            &lines,
+        )?;
+        let report = renderer.render_lines_to_view(
+            target,
+            &mesh,
+            &camera,
+            &shading,
+            &opts,
+            Some(strokes),
+            StrokeDepth::default(),
+        )?;
         println!(
-            "frame {frame}: {} sample(s) per pixel, {} triangles sent, encoded in {:.1} ms",
+            "frame {frame}: {} strokes, {} sample(s) per pixel, {} triangles sent, encoded in \
+             {:.1} ms",
+            linework.stats().strokes,
             report.samples,
             report.drawn_triangles.iter().sum::<usize>(),
             report.timings.total().as_secs_f64() * 1e3

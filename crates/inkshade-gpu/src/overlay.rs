@@ -74,7 +74,7 @@ impl Overlay for StrokeOverlay<'_> {
             self.depth,
             ctx.depth_view,
             ctx.sample_count,
-            ctx.color_view,
+            (ctx.color_view, ctx.color_format),
             (ctx.width, ctx.height),
         );
         Ok(())

@@ -571,11 +571,47 @@ impl Renderer {
         strokes: Option<&StrokeMesh>,
         depth: StrokeDepth,
     ) -> Result<Frame, GpuError> {
+        self.with_strokes(strokes, depth, |r, overlay| {
+            r.render_with(mesh, camera, params, opts, overlay)
+        })
+    }
+
+    /// [`Renderer::render_lines`] into the caller's `target`, as [`Renderer::render_to_view`]
+    /// draws: no readback, commands submitted but not waited for.
+    ///
+    /// # Errors
+    /// As [`Renderer::render_to_view`].
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "render_lines' inputs plus the target"
+    )]
+    pub fn render_lines_to_view(
+        &mut self,
+        target: ViewTarget<'_>,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+        strokes: Option<&StrokeMesh>,
+        depth: StrokeDepth,
+    ) -> Result<FrameReport, GpuError> {
+        self.with_strokes(strokes, depth, |r, overlay| {
+            r.render_to_view(target, mesh, camera, params, opts, overlay)
+        })
+    }
+
+    /// Runs `draw` with the stroke overlay of `strokes` (none without strokes). The layer is
+    /// moved out for the frame so the overlay can borrow it mutably while the renderer is
+    /// borrowed too; it goes back afterwards, also on error.
+    fn with_strokes<T>(
+        &mut self,
+        strokes: Option<&StrokeMesh>,
+        depth: StrokeDepth,
+        draw: impl FnOnce(&mut Self, Option<&mut dyn Overlay>) -> Result<T, GpuError>,
+    ) -> Result<T, GpuError> {
         let Some(strokes) = strokes else {
-            return self.render_with(mesh, camera, params, opts, None);
+            return draw(self, None);
         };
-        // The layer is moved out for the frame so the overlay can borrow it mutably while the
-        // renderer is borrowed too; it goes back afterwards, also on error.
         let layer = match self.stroke_layer.take() {
             Some(l) => l,
             None => StrokeLayer::new(&self.device),
@@ -585,7 +621,7 @@ impl Renderer {
             strokes,
             depth,
         };
-        let result = self.render_with(mesh, camera, params, opts, Some(&mut overlay));
+        let result = draw(self, Some(&mut overlay));
         self.stroke_layer = Some(overlay.layer);
         result
     }

@@ -89,7 +89,11 @@ struct StrokePipeline {
 pub(crate) struct StrokeLayer {
     pipelines: HashMap<u32, StrokePipeline>,
     composite_layout: wgpu::BindGroupLayout,
-    composite: wgpu::RenderPipeline,
+    /// composite.wgsl, for the composite pipelines made per target format.
+    composite_module: wgpu::ShaderModule,
+    /// The composite pipeline per colour format: the renderer's own ([`COLOR_FORMAT`]) and any
+    /// format of a caller's view.
+    composite: Vec<(wgpu::TextureFormat, wgpu::RenderPipeline)>,
     uniform: wgpu::Buffer,
     vertices: Option<(wgpu::Buffer, u64)>,
     indices: Option<(wgpu::Buffer, u64)>,
@@ -207,7 +211,43 @@ fn quad_pipeline(
     })
 }
 
+/// The composite pipeline into a `format` target. The tile quads do not overlap, so each pixel
+/// is composited once, with premultiplied "over" (one and one minus source alpha, for colour
+/// and alpha).
+fn composite_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::BindGroupLayout,
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    quad_pipeline(
+        device,
+        module,
+        ("inkshade composite", layout),
+        (
+            "fs_main",
+            format,
+            Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+        ),
+    )
+}
+
 impl StrokeLayer {
+    /// The composite pipeline for a `format` target, made on first use.
+    fn composite_for(&mut self, device: &wgpu::Device, format: wgpu::TextureFormat) -> usize {
+        if let Some(i) = self.composite.iter().position(|(f, _)| *f == format) {
+            return i;
+        }
+        let pipeline = composite_pipeline(
+            device,
+            &self.composite_module,
+            &self.composite_layout,
+            format,
+        );
+        self.composite.push((format, pipeline));
+        self.composite.len() - 1
+    }
+
     pub(crate) fn new(device: &wgpu::Device) -> Self {
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("inkshade composite layout"),
@@ -229,18 +269,10 @@ impl StrokeLayer {
             label: Some("composite.wgsl"),
             source: wgpu::ShaderSource::Wgsl(COMPOSITE_WGSL.into()),
         });
-        // The tile quads do not overlap: each pixel is composited once.
-        let composite = quad_pipeline(
-            device,
-            &module,
-            ("inkshade composite", &composite_layout),
-            // Premultiplied "over": one and one minus source alpha, for colour and alpha.
-            (
-                "fs_main",
-                COLOR_FORMAT,
-                Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
-            ),
-        );
+        let composite = vec![(
+            COLOR_FORMAT,
+            composite_pipeline(device, &module, &composite_layout, COLOR_FORMAT),
+        )];
         let zero_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("inkshade layer clear layout"),
             entries: &[UNIFORM_AT_1],
@@ -259,6 +291,7 @@ impl StrokeLayer {
         });
         Self {
             pipelines: HashMap::new(),
+            composite_module: module,
             composite_layout,
             composite,
             uniform,
@@ -412,12 +445,13 @@ impl StrokeLayer {
         depth: StrokeDepth,
         scene_depth: &wgpu::TextureView,
         samples: u32,
-        color_view: &wgpu::TextureView,
+        (color_view, color_format): (&wgpu::TextureView, wgpu::TextureFormat),
         (width, height): (u32, u32),
     ) {
         if strokes.indices.is_empty() {
             return;
         }
+        let composite = self.composite_for(device, color_format);
         queue.write_buffer(
             &self.uniform,
             0,
@@ -587,7 +621,7 @@ impl StrokeLayer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.composite);
+        pass.set_pipeline(&self.composite[composite].1);
         pass.set_bind_group(0, &composite_bg, &[]);
         pass.set_vertex_buffer(0, tiles.slice(..));
         pass.draw(0..quads.len() as u32, 0..1);

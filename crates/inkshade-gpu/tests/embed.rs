@@ -1,12 +1,16 @@
 //! Embedding: a renderer on the caller's device ([`Renderer::from_device`]) drawing into the
-//! caller's texture ([`Renderer::render_to_view`]) gives the image the readback path gives.
+//! caller's texture ([`Renderer::render_to_view`], [`Renderer::render_lines_to_view`]) gives
+//! the image the readback path gives, with and without ink lines.
 
 mod common;
 
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::illum::{AaMode, ShadingParams};
+use inkshade_core::linework::Linework;
 use inkshade_core::procedural;
-use inkshade_gpu::{FrameOptions, GpuOptions, Renderer, ViewTarget};
+use inkshade_core::style::LineStyle;
+use inkshade_core::{PrepareOptions, prepare};
+use inkshade_gpu::{FrameOptions, GpuOptions, Renderer, StrokeDepth, ViewTarget};
 
 const SIZE: u32 = 64;
 
@@ -53,12 +57,29 @@ fn a_view_of_the_callers_device_gets_the_read_back_image() {
         .expect("a renderer on the caller's device");
     assert_eq!(host.raster_tuning(), own.raster_tuning());
     assert_eq!(host.adapter_info(), own.adapter_info());
-    let mesh = procedural::uv_sphere(16, 32);
+    let prepared =
+        prepare(procedural::uv_sphere(16, 32), &PrepareOptions::default()).expect("sphere");
+    let mesh = &prepared.mesh;
     let (a, b) = (
-        own.upload(&mesh).expect("upload"),
-        host.upload(&mesh).expect("upload"),
+        own.upload(mesh).expect("upload"),
+        host.upload(mesh).expect("upload"),
     );
     let cam = Camera::frame(common::unit_bounds(), &CameraParams::default(), SIZE, SIZE);
+    // Ink lines too: the stroke layer is composited into the caller's format.
+    let mut linework = Linework::new();
+    let mut lines = LineStyle::default();
+    lines.enabled = true;
+    let strokes = linework
+        .frame(
+            mesh,
+            &prepared.topology,
+            &cam,
+            &ShadingParams::default(),
+            &lines,
+        )
+        .expect("lines")
+        .clone();
+    assert!(!strokes.indices.is_empty());
     let opts = {
         let mut o = FrameOptions::default();
         o.width = SIZE;
@@ -69,13 +90,20 @@ fn a_view_of_the_callers_device_gets_the_read_back_image() {
         wgpu::TextureFormat::Rgba8UnormSrgb,
         wgpu::TextureFormat::Bgra8UnormSrgb,
     ] {
-        for aa in [AaMode::None, AaMode::All] {
+        for (aa, strokes) in [
+            (AaMode::None, None),
+            (AaMode::All, None),
+            (AaMode::None, Some(&strokes)),
+            (AaMode::All, Some(&strokes)),
+        ] {
             let p = {
                 let mut o = ShadingParams::default();
                 o.aa = aa;
                 o
             };
-            let want = own.render(&a, &cam, &p, &opts).expect("render");
+            let want = own
+                .render_lines(&a, &cam, &p, &opts, strokes, StrokeDepth::default())
+                .expect("render");
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("host texture"),
                 size: wgpu::Extent3d {
@@ -92,7 +120,7 @@ fn a_view_of_the_callers_device_gets_the_read_back_image() {
             });
             let view = texture.create_view(&Default::default());
             let report = host
-                .render_to_view(
+                .render_lines_to_view(
                     ViewTarget {
                         view: &view,
                         format,
@@ -101,10 +129,15 @@ fn a_view_of_the_callers_device_gets_the_read_back_image() {
                     &cam,
                     &p,
                     &opts,
-                    None,
+                    strokes,
+                    StrokeDepth::default(),
                 )
                 .expect("render to view");
-            assert_eq!(report.samples, want.report.samples, "{format:?} {aa:?}");
+            let lines = strokes.is_some();
+            assert_eq!(
+                report.samples, want.report.samples,
+                "{format:?} {aa:?} lines {lines}"
+            );
             assert_eq!(report.timings.readback, std::time::Duration::ZERO);
             let mut got = read_texture(&device, &queue, &texture);
             if format == wgpu::TextureFormat::Bgra8UnormSrgb {
@@ -114,7 +147,7 @@ fn a_view_of_the_callers_device_gets_the_read_back_image() {
             }
             assert!(
                 got == want.image.rgba8,
-                "{format:?} {aa:?}: the view differs from the read-back image"
+                "{format:?} {aa:?} lines {lines}: the view differs from the read-back image"
             );
         }
     }
