@@ -36,10 +36,10 @@
 //! # No darkening at joins
 //!
 //! Pieces overlap where they meet (every join, and more on the inner side of turns). To keep transparent
-//! colours even, the GPU pass must not add coverage up: the intended approach is to render
-//! coverage with **max blending** (`BlendOperation::Max`) into a single-channel coverage target
-//! cleared to 0, then composite `color.rgb` with alpha `color.a * coverage` over the image. Any
-//! overlap — within a stroke or between strokes — then counts once. Where strokes need separate
+//! colours even, the GPU pass must not add coverage up: `inkshade-gpu` renders each stroke's
+//! premultiplied colour times its coverage with **max blending** (`BlendOperation::Max`) into
+//! an `Rgba16Float` layer cleared to 0, then composites the layer over the image with
+//! premultiplied "over". Any overlap — within a stroke or between strokes — then counts once. Where strokes need separate
 //! treatment, [`StrokeVertex::stroke_id`] identifies the stroke of every vertex (e.g. for a
 //! per-stroke stencil reference). The SVG outline is filled with `fill-rule="nonzero"`, which
 //! likewise fills overlaps once.
