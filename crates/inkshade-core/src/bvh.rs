@@ -505,6 +505,47 @@ impl Bvh {
         false
     }
 
+    /// Calls `f` with the mesh id of every usable triangle whose bounding box overlaps the box
+    /// `[min, max]` (closed intervals), in tree order. A non-finite box finds nothing.
+    pub fn for_each_in_box(&self, min: Vec3, max: Vec3, mut f: impl FnMut(u32)) {
+        let nodes = self.nodes();
+        if nodes.is_empty() || !min.is_finite() || !max.is_finite() {
+            return;
+        }
+        let overlaps = |lo: Vec3, hi: Vec3| lo.cmple(max).all() && hi.cmpge(min).all();
+        let mut stack = [0u32; STACK];
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let i = stack[sp] as usize;
+            let Some(node) = nodes.get(i) else {
+                continue;
+            };
+            if !overlaps(node.min, node.max) {
+                continue;
+            }
+            if node.b > 0 {
+                let s = node.a as usize;
+                let Some(tris) = self.tris.get(s..s + node.b as usize) else {
+                    continue;
+                };
+                for tri in tris {
+                    if tri.id == u32::MAX {
+                        continue;
+                    }
+                    let (a, b, c) = (tri.v0, tri.v0 + tri.e1, tri.v0 + tri.e2);
+                    if overlaps(a.min(b).min(c), a.max(b).max(c)) {
+                        f(tri.id);
+                    }
+                }
+            } else if sp + 2 <= STACK {
+                stack[sp] = (i + node.a as usize) as u32;
+                stack[sp + 1] = (i + 1) as u32;
+                sp += 2;
+            }
+        }
+    }
+
     /// Whether the ray `origin + t * dir`, `t_min < t < t_max`, hits any triangle not in `skip`.
     pub fn any_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, skip: &[u32]) -> bool {
         self.for_each_hit(origin, dir, t_min, t_max, skip, |_| false)

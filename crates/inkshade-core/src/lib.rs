@@ -61,6 +61,7 @@ pub mod bands;
 pub mod bvh;
 pub mod camera;
 pub mod color;
+pub mod curvature;
 pub mod illum;
 pub mod io;
 pub mod lines;

@@ -8,15 +8,18 @@ use std::time::{Duration, Instant};
 
 use glam::Vec3;
 
+use crate::bvh::Bvh;
 use crate::camera::Camera;
 use crate::illum::ShadingParams;
 use crate::lines::welded_vertex_normals;
 use crate::lines::{
-    Chainer, LineExtractor, LineOptions, LineTypes, LinesError, StrokeSet, Viewpoint,
+    Chainer, CurveExtractor, LineExtractor, LineOptions, LineTypes, LinesError, StrokeSet,
+    Viewpoint,
 };
 use crate::mesh::Mesh;
 use crate::stroke::{
-    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, project_strokes, stroke_widths,
+    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, project_strokes_lifted,
+    stroke_widths,
 };
 use crate::style::{LineDarkness, LineStyle};
 use crate::topology::{Generation, Topology};
@@ -28,8 +31,10 @@ pub const DEPTH_OFFSET: f32 = 0.004;
 /// What one frame of lines produced and what each stage took.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LineStats {
-    /// Line edges extracted (all enabled types).
+    /// Line edges extracted (the mesh-edge types).
     pub edges: usize,
+    /// Curve segments extracted (the face-crossing types: contours, ridges, ...).
+    pub curve_segments: usize,
     /// Strokes after chaining.
     pub strokes: usize,
     /// Triangles of stroke geometry.
@@ -46,6 +51,9 @@ pub struct LineStats {
 #[derive(Debug, Default)]
 pub struct Linework {
     extractor: LineExtractor,
+    curves: CurveExtractor,
+    /// The BVH for intersection lines, built on first use per mesh state.
+    bvh: Option<((Generation, usize), Bvh)>,
     chainer: Chainer,
     set: StrokeSet,
     normals: Vec<Vec3>,
@@ -65,9 +73,16 @@ pub fn line_options(style: &LineStyle) -> LineOptions {
             boundary: style.boundary,
             crease: style.crease,
             material: style.material,
+            contour: style.contour,
+            suggestive: style.suggestive,
+            ridge: style.ridge,
+            valley: style.valley,
+            intersection: style.intersection,
         },
         crease_angle_deg: style.crease_angle_deg,
         facing_hysteresis_deg: style.facing_hysteresis_deg,
+        suggestive_threshold: style.suggestive_threshold,
+        ridge_threshold: style.ridge_threshold,
     }
 }
 
@@ -120,17 +135,17 @@ pub fn darkness(mode: LineDarkness, shading: &ShadingParams, l: Vec3, n: Vec3) -
 /// The length of stroke `r` on `camera`'s screen in pixels, over the segments whose both ends
 /// project (in front of the eye, between the near and far planes).
 fn screen_length(
-    vertices: &[u32],
+    set: &StrokeSet,
     r: &crate::lines::StrokeRange,
     positions: &[Vec3],
     camera: &Camera,
 ) -> f32 {
     let start = r.start as usize;
-    let Some(ids) = vertices.get(start..start + r.len as usize) else {
+    let Some(ids) = set.vertices.get(start..start + r.len as usize) else {
         return 0.0;
     };
     let project = |v: u32| {
-        let q = camera.project(*positions.get(v as usize)?);
+        let q = camera.project(set.position(v, positions)?);
         (q.is_finite() && (0.0..=1.0).contains(&q.z)).then_some(q.truncate())
     };
     let segments = ids.windows(2).map(|w| (w[0], w[1]));
@@ -161,7 +176,23 @@ impl Linework {
         self.stats
     }
 
-    /// The last frame's chained strokes (welded vertex ids), e.g. for SVG output.
+    /// The curvature of `mesh` (computed once per mesh state, see [`crate::curvature`]), and how
+    /// long its last computation took.
+    ///
+    /// # Errors
+    /// [`LinesError`] when `topo` does not belong to `mesh`.
+    pub fn curvature(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+    ) -> Result<(&crate::curvature::Curvature, Duration), LinesError> {
+        self.curves.curvature(mesh, topo)?;
+        let t = self.curves.stats().curvature_time;
+        Ok((self.curves.curvature(mesh, topo)?, t))
+    }
+
+    /// The last frame's chained strokes (welded vertex ids and curve points), e.g. for SVG
+    /// output.
     pub fn strokes(&self) -> &StrokeSet {
         &self.set
     }
@@ -211,12 +242,27 @@ impl Linework {
         let t1 = Instant::now();
         self.chainer
             .chain(self.extractor.lines(), topo, &mut self.set)?;
+        if opts.types.intersection {
+            let key = (topo.generation, mesh.indices.len());
+            if self.bvh.as_ref().is_none_or(|(k, _)| *k != key) {
+                self.bvh = Some((key, Bvh::build(mesh)));
+            }
+        }
+        let bvh = self.bvh.as_ref().map(|(_, b)| b);
+        self.curves
+            .extract(mesh, topo, bvh, &viewpoint(camera), &opts, &mut self.set)?;
+        self.stats.curve_segments = self.curves.stats().segments.iter().sum();
         if style.min_length_px > 0.0 {
-            let (set, positions) = (&mut self.set, &topo.welded_positions);
+            let positions = &topo.welded_positions;
             let min = style.min_length_px;
-            let vertices = &set.vertices;
-            set.strokes
-                .retain(|r| screen_length(vertices, r, positions, camera) >= min);
+            let keep: Vec<bool> = self
+                .set
+                .strokes
+                .iter()
+                .map(|r| screen_length(&self.set, r, positions, camera) >= min)
+                .collect();
+            let mut k = keep.iter();
+            self.set.strokes.retain(|_| *k.next().unwrap_or(&true));
         }
         self.stats.strokes = self.set.strokes.len();
         self.stats.extract = t1 - t0;
@@ -250,12 +296,12 @@ impl Linework {
             &mut self.widths,
         );
         let offset = camera.radius * DEPTH_OFFSET;
-        project_strokes(
+        project_strokes_lifted(
             &self.set,
             &topo.welded_positions,
             &self.widths,
-            |p| {
-                let q = camera.project(p + camera.view_dir_at(p) * offset);
+            |p, lift| {
+                let q = camera.project(p + camera.view_dir_at(p) * (offset + lift));
                 (q.z >= 0.0 && q.z <= 1.0).then_some(q)
             },
             &mut self.screen,

@@ -119,8 +119,9 @@ impl StrokeStyle {
 }
 
 /// Per-point widths for `set`: `out[i]` is the width in pixels of point `set.vertices[i]`, from
-/// `darkness(welded_normals[v])` (expected in `[0, 1]`, clamped) through
-/// [`StrokeStyle::width`].
+/// `darkness(n)` (expected in `[0, 1]`, clamped) through [`StrokeStyle::width`], with `n` the
+/// point's normal: `welded_normals[v]` for a welded vertex, the interpolated normal of a curve
+/// point ([`StrokeSet::normal`]).
 ///
 /// A vertex without a normal in `welded_normals` gets `darkness(Vec3::ZERO)`. Typical darkness
 /// functions: the toon band (`1` where unlit, else `0`) or the smooth `1 - max(L·n, 0)`.
@@ -137,10 +138,7 @@ pub fn stroke_widths(
         .zip(set.vertices.par_iter())
         .with_min_len(4096)
         .for_each(|(w, &v)| {
-            let n = welded_normals
-                .get(v as usize)
-                .copied()
-                .unwrap_or(Vec3::ZERO);
+            let n = set.normal(v, welded_normals).unwrap_or(Vec3::ZERO);
             *w = style.width(darkness(n));
         });
 }
@@ -209,6 +207,19 @@ pub fn project_strokes(
     project: impl Fn(Vec3) -> Option<Vec3>,
     out: &mut ScreenStrokes,
 ) {
+    project_strokes_lifted(set, welded_positions, widths, |p, _| project(p), out);
+}
+
+/// [`project_strokes`] with each point's visibility lift ([`crate::lines::CurvePoint::lift`],
+/// 0 for welded vertices) passed to `project` beside its position, so that the projection can
+/// move the point toward the eye by it before the depth test.
+pub fn project_strokes_lifted(
+    set: &StrokeSet,
+    welded_positions: &[Vec3],
+    widths: &[f32],
+    project: impl Fn(Vec3, f32) -> Option<Vec3>,
+    out: &mut ScreenStrokes,
+) {
     out.points.clear();
     out.strokes.clear();
     for (si, r) in set.strokes.iter().enumerate() {
@@ -218,8 +229,8 @@ pub fn project_strokes(
         };
         out.scratch.clear();
         out.scratch.extend(ids.iter().enumerate().map(|(k, &v)| {
-            let p = welded_positions.get(v as usize).copied()?;
-            let q = project(p).filter(|q| q.is_finite())?;
+            let p = set.position(v, welded_positions)?;
+            let q = project(p, set.lift(v)).filter(|q| q.is_finite())?;
             Some(ScreenPoint {
                 pos: q.truncate(),
                 depth: q.z,

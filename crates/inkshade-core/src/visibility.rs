@@ -24,6 +24,15 @@
 //!   other faces around a sampled vertex (they contain the ray's origin). Surfaces closer than
 //!   `eps` in front of a line do not hide it.
 //!
+//! # Curves across faces
+//!
+//! A stroke segment may also be a piece of a curve that crosses a face (contours, ridges, ...;
+//! see [`crate::lines::CurvePoint`]): it is sampled the same way, skipping the face it crosses
+//! (at a point, the faces of both segments meeting there), and each sample ignores the hits
+//! closer than its lift along the ray ([`RayCaster::qi_lifted`]; interpolated along the
+//! segment), which is how interpolated contours stay visible over their own faces
+//! ([`crate::lines::contour`]).
+//!
 //! # Limits
 //!
 //! A visibility change narrower than the sample spacing (an occluder thinner than
@@ -34,7 +43,7 @@ use crate::par::prelude::*;
 use glam::Vec3;
 
 use crate::bvh::Bvh;
-use crate::lines::{LineKinds, StrokeSet, Viewpoint};
+use crate::lines::{FACE_SEGMENT, LineKinds, StrokeSet, Viewpoint};
 use crate::topology::Topology;
 
 /// Options of [`Visibility::split`].
@@ -206,11 +215,22 @@ impl<'a> RayCaster<'a> {
     /// The quantitative invisibility of point `p` (number of layers between it and the eye),
     /// ignoring triangles in `skip`. With any-hit tests, 0 or 1.
     pub fn qi(&self, p: Vec3, skip: &[u32]) -> u32 {
+        self.qi_lifted(p, skip, 0.0)
+    }
+
+    /// [`RayCaster::qi`] for a point lifted toward the eye by `lift` (model units): hits closer
+    /// than `lift` along the ray are ignored (see [`crate::lines::CurvePoint::lift`]).
+    pub fn qi_lifted(&self, p: Vec3, skip: &[u32], lift: f32) -> u32 {
+        let t_min = if lift.is_finite() {
+            self.eps.max(lift)
+        } else {
+            self.eps
+        };
         let (dir, t_max) = match self.view {
             Viewpoint::Perspective { eye } => {
                 let d = eye - p;
                 let len = d.length();
-                if len.is_nan() || len <= self.eps {
+                if len.is_nan() || len <= t_min {
                     return 0;
                 }
                 (d / len, len)
@@ -219,10 +239,10 @@ impl<'a> RayCaster<'a> {
         };
         if self.exact {
             self.bvh
-                .count_layers(p, dir, self.eps, t_max, skip, self.eps)
+                .count_layers(p, dir, t_min, t_max, skip, self.eps)
                 .qi()
         } else {
-            u32::from(self.bvh.any_hit(p, dir, self.eps, t_max, skip))
+            u32::from(self.bvh.any_hit(p, dir, t_min, t_max, skip))
         }
     }
 }
@@ -239,6 +259,14 @@ struct Skip {
 
 impl Skip {
     fn add_edge(&mut self, topo: &Topology, e: u32) {
+        if e & FACE_SEGMENT != 0 {
+            let f = e & !FACE_SEGMENT;
+            if self.n < MAX_SKIP && !self.ids[..self.n].contains(&f) {
+                self.ids[self.n] = f;
+                self.n += 1;
+            }
+            return;
+        }
         let e = e as usize;
         let s = topo.edge_face_start.get(e).copied().unwrap_or(0) as usize;
         let t = topo.edge_face_start.get(e + 1).copied().unwrap_or(0) as usize;
@@ -278,6 +306,8 @@ struct Change {
 #[derive(Debug, Default)]
 pub struct Visibility {
     pos: Vec<Vec3>,
+    /// Visibility lift of every point (0 for welded vertices).
+    lift: Vec<f32>,
     in_out: Vec<[u32; 2]>,
     vertex_qi: Vec<u32>,
     segs: Vec<Seg>,
@@ -354,23 +384,22 @@ impl Visibility {
         self.gather(topo, strokes)?;
 
         // Samples at the stroke points, skipping the faces of both edges meeting there.
-        let (pos, in_out) = (&self.pos, &self.in_out);
+        let (pos, in_out, lift) = (&self.pos, &self.in_out, &self.lift);
         self.vertex_qi.clear();
-        self.vertex_qi
-            .par_extend(
-                pos.par_iter()
-                    .zip(in_out.par_iter())
-                    .with_min_len(256)
-                    .map(|(&p, io)| {
-                        let mut skip = Skip::default();
-                        for &e in io {
-                            if e != NO_EDGE {
-                                skip.add_edge(topo, e);
-                            }
+        self.vertex_qi.par_extend(
+            (pos.par_iter(), in_out.par_iter(), lift.par_iter())
+                .into_par_iter()
+                .with_min_len(256)
+                .map(|(&p, io, &l)| {
+                    let mut skip = Skip::default();
+                    for &e in io {
+                        if e != NO_EDGE {
+                            skip.add_edge(topo, e);
                         }
-                        caster.qi(p, skip.as_slice())
-                    }),
-            );
+                    }
+                    caster.qi_lifted(p, skip.as_slice(), l)
+                }),
+        );
 
         // Interior samples and refinement, per segment.
         let vq = &self.vertex_qi;
@@ -385,11 +414,13 @@ impl Visibility {
             .with_min_len(64)
             .fold(Vec::new, |mut acc, (si, seg)| {
                 let (a, b) = (pos[seg.a as usize], pos[seg.b as usize]);
+                let (la, lb) = (lift[seg.a as usize], lift[seg.b as usize]);
                 let (qa, qb) = (vq[seg.a as usize], vq[seg.b as usize]);
                 let mut skip = Skip::default();
                 skip.add_edge(topo, seg.edge);
                 let skip = skip.as_slice();
                 let at = |t: f32| a + (b - a) * t;
+                let lift_at = |t: f32| la + (lb - la) * t;
                 let px = |t0: f32, t1: f32| -> Option<f32> {
                     let p0 = project(at(t0)).filter(|q| q.is_finite())?;
                     let p1 = project(at(t1)).filter(|q| q.is_finite())?;
@@ -403,11 +434,15 @@ impl Visibility {
                 let mut t_prev = 0.0;
                 for j in 1..=m {
                     let t = j as f32 / m as f32;
-                    let q = if j == m { qb } else { caster.qi(at(t), skip) };
+                    let q = if j == m {
+                        qb
+                    } else {
+                        caster.qi_lifted(at(t), skip, lift_at(t))
+                    };
                     if q != q_prev {
                         refine(
-                            &caster, &at, &px, skip, refine_px, si as u32, t_prev, q_prev, t, q,
-                            &mut acc,
+                            &caster, &at, &lift_at, &px, skip, refine_px, si as u32, t_prev,
+                            q_prev, t, q, &mut acc,
                         );
                     }
                     q_prev = q;
@@ -428,9 +463,18 @@ impl Visibility {
     /// Fills the per-point positions and incident edges and the segment list.
     fn gather(&mut self, topo: &Topology, strokes: &StrokeSet) -> Result<(), VisibilityError> {
         self.pos.clear();
+        self.lift.clear();
         self.in_out.clear();
         self.segs.clear();
         let ne = topo.edges.len() as u32;
+        let nf = topo.face_normals.len() as u32;
+        let bad_segment = |e: u32| {
+            if e & FACE_SEGMENT != 0 {
+                e & !FACE_SEGMENT >= nf
+            } else {
+                e >= ne
+            }
+        };
         for (si, r) in strokes.strokes.iter().enumerate() {
             let pts = strokes.points(si);
             let edges = strokes.segment_edges(si);
@@ -446,10 +490,14 @@ impl Visibility {
                     ),
                 });
             }
-            if let Some(&e) = edges.iter().find(|&&e| e >= ne) {
+            if let Some(&e) = edges.iter().find(|&&e| bad_segment(e)) {
                 return Err(VisibilityError::StrokeMismatch {
                     stroke: si,
-                    what: format!("edge {e}"),
+                    what: if e & FACE_SEGMENT != 0 {
+                        format!("face {}", e & !FACE_SEGMENT)
+                    } else {
+                        format!("edge {e}")
+                    },
                 });
             }
             let base = self.pos.len() as u32;
@@ -460,15 +508,18 @@ impl Visibility {
                 });
             }
             for (k, &v) in pts.iter().enumerate() {
-                let p = topo
-                    .welded_positions
-                    .get(v as usize)
-                    .copied()
-                    .ok_or_else(|| VisibilityError::StrokeMismatch {
+                let p = strokes.position(v, &topo.welded_positions).ok_or_else(|| {
+                    VisibilityError::StrokeMismatch {
                         stroke: si,
-                        what: format!("welded vertex {v}"),
-                    })?;
+                        what: if v & crate::lines::CURVE_POINT != 0 {
+                            format!("curve point {}", v & !crate::lines::CURVE_POINT)
+                        } else {
+                            format!("welded vertex {v}")
+                        },
+                    }
+                })?;
                 self.pos.push(p);
+                self.lift.push(strokes.lift(v));
                 let incoming = if k > 0 {
                     edges[k - 1]
                 } else if r.closed {
@@ -600,6 +651,7 @@ fn close_loop(out: &mut Pieces, first: usize) {
 fn refine(
     caster: &RayCaster<'_>,
     at: &impl Fn(f32) -> Vec3,
+    lift_at: &impl Fn(f32) -> f32,
     px: &impl Fn(f32, f32) -> Option<f32>,
     skip: &[u32],
     refine_px: f32,
@@ -629,7 +681,7 @@ fn refine(
             if mid <= lo || mid >= hi {
                 break;
             }
-            let qm = caster.qi(at(mid), skip);
+            let qm = caster.qi_lifted(at(mid), skip, lift_at(mid));
             if qm == qa {
                 lo = mid;
             } else {

@@ -6,6 +6,7 @@ use clap::{Args, ValueEnum};
 use glam::{Vec3, Vec4};
 use inkshade_core::camera::CameraParams;
 use inkshade_core::illum::{AaMode, Band, Evaluate, LightSpace, Rim, ShadingModel, SpecularModel};
+use inkshade_core::lines::LineKinds;
 use inkshade_core::style::{LineDarkness, Style};
 
 use crate::args;
@@ -201,9 +202,19 @@ pub struct RenderArgs {
     /// Draw stylized lines (silhouettes and boundaries by default).
     #[arg(long, help_heading = "Lines")]
     pub lines: bool,
-    /// Line types, comma-separated: silhouette, boundary, crease, material.
+    /// Line types, comma-separated. Mesh edges: silhouette, boundary, crease, material (`all`:
+    /// these four). Curves across faces: contour (smooth silhouettes), suggestive (suggestive
+    /// contours), ridge, valley, intersection.
     #[arg(long, value_name = "TYPES", help_heading = "Lines")]
     pub line_types: Option<String>,
+    /// Threshold of suggestive contours: `Dw kr` times the squared model diagonal must exceed
+    /// it (default 1; higher keeps fewer, stronger ones).
+    #[arg(long, value_name = "T", help_heading = "Lines")]
+    pub suggestive_threshold: Option<f32>,
+    /// Threshold of ridges and valleys: principal curvature times the model diagonal must
+    /// exceed it (default 10, features of radius under a tenth of the model).
+    #[arg(long, value_name = "T", help_heading = "Lines")]
+    pub ridge_threshold: Option<f32>,
     /// Dihedral angle in degrees above which an edge is a crease.
     #[arg(long, value_name = "DEG", help_heading = "Lines")]
     pub crease_angle: Option<f32>,
@@ -326,28 +337,34 @@ impl RenderArgs {
             li.enabled = true;
         }
         if let Some(types) = &self.line_types {
-            li.silhouette = false;
-            li.boundary = false;
-            li.crease = false;
-            li.material = false;
+            let mut mask = LineKinds::NONE;
             for t in types.split(',').map(str::trim).filter(|t| !t.is_empty()) {
-                match t {
-                    "silhouette" => li.silhouette = true,
-                    "boundary" => li.boundary = true,
-                    "crease" => li.crease = true,
-                    "material" => li.material = true,
-                    "all" => {
-                        li.silhouette = true;
-                        li.boundary = true;
-                        li.crease = true;
-                        li.material = true;
-                    }
-                    other => anyhow::bail!(
-                        "--line-types: unknown line type `{other}`; choose from silhouette, \
-                         boundary, crease, material (or all)"
+                match (t, LineKinds::from_name(t)) {
+                    ("all", _) => mask |= LineKinds::EDGE_TYPES,
+                    (_, Some(k)) => mask |= k,
+                    (other, None) => anyhow::bail!(
+                        "--line-types: unknown line type `{other}`; choose from {} (or all, \
+                         which means the four edge types silhouette, boundary, crease, material)",
+                        LineKinds::name_list()
                     ),
                 }
             }
+            let on = |k| mask.contains(k);
+            li.silhouette = on(LineKinds::SILHOUETTE);
+            li.boundary = on(LineKinds::BOUNDARY);
+            li.crease = on(LineKinds::CREASE);
+            li.material = on(LineKinds::MATERIAL);
+            li.contour = on(LineKinds::CONTOUR);
+            li.suggestive = on(LineKinds::SUGGESTIVE);
+            li.ridge = on(LineKinds::RIDGE);
+            li.valley = on(LineKinds::VALLEY);
+            li.intersection = on(LineKinds::INTERSECTION);
+        }
+        if let Some(t) = self.suggestive_threshold {
+            li.suggestive_threshold = t;
+        }
+        if let Some(t) = self.ridge_threshold {
+            li.ridge_threshold = t;
         }
         if let Some(a) = self.crease_angle {
             li.crease_angle_deg = a;

@@ -1,5 +1,7 @@
 //! Chaining: line edges joined into polylines ([`StrokeSet`]) through welded vertices.
 
+use glam::Vec3;
+
 use super::{LineEdge, LineKinds, LinesError};
 use crate::topology::Topology;
 
@@ -32,17 +34,42 @@ impl StrokeRange {
 
 /// Chained strokes in flat buffers (reused by [`Chainer::chain`]).
 ///
-/// 3D positions of a stroke's points are `topo.welded_positions[v]` for each `v` of
-/// [`StrokeSet::points`]; [`StrokeSet::segment_edges`] gives the topology edge of each segment,
-/// so a later pass can split strokes at visibility changes along edges.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// A point id `v` of [`StrokeSet::points`] is either a welded vertex (3D position
+/// `topo.welded_positions[v]`) or, with the [`CURVE_POINT`] bit set, a free point
+/// `curve_points[v & !CURVE_POINT]` of a curve that crosses faces (contours, ridges, ...).
+/// Likewise a segment id of [`StrokeSet::segment_edges`] is a topology edge, or, with the
+/// [`FACE_SEGMENT`] bit, the triangle the segment crosses: a later pass splits strokes at
+/// visibility changes and skips those faces. [`StrokeSet::position`] and
+/// [`StrokeSet::normal`] resolve either kind.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct StrokeSet {
-    /// Welded vertex ids of all strokes, stroke after stroke.
+    /// Point ids of all strokes, stroke after stroke (welded vertex ids, or curve points).
     pub vertices: Vec<u32>,
-    /// Topology edge id of every segment, stroke after stroke.
+    /// Topology edge id (or tagged face id) of every segment, stroke after stroke.
     pub edges: Vec<u32>,
     /// The strokes.
     pub strokes: Vec<StrokeRange>,
+    /// The free points that tagged point ids name.
+    pub curve_points: Vec<CurvePoint>,
+}
+
+/// The bit of a [`StrokeSet`] point id that names a [`CurvePoint`] rather than a welded vertex.
+pub const CURVE_POINT: u32 = 1 << 31;
+/// The bit of a [`StrokeSet`] segment id that names a triangle rather than a topology edge.
+pub const FACE_SEGMENT: u32 = 1 << 31;
+
+/// A point of a curve that crosses faces: on a mesh edge (or inside a face), with its
+/// interpolated normal and how far it may lie behind the polygonal surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurvePoint {
+    /// Position.
+    pub position: Vec3,
+    /// Unit normal interpolated from the vertex normals (where stroke darkness is sampled).
+    pub normal: Vec3,
+    /// Visibility tolerance in model units: hits on the surface closer than this toward the eye
+    /// do not hide the point (see [`crate::lines::contour`] for why interpolated curves need
+    /// one). `0` for points on the surface itself.
+    pub lift: f32,
 }
 
 impl StrokeSet {
@@ -51,6 +78,42 @@ impl StrokeSet {
         self.vertices.clear();
         self.edges.clear();
         self.strokes.clear();
+        self.curve_points.clear();
+    }
+
+    /// The position of point id `v` (a welded vertex or a curve point), `None` when it names
+    /// nothing.
+    pub fn position(&self, v: u32, welded_positions: &[Vec3]) -> Option<Vec3> {
+        if v & CURVE_POINT != 0 {
+            self.curve_points
+                .get((v & !CURVE_POINT) as usize)
+                .map(|c| c.position)
+        } else {
+            welded_positions.get(v as usize).copied()
+        }
+    }
+
+    /// The normal of point id `v`: a welded vertex's from `welded_normals`, a curve point's
+    /// own; `None` when it names nothing.
+    pub fn normal(&self, v: u32, welded_normals: &[Vec3]) -> Option<Vec3> {
+        if v & CURVE_POINT != 0 {
+            self.curve_points
+                .get((v & !CURVE_POINT) as usize)
+                .map(|c| c.normal)
+        } else {
+            welded_normals.get(v as usize).copied()
+        }
+    }
+
+    /// The visibility tolerance of point id `v` ([`CurvePoint::lift`]; 0 for welded vertices).
+    pub fn lift(&self, v: u32) -> f32 {
+        if v & CURVE_POINT != 0 {
+            self.curve_points
+                .get((v & !CURVE_POINT) as usize)
+                .map_or(0.0, |c| c.lift)
+        } else {
+            0.0
+        }
     }
 
     /// The welded vertex ids of stroke `s` (empty when `s` is out of range).

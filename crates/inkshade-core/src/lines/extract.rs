@@ -62,7 +62,7 @@ impl StaticKey {
             geometry: GeometryKey::new(mesh, topo),
             materials: mesh.material_ids.len(),
             crease_angle_bits: opts.crease_angle_deg.to_bits(),
-            mask: opts.types.mask(),
+            mask: opts.types.mask().intersection(LineKinds::EDGE_TYPES),
         }
     }
 }
@@ -186,7 +186,7 @@ impl LineExtractor {
         let mask = opts.types.mask();
         let cos_crease = crease_cos(opts);
         let ne = topo.edges.len();
-        let static_mask = LineKinds(mask.0 & !LineKinds::SILHOUETTE.0);
+        let static_mask = LineKinds(mask.0 & LineKinds::EDGE_TYPES.0 & !LineKinds::SILHOUETTE.0);
         self.static_lines.clear();
         if !static_mask.is_empty() {
             self.static_lines

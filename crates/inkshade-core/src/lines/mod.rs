@@ -60,7 +60,13 @@
 //!   [`brute_force_silhouettes_with_history`], [`brute_force_static_kinds`]), the plain rule
 //!   the fast paths are tested against;
 //! - `chain.rs`: [`Chainer`], edges into [`StrokeSet`] polylines;
-//! - `vertex_normals.rs`: [`welded_vertex_normals`], where stroke darkness is sampled.
+//! - `vertex_normals.rs`: [`welded_vertex_normals`], where stroke darkness is sampled;
+//! - the face-crossing families, curves rather than edges, found by [`CurveExtractor`]
+//!   (`shape.rs`) from the vertex normals and the curvature ([`crate::curvature`]):
+//!   [`contour`] (smooth contours), [`suggestive`] (suggestive contours), [`ridges`] (ridges
+//!   and valleys) and [`intersection`] (surfaces crossing), as [`CurveSegment`]s chained by
+//!   [`CurveChainer`] (`curves.rs`) into the same [`StrokeSet`] as the edges, with free
+//!   points ([`CurvePoint`]) and the faces their segments cross.
 //!
 //! This file holds the shared types and the per-face facing rule every pass applies.
 
@@ -71,16 +77,24 @@ use crate::topology::Topology;
 
 mod chain;
 mod clusters;
+pub mod contour;
 mod creases;
+pub mod curves;
 mod extract;
+pub mod intersection;
 mod reference;
+pub mod ridges;
+mod shape;
+pub mod suggestive;
 mod vertex_normals;
 
-pub use chain::{Chainer, StrokeRange, StrokeSet};
+pub use chain::{CURVE_POINT, Chainer, CurvePoint, FACE_SEGMENT, StrokeRange, StrokeSet};
+pub use curves::{CurveChainer, CurveSegment};
 pub use extract::{ExtractStats, LineExtractor};
 pub use reference::{
     brute_force_silhouettes, brute_force_silhouettes_with_history, brute_force_static_kinds,
 };
+pub use shape::{CurveExtractor, CurveStats};
 pub use vertex_normals::welded_vertex_normals;
 
 /// Where the viewer is, in the mesh's (object or world) space, independent of any camera type.
@@ -99,8 +113,13 @@ pub enum Viewpoint {
 }
 
 /// A set of line types, as bits (an edge can be a silhouette and a crease at once).
+///
+/// The first four are mesh edges ([`LineExtractor`]); the others are curves that cross faces
+/// found by [`CurveExtractor`] (the `contour`, `suggestive`, `ridges` and `intersection`
+/// modules). [`LineKinds::NAMES`] and [`LineKinds::from_name`] are the one table of their names,
+/// as the command line (`--line-types`) and style files spell them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct LineKinds(u8);
+pub struct LineKinds(u16);
 
 impl LineKinds {
     /// No type.
@@ -113,15 +132,68 @@ impl LineKinds {
     pub const CREASE: Self = Self(4);
     /// A material border: the edge's faces have different materials.
     pub const MATERIAL: Self = Self(8);
+    /// A smooth (interpolated) contour: the zero set of `n·(eye − p)` with `n` interpolated
+    /// from the vertex normals (Hertzmann and Zorin 2000).
+    pub const CONTOUR: Self = Self(16);
+    /// A suggestive contour: a zero of the radial curvature whose derivative toward the eye is
+    /// positive (DeCarlo et al. 2003).
+    pub const SUGGESTIVE: Self = Self(32);
+    /// A ridge: a maximum of the largest principal curvature along its direction.
+    pub const RIDGE: Self = Self(64);
+    /// A valley: a minimum of the smallest principal curvature along its direction.
+    pub const VALLEY: Self = Self(128);
+    /// An intersection: where two surfaces of the scene cross.
+    pub const INTERSECTION: Self = Self(256);
 
-    /// The raw bits (`SILHOUETTE = 1`, `BOUNDARY = 2`, `CREASE = 4`, `MATERIAL = 8`).
-    pub const fn bits(self) -> u8 {
+    /// The mesh-edge types (found by [`LineExtractor`]).
+    pub const EDGE_TYPES: Self = Self(0x0f);
+    /// The face-crossing curve types.
+    pub const CURVE_TYPES: Self = Self(0x1f0);
+
+    /// Every type with its name, in bit order: `silhouette`, `boundary`, `crease`, `material`,
+    /// `contour`, `suggestive`, `ridge`, `valley`, `intersection`.
+    pub const NAMES: [(&'static str, LineKinds); 9] = [
+        ("silhouette", Self::SILHOUETTE),
+        ("boundary", Self::BOUNDARY),
+        ("crease", Self::CREASE),
+        ("material", Self::MATERIAL),
+        ("contour", Self::CONTOUR),
+        ("suggestive", Self::SUGGESTIVE),
+        ("ridge", Self::RIDGE),
+        ("valley", Self::VALLEY),
+        ("intersection", Self::INTERSECTION),
+    ];
+
+    /// The single type named `name` (as in [`LineKinds::NAMES`]), `None` for any other name.
+    pub fn from_name(name: &str) -> Option<LineKinds> {
+        Self::NAMES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|&(_, k)| k)
+    }
+
+    /// The names of all types, comma-separated (for error messages and help).
+    pub fn name_list() -> String {
+        Self::NAMES.map(|(n, _)| n).join(", ")
+    }
+
+    /// The name of a single type (`None` for an empty or multi-type set).
+    pub fn name(self) -> Option<&'static str> {
+        Self::NAMES
+            .iter()
+            .find(|(_, k)| *k == self)
+            .map(|&(n, _)| n)
+    }
+
+    /// The raw bits (`SILHOUETTE = 1`, `BOUNDARY = 2`, `CREASE = 4`, `MATERIAL = 8`,
+    /// `CONTOUR = 16`, ... `INTERSECTION = 256`).
+    pub const fn bits(self) -> u16 {
         self.0
     }
 
-    /// Builds a set from raw bits; bits above `MATERIAL` are dropped.
-    pub const fn from_bits_truncate(bits: u8) -> Self {
-        Self(bits & 0x0f)
+    /// Builds a set from raw bits; bits above `INTERSECTION` are dropped.
+    pub const fn from_bits_truncate(bits: u16) -> Self {
+        Self(bits & 0x1ff)
     }
 
     /// Whether every type in `other` is in `self`.
@@ -134,8 +206,14 @@ impl LineKinds {
         self.0 == 0
     }
 
-    /// The highest-priority single type in the set, in the order silhouette, boundary, crease,
-    /// material ([`LineKinds::NONE`] for an empty set). Chaining groups edges by this class.
+    /// The types in both sets.
+    pub const fn intersection(self, other: Self) -> Self {
+        Self(self.0 & other.0)
+    }
+
+    /// The highest-priority single type in the set, in bit order (silhouette, boundary, crease,
+    /// material, contour, ...; [`LineKinds::NONE`] for an empty set). Chaining groups edges by
+    /// this class.
     pub const fn primary(self) -> Self {
         // The lowest set bit is the highest priority.
         Self(self.0 & self.0.wrapping_neg())
@@ -167,6 +245,17 @@ pub struct LineTypes {
     pub crease: bool,
     /// Borders between materials. Default: `false`.
     pub material: bool,
+    /// Smooth (interpolated) contours ([`contour`](crate::lines::contour)). Default: `false`.
+    pub contour: bool,
+    /// Suggestive contours ([`suggestive`](crate::lines::suggestive)). Default: `false`.
+    pub suggestive: bool,
+    /// Ridges ([`ridges`](crate::lines::ridges)). Default: `false`.
+    pub ridge: bool,
+    /// Valleys ([`ridges`](crate::lines::ridges)). Default: `false`.
+    pub valley: bool,
+    /// Intersections of surfaces ([`intersection`](crate::lines::intersection)). Default:
+    /// `false`.
+    pub intersection: bool,
 }
 
 impl Default for LineTypes {
@@ -174,8 +263,7 @@ impl Default for LineTypes {
         Self {
             silhouette: true,
             boundary: true,
-            crease: false,
-            material: false,
+            ..Self::none()
         }
     }
 }
@@ -188,6 +276,27 @@ impl LineTypes {
             boundary: false,
             crease: false,
             material: false,
+            contour: false,
+            suggestive: false,
+            ridge: false,
+            valley: false,
+            intersection: false,
+        }
+    }
+
+    /// The types of a [`LineKinds`] mask.
+    pub fn from_mask(mask: LineKinds) -> Self {
+        let on = |k| mask.contains(k);
+        LineTypes {
+            silhouette: on(LineKinds::SILHOUETTE),
+            boundary: on(LineKinds::BOUNDARY),
+            crease: on(LineKinds::CREASE),
+            material: on(LineKinds::MATERIAL),
+            contour: on(LineKinds::CONTOUR),
+            suggestive: on(LineKinds::SUGGESTIVE),
+            ridge: on(LineKinds::RIDGE),
+            valley: on(LineKinds::VALLEY),
+            intersection: on(LineKinds::INTERSECTION),
         }
     }
 
@@ -199,6 +308,11 @@ impl LineTypes {
             (self.boundary, LineKinds::BOUNDARY),
             (self.crease, LineKinds::CREASE),
             (self.material, LineKinds::MATERIAL),
+            (self.contour, LineKinds::CONTOUR),
+            (self.suggestive, LineKinds::SUGGESTIVE),
+            (self.ridge, LineKinds::RIDGE),
+            (self.valley, LineKinds::VALLEY),
+            (self.intersection, LineKinds::INTERSECTION),
         ] {
             if on {
                 k |= bit;
@@ -222,6 +336,14 @@ pub struct LineOptions {
     /// call, so silhouettes on nearly grazing faces do not flicker from frame to frame (see the
     /// module docs). Default: `0` (off: every frame is exactly Eq. 6 for its own camera).
     pub facing_hysteresis_deg: f32,
+    /// Suggestive contours are kept where the derivative of the radial curvature toward the eye,
+    /// made scale-free, exceeds this (see [`suggestive`](crate::lines::suggestive)). Default:
+    /// [`suggestive::DEFAULT_THRESHOLD`].
+    pub suggestive_threshold: f32,
+    /// Ridges and valleys are kept where the principal curvature's magnitude, made scale-free,
+    /// exceeds this (see [`ridges`](crate::lines::ridges)). Default:
+    /// [`ridges::DEFAULT_THRESHOLD`].
+    pub ridge_threshold: f32,
 }
 
 impl Default for LineOptions {
@@ -230,6 +352,8 @@ impl Default for LineOptions {
             types: LineTypes::default(),
             crease_angle_deg: 60.0,
             facing_hysteresis_deg: 0.0,
+            suggestive_threshold: suggestive::DEFAULT_THRESHOLD,
+            ridge_threshold: ridges::DEFAULT_THRESHOLD,
         }
     }
 }

@@ -13,6 +13,8 @@
 //! enabled = true
 //! width_min = 1.0
 //! width_max = 3.0
+//! contour = true         # face-crossing line types: contour, suggestive, ridge, valley,
+//! ridge = true           # intersection (all off by default)
 //! ```
 //!
 //! Unknown keys are errors that name the key and the line, so a typo never passes silently.
@@ -60,6 +62,25 @@ pub struct LineStyle {
     pub crease: bool,
     /// Borders between materials. Default: false.
     pub material: bool,
+    /// Smooth (interpolated) contours, the zero set of `n·(eye − p)` across faces (see
+    /// [`crate::lines::contour`]). Default: false.
+    pub contour: bool,
+    /// Suggestive contours (see [`crate::lines::suggestive`]). Default: false.
+    pub suggestive: bool,
+    /// Ridges (see [`crate::lines::ridges`]). Default: false.
+    pub ridge: bool,
+    /// Valleys (see [`crate::lines::ridges`]). Default: false.
+    pub valley: bool,
+    /// Intersections of surfaces (see [`crate::lines::intersection`]). Default: false.
+    pub intersection: bool,
+    /// Suggestive contours are kept where `Dw κr · D²` (the radial curvature's derivative
+    /// toward the eye, times the squared bounding-box diagonal) exceeds this, `>= 0`.
+    /// Default: [`crate::lines::suggestive::DEFAULT_THRESHOLD`] (1).
+    pub suggestive_threshold: f32,
+    /// Ridges and valleys are kept where `|κ| · D` (principal curvature times the
+    /// bounding-box diagonal) exceeds this, `>= 0`. Default:
+    /// [`crate::lines::ridges::DEFAULT_THRESHOLD`] (10).
+    pub ridge_threshold: f32,
     /// Dihedral angle in degrees above which an edge is a crease, in `(0, 180)`. Default: 60.
     pub crease_angle_deg: f32,
     /// Stroke width in pixels where the surface is lit (darkness 0), `> 0`. Default: 1.5.
@@ -95,6 +116,13 @@ impl Default for LineStyle {
             boundary: true,
             crease: false,
             material: false,
+            contour: false,
+            suggestive: false,
+            ridge: false,
+            valley: false,
+            intersection: false,
+            suggestive_threshold: crate::lines::suggestive::DEFAULT_THRESHOLD,
+            ridge_threshold: crate::lines::ridges::DEFAULT_THRESHOLD,
             crease_angle_deg: 60.0,
             width_min: 1.5,
             width_max: 4.0,
@@ -160,6 +188,20 @@ impl LineStyle {
                 "facing_hysteresis_deg",
                 self.facing_hysteresis_deg,
                 "it must be an angle in degrees in [0, 45] (0 turns it off; 2 to 5 removes most silhouette flicker)",
+            ));
+        }
+        if !(self.suggestive_threshold.is_finite() && self.suggestive_threshold >= 0.0) {
+            return Err(ParamError::new(
+                "suggestive_threshold",
+                self.suggestive_threshold,
+                "it must be a number >= 0 (the scale-free Dw kr threshold; 1 is the default)",
+            ));
+        }
+        if !(self.ridge_threshold.is_finite() && self.ridge_threshold >= 0.0) {
+            return Err(ParamError::new(
+                "ridge_threshold",
+                self.ridge_threshold,
+                "it must be a number >= 0 (curvature times the model's diagonal; 10 is the default)",
             ));
         }
         if !self.color.is_finite() || self.color.min_element() < 0.0 || self.color.w > 1.0 {
