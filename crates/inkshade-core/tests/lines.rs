@@ -917,6 +917,7 @@ fn projection_splits_strokes_behind_the_camera() {
                 kind: LineKinds::SILHOUETTE,
             },
         ],
+        ..StrokeSet::default()
     };
     let widths = vec![2.0; 9];
     let mut out = ScreenStrokes::default();

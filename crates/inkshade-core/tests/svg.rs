@@ -90,6 +90,7 @@ fn segment_stroke(topo: &Topology, a: u32, b: u32) -> StrokeSet {
             closed: false,
             kind: LineKinds::BOUNDARY,
         }],
+        ..StrokeSet::default()
     }
 }
 

@@ -26,7 +26,8 @@
 //! runs below the polygon's front faces and leaves them about half an edge length away:
 //! taken literally, a contour hides behind its own neighbourhood. Both visibility tests
 //! therefore treat a contour point as *lifted* toward the eye by [`CurvePoint::lift`], the
-//! length of the edge it lies on (twice that exit distance, for margin):
+//! longest edge of the two faces around the edge it lies on (at least twice that exit
+//! distance, for margin, also on the long thin faces around a pole):
 //!
 //! - the raster moves the point toward the eye by its lift (plus the global depth offset)
 //!   before the depth test — along the line of sight, so its projection does not move;
@@ -171,9 +172,33 @@ pub(crate) fn edge_point(
     );
     let na = normals.get(a as usize).copied().unwrap_or(Vec3::ZERO);
     let nb = normals.get(b as usize).copied().unwrap_or(Vec3::ZERO);
+    let reach = if lift > 0.0 {
+        lift * longest_edge_around(topo, e as usize).max(pa.distance(pb))
+    } else {
+        0.0
+    };
     CurvePoint {
         position: pa + (pb - pa) * t,
         normal: na.lerp(nb, t).normalize_or_zero(),
-        lift: lift * pa.distance(pb),
+        lift: reach,
     }
+}
+
+/// The longest edge of the faces of edge `e` (0 when it has none).
+fn longest_edge_around(topo: &Topology, e: usize) -> f32 {
+    let s = topo.edge_face_start.get(e).copied().unwrap_or(0) as usize;
+    let t = topo.edge_face_start.get(e + 1).copied().unwrap_or(0) as usize;
+    let mut best = 0.0f32;
+    for &f in topo.edge_faces.get(s..t).unwrap_or(&[]).iter().take(8) {
+        for &k in topo.face_edges.get(f as usize).map_or(&[][..], |x| &x[..]) {
+            if let Some(&[a, b]) = topo.edges.get(k as usize) {
+                let (pa, pb) = (
+                    topo.welded_positions[a as usize],
+                    topo.welded_positions[b as usize],
+                );
+                best = best.max(pa.distance(pb));
+            }
+        }
+    }
+    best
 }
