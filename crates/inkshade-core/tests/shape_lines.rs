@@ -174,3 +174,225 @@ fn torus_inner_contour_is_split_by_the_front_of_the_tube() {
         .count();
     assert_eq!(outer_hidden, 0);
 }
+
+/// Every curve point of the strokes of kind `kind`.
+fn points_of(set: &StrokeSet, topo: &Topology, kind: LineKinds) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for (s, r) in set.strokes.iter().enumerate() {
+        if r.kind == kind {
+            out.extend(
+                set.points(s)
+                    .iter()
+                    .map(|&v| set.position(v, &topo.welded_positions).expect("point")),
+            );
+        }
+    }
+    out
+}
+
+#[test]
+fn rounded_box_has_ridges_on_its_fillets_only() {
+    let (h, r) = (1.0f32, 0.25f32);
+    let mesh = shapes::rounded_box(h, r, 40);
+    assert!(mesh.indices.len() >= 19_000);
+    let topo = Topology::build(&mesh, 1e-6);
+    let cam = camera(&mesh, 30.0, 20.0, 512);
+    let set = strokes(
+        &mesh,
+        &topo,
+        &cam,
+        &only(&[LineKinds::RIDGE, LineKinds::VALLEY]),
+    );
+    let ridge = points_of(&set, &topo, LineKinds::RIDGE);
+    assert!(!ridge.is_empty());
+    assert!(
+        points_of(&set, &topo, LineKinds::VALLEY).is_empty(),
+        "a convex box has no valleys"
+    );
+    let inner = h - r;
+    // Cell size on the flat part, as a margin.
+    let cell = inner / (0.6 * 20.0);
+    for p in &ridge {
+        let out = p
+            .to_array()
+            .iter()
+            .filter(|c| c.abs() > inner - cell)
+            .count();
+        assert!(out >= 2, "ridge point {p} on a flat face");
+    }
+    // Each of the 12 fillets carries ridge points all along its length (10 bins).
+    for axis in 0..3 {
+        for (sa, sb) in [(1.0f32, 1.0f32), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut bins = [false; 10];
+            for p in &ridge {
+                let c = p.to_array();
+                if c[a] * sa > inner - cell && c[b] * sb > inner - cell && c[axis].abs() < inner {
+                    let k = (((c[axis] + inner) / (2.0 * inner)) * 10.0) as usize;
+                    bins[k.min(9)] = true;
+                }
+            }
+            assert!(
+                bins.iter().all(|&b| b),
+                "fillet along axis {axis} ({sa}, {sb}): bins {bins:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn convex_shapes_have_no_suggestive_contours() {
+    let sphere = Builtin::Sphere.build(Some(32));
+    let ellipsoid = shapes::star_shaped(4, |d| Vec3::new(d.x * 1.0, d.y * 0.7, d.z * 0.5));
+    for mesh in [sphere, ellipsoid] {
+        let topo = Topology::build(&mesh, 1e-6);
+        for k in 0..24 {
+            let (yaw, pitch) = (k as f32 * 15.0 + 7.0, ((k * 37) % 160) as f32 - 80.0);
+            let cam = camera(&mesh, yaw, pitch, 256);
+            let set = strokes(&mesh, &topo, &cam, &only(&[LineKinds::SUGGESTIVE]));
+            assert!(
+                set.strokes.is_empty(),
+                "yaw {yaw} pitch {pitch}: {} strokes",
+                set.strokes.len()
+            );
+        }
+    }
+}
+
+#[test]
+fn height_field_valley_has_suggestive_contours_where_kr_vanishes() {
+    // z = -A exp(-x² / 2σ²): a trough along y whose cross-section inflects at x = ±σ, where
+    // the curvature across it, and so the radial curvature (the other principal curvature is
+    // 0), changes sign. Turned so that the height is +Y.
+    let (a, sigma) = (0.3f32, 0.25f32);
+    let h = |x: f32| -a * (-x * x / (2.0 * sigma * sigma)).exp();
+    let mut mesh = shapes::height_field(1.0, 200, |x, _| h(x));
+    for p in &mut mesh.positions {
+        *p = Vec3::new(p.x, p.z, -p.y);
+    }
+    let topo = Topology::build(&mesh, 1e-6);
+    let mut checked = 0;
+    for (yaw, pitch) in [(70.0f32, 35.0f32), (-65.0, 40.0), (80.0, 60.0)] {
+        let cam = camera(&mesh, yaw, pitch, 384);
+        let set = strokes(&mesh, &topo, &cam, &only(&[LineKinds::SUGGESTIVE]));
+        let pts = points_of(&set, &topo, LineKinds::SUGGESTIVE);
+        let mut here = 0;
+        for p in pts {
+            if p.x.abs() > 0.8 || p.z.abs() > 0.8 {
+                continue; // one-sided estimates near the border
+            }
+            let q = Vec3::new(sigma * p.x.signum(), h(sigma), p.z);
+            let d = cam
+                .project(p)
+                .truncate()
+                .distance(cam.project(q).truncate());
+            assert!(
+                d <= 1.0,
+                "yaw {yaw}: suggestive point {p} is {d} px from κr = 0"
+            );
+            here += 1;
+        }
+        assert!(here > 20, "yaw {yaw}: only {here} suggestive points");
+        checked += here;
+    }
+    assert!(checked > 0);
+}
+
+#[test]
+fn overlapping_spheres_meet_in_one_circle() {
+    // Unit spheres at the origin and at `d`, the second turned so that the two tessellations
+    // are not mirror images across the plane where they meet (a generic position).
+    let d = Vec3::new(1.2, 0.013, 0.007);
+    let turn = glam::Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 0.3);
+    let mut mesh = shapes::icosphere(4, 1.0);
+    let other = shapes::icosphere(4, 1.0);
+    let base = mesh.positions.len() as u32;
+    mesh.positions
+        .extend(other.positions.iter().map(|p| turn * *p + d));
+    mesh.indices
+        .extend(other.indices.iter().map(|t| t.map(|i| i + base)));
+    mesh.material_ids.extend(other.material_ids);
+    let topo = Topology::build(&mesh, 1e-6);
+    let cam = camera(&mesh, 20.0, 10.0, 256);
+    let set = strokes(&mesh, &topo, &cam, &only(&[LineKinds::INTERSECTION]));
+    assert_eq!(set.strokes.len(), 1, "one loop");
+    assert!(set.strokes[0].closed);
+    // The analytic circle: in the plane n·p = |d| / 2 (n = d / |d|), of radius
+    // sqrt(1 - |d|² / 4), about 0.8.
+    let (n, half) = (d.normalize(), d.length() / 2.0);
+    let radius = (1.0 - half * half).sqrt();
+    let pts = points_of(&set, &topo, LineKinds::INTERSECTION);
+    assert!(pts.len() > 50);
+    for p in pts {
+        let along = p.dot(n);
+        assert!((along - half).abs() < 0.005, "{p} off the plane");
+        let rho = (p - n * along).length();
+        assert!(
+            (rho / radius - 1.0).abs() < 0.005,
+            "{p}: radius {rho} vs {radius}"
+        );
+    }
+}
+
+#[test]
+fn stacked_touching_boxes_give_no_intersections() {
+    // Boxes standing on each other and side by side, offset so that no corners coincide:
+    // every contact is coplanar, nothing crosses.
+    let mut positions = Vec::new();
+    let mut indices = Vec::new();
+    for i in 0..4 {
+        for j in 0..3 {
+            let lo = Vec3::new(0.3 * i as f32 + 0.17 * j as f32, j as f32, i as f32);
+            let one = shapes::rounded_box(0.5, 0.0, 4);
+            let base = positions.len() as u32;
+            positions.extend(one.positions.iter().map(|p| *p + lo + Vec3::splat(0.5)));
+            indices.extend(one.indices.iter().map(|t| t.map(|k| k + base)));
+        }
+    }
+    let n = indices.len();
+    let mesh = shapes::finish(positions, indices);
+    assert!(n > 1000);
+    let topo = Topology::build(&mesh, 1e-6);
+    let cam = camera(&mesh, 20.0, 10.0, 256);
+    let mut lw = Linework::new();
+    lw.extract_and_chain(&mesh, &topo, &cam, &only(&[LineKinds::INTERSECTION]))
+        .expect("lines");
+    assert_eq!(lw.stats().curve_segments, 0);
+    assert!(lw.strokes().strokes.is_empty());
+}
+
+#[test]
+fn degenerate_regions_give_no_lines() {
+    // Zero-area faces, an isolated vertex and a non-manifold fan.
+    let mut mesh = shapes::finish(
+        vec![
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::Y,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.5, 0.5, 1.0),
+            Vec3::new(0.5, 0.5, -1.0),
+            Vec3::new(5.0, 5.0, 5.0),
+        ],
+        vec![[0, 1, 3], [0, 1, 2], [1, 0, 4], [0, 1, 5], [0, 1, 0]],
+    );
+    mesh.material_ids = vec![0; mesh.indices.len()];
+    let topo = Topology::build(&mesh, 1e-6);
+    let cam = camera(&mesh, 30.0, 20.0, 128);
+    let set = strokes(
+        &mesh,
+        &topo,
+        &cam,
+        &only(&[
+            LineKinds::SUGGESTIVE,
+            LineKinds::RIDGE,
+            LineKinds::VALLEY,
+            LineKinds::INTERSECTION,
+        ]),
+    );
+    assert!(set.strokes.is_empty());
+    let set = strokes(&mesh, &topo, &cam, &only(&[LineKinds::CONTOUR]));
+    for c in &set.curve_points {
+        assert!(c.position.is_finite() && c.normal.is_finite() && c.lift.is_finite());
+    }
+}

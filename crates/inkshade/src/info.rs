@@ -61,6 +61,12 @@ struct Info {
     warnings: Vec<String>,
     load_ms: f64,
     topology_ms: f64,
+    /// Time of the per-vertex curvature estimate (Rusinkiewicz 2004).
+    curvature_ms: f64,
+    /// Smallest principal curvature over the valid vertices, in 1 / file unit (null if none).
+    curvature_min: Option<f64>,
+    /// Largest principal curvature over the valid vertices, in 1 / file unit (null if none).
+    curvature_max: Option<f64>,
 }
 
 /// Runs `inkshade info`.
@@ -83,6 +89,23 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let r = &m.prepared.report;
     let bounds = mesh.bounds();
     let caps = &m.caps;
+    let t = std::time::Instant::now();
+    let curvature = inkshade_core::curvature::Curvature::compute(mesh, &m.prepared.topology);
+    let curvature_ms = t.elapsed().as_secs_f64() * 1e3;
+    // Curvature scales as 1 / length: convert from render units to the file's.
+    let unit = f64::from(
+        m.rescale
+            .to_file(glam::Vec3::X)
+            .distance(m.rescale.to_file(glam::Vec3::ZERO)),
+    );
+    let per_file_unit = |k: f32| {
+        if unit > 0.0 && unit.is_finite() {
+            f64::from(k) / unit
+        } else {
+            f64::from(k)
+        }
+    };
+    let range = curvature.range();
     let info = Info {
         model: m.spec.clone(),
         format: m.format.clone(),
@@ -138,6 +161,9 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         warnings: m.warnings.clone(),
         load_ms: m.load_time.as_secs_f64() * 1e3,
         topology_ms: m.topology_time.as_secs_f64() * 1e3,
+        curvature_ms,
+        curvature_min: range.map(|(lo, _)| per_file_unit(lo)),
+        curvature_max: range.map(|(_, hi)| per_file_unit(hi)),
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
@@ -220,6 +246,16 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     );
     println!("load time:          {:.1} ms", info.load_ms);
     println!("topology time:      {:.1} ms", info.topology_ms);
+    match (info.curvature_min, info.curvature_max) {
+        (Some(lo), Some(hi)) => println!(
+            "curvature:          κ from {lo:.4e} to {hi:.4e} per unit, {:.1} ms",
+            info.curvature_ms
+        ),
+        _ => println!(
+            "curvature:          none (no vertex with a usable neighbourhood), {:.1} ms",
+            info.curvature_ms
+        ),
+    }
     Ok(())
 }
 

@@ -139,7 +139,8 @@ pub fn height_field(s: f32, n: u32, f: impl Fn(f32, f32) -> f32) -> Mesh {
 
 /// The cube `[-h, h]³` with edges and corners rounded to radius `r` (`r < h`): the surface at
 /// distance `r` from the box `[-(h-r), h-r]³`, sampled by pushing the points of a subdivided
-/// cube (`n × n` cells per side) onto it.
+/// cube (`n × n` cells per side) onto it. `r = 0` gives the plain box with `n × n` cells per
+/// side.
 pub fn rounded_box(h: f32, r: f32, n: u32) -> Mesh {
     let inner = h - r;
     let mut pos = Vec::new();
@@ -170,7 +171,9 @@ pub fn rounded_box(h: f32, r: f32, n: u32) -> Mesh {
                         let t = c.abs();
                         // t in [0, 1]: flat part to t0, then the fillet.
                         let t0 = 0.6;
-                        if t <= t0 {
+                        if r <= 0.0 {
+                            s * h * t
+                        } else if t <= t0 {
                             s * inner * t / t0
                         } else {
                             s * (inner + r * (t - t0) / (1.0 - t0))
