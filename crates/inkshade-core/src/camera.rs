@@ -1,12 +1,22 @@
-//! An orbit camera that frames a model's bounding sphere, and its projections.
+//! An orbit camera that frames a model, and its projections.
 //!
-//! Conventions: world `+Y` is up. With yaw 0 and pitch 0 the camera sits on world `+Z` looking
-//! down `-Z`. Positive yaw turns the camera about world `+Y` (counter-clockwise seen from above,
-//! so the camera moves toward `+X`); positive pitch raises the camera above the model, looking
-//! down. View space is right-handed: `+X` right, `+Y` up, `+Z` toward the viewer. Projections map
-//! depth to `[0, 1]` (the wgpu convention).
+//! Conventions: the model's up axis ([`UpAxis`], world `+Y` by default) is up in the picture.
+//! Each up axis has a "front" direction, the side a model in that convention faces (`+Z` for
+//! `+Y` up, as glTF specifies; `-Y` for `+Z` up, as Blender and CAD programs show a part's
+//! front view), and a right direction `up × front`. With yaw 0 and pitch 0 the camera sits on
+//! the front side looking at the model. Positive yaw turns the camera about the up axis toward
+//! the right side (counter-clockwise seen from above); positive pitch raises it above the
+//! model, looking down. Because yaw always turns about the up axis, a turntable spins a part
+//! about its own vertical axis. View space is right-handed: `+X` right, `+Y` up, `+Z` toward
+//! the viewer. Projections map depth to `[0, 1]` (the wgpu convention).
+//!
+//! Two framings place the eye: [`Camera::frame`] and [`Camera::frame_sphere`] fit a bounding
+//! sphere (the view does not depend on the direction's extent, the library default), and
+//! [`Camera::fit`] (in [`crate::framing`]) fits the projected points themselves, so that a long
+//! model fills a wide image. [`CameraParams::pan`] is a lens shift in image fractions applied
+//! after either framing.
 
-use glam::{Mat4, UVec2, Vec3, Vec4Swizzles};
+use glam::{Mat4, UVec2, Vec2, Vec3, Vec4Swizzles};
 #[cfg(feature = "style")]
 use serde::{Deserialize, Serialize};
 
@@ -14,8 +24,96 @@ use crate::illum::{LightSpace, ShadingParams};
 use crate::mesh::Aabb;
 use crate::params::ParamError;
 
-/// Pitch is kept this far (degrees) from ±90° so the view never degenerates.
-const PITCH_LIMIT_DEG: f32 = 89.0;
+/// Pitch is clamped to ±90° (straight down or up). At the poles the picture's up is the
+/// direction the camera faces horizontally, so the view never degenerates.
+pub const PITCH_LIMIT_DEG: f32 = 90.0;
+
+/// The largest pan, in image fractions, on each axis: the model is then far out of the picture.
+pub const MAX_PAN: f32 = 10.0;
+
+/// The world axis that is up in the picture (a model's convention: glTF is `+Y` up, most STL
+/// files from CAD and 3D printing are `+Z` up).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
+#[non_exhaustive]
+pub enum UpAxis {
+    /// `+Y` up, front toward `+Z` (glTF, most OBJ and PLY files). Default.
+    #[default]
+    #[cfg_attr(feature = "style", serde(rename = "y"))]
+    Y,
+    /// `+Z` up, front toward `-Y` (STL, CAD, Blender).
+    #[cfg_attr(feature = "style", serde(rename = "z"))]
+    Z,
+    /// `-Y` up (an upside-down Y-up model), front toward `+Z`.
+    #[cfg_attr(feature = "style", serde(rename = "-y"))]
+    NegY,
+    /// `-Z` up, front toward `+Y`.
+    #[cfg_attr(feature = "style", serde(rename = "-z"))]
+    NegZ,
+    /// `+X` up, front toward `+Z`.
+    #[cfg_attr(feature = "style", serde(rename = "x"))]
+    X,
+    /// `-X` up, front toward `+Z`.
+    #[cfg_attr(feature = "style", serde(rename = "-x"))]
+    NegX,
+}
+
+impl UpAxis {
+    /// Every axis, in the order `--help` lists them.
+    pub const ALL: [UpAxis; 6] = [
+        UpAxis::Y,
+        UpAxis::Z,
+        UpAxis::NegY,
+        UpAxis::NegZ,
+        UpAxis::X,
+        UpAxis::NegX,
+    ];
+
+    /// The name as flags and style files write it: `y`, `z`, `-y`, `-z`, `x`, `-x`.
+    pub fn name(self) -> &'static str {
+        match self {
+            UpAxis::Y => "y",
+            UpAxis::Z => "z",
+            UpAxis::NegY => "-y",
+            UpAxis::NegZ => "-z",
+            UpAxis::X => "x",
+            UpAxis::NegX => "-x",
+        }
+    }
+
+    /// Parses a [`UpAxis::name`] (case-insensitive, `+y` also accepted).
+    pub fn parse(s: &str) -> Option<UpAxis> {
+        let t = s.trim().to_ascii_lowercase();
+        let t = t.strip_prefix('+').unwrap_or(&t);
+        UpAxis::ALL.into_iter().find(|a| a.name() == t)
+    }
+
+    /// The unit up vector.
+    pub fn up(self) -> Vec3 {
+        match self {
+            UpAxis::Y => Vec3::Y,
+            UpAxis::Z => Vec3::Z,
+            UpAxis::NegY => Vec3::NEG_Y,
+            UpAxis::NegZ => Vec3::NEG_Z,
+            UpAxis::X => Vec3::X,
+            UpAxis::NegX => Vec3::NEG_X,
+        }
+    }
+
+    /// The unit direction the model's front faces (where the camera sits at yaw 0, pitch 0).
+    pub fn front(self) -> Vec3 {
+        match self {
+            UpAxis::Y | UpAxis::NegY | UpAxis::X | UpAxis::NegX => Vec3::Z,
+            UpAxis::Z => Vec3::NEG_Y,
+            UpAxis::NegZ => Vec3::Y,
+        }
+    }
+
+    /// The unit direction to the model's right seen from the front: `up × front`.
+    pub fn right(self) -> Vec3 {
+        self.up().cross(self.front())
+    }
+}
 
 /// How to place the camera, as read from a style file or the command line.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,20 +121,29 @@ const PITCH_LIMIT_DEG: f32 = 89.0;
 #[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
 #[non_exhaustive]
 pub struct CameraParams {
-    /// Turn about world `+Y`, in degrees. Default: 0.
+    /// Turn about the up axis, in degrees, from the front toward the right. Default: 0.
     pub yaw_deg: f32,
-    /// Elevation above the model, in degrees, clamped to `[-89, 89]`. Default: 0.
+    /// Elevation above the model, in degrees, clamped to `[-90, 90]`. Default: 0.
     pub pitch_deg: f32,
-    /// Distance from the eye to the bounding sphere's centre, in model units; `None` picks the
+    /// Distance from the eye to the point looked at, in model units; `None` picks the
     /// distance that frames the model. Default: `None`.
     pub distance: Option<f32>,
     /// Vertical field of view of the perspective camera, in degrees, in `(0, 180)`. Default: 35.
     pub fov_deg: f32,
     /// Orthographic instead of perspective projection. Default: false.
     pub ortho: bool,
-    /// Free space around the bounding sphere, as a fraction of its radius (`>= 0`).
-    /// Default: 0.05.
+    /// Free space around the model: for the sphere framings a fraction of the sphere's radius,
+    /// for [`Camera::fit`] a fraction of the image's smaller side on every side (`>= 0`, and
+    /// below 0.45 for `fit`). Default: 0.05.
     pub margin: f32,
+    /// The world axis that is up in the picture, which yaw turns about. Default: `+Y`.
+    pub up: UpAxis,
+    /// The point looked at, in model units; `None` centres the model. Default: `None`.
+    pub target: Option<Vec3>,
+    /// A lens shift after framing, in image fractions: `(0.1, 0)` moves the whole picture a
+    /// tenth of its width to the right, `(0, 0.1)` a tenth of its height up. Each component in
+    /// `[-10, 10]`. Default: `(0, 0)`.
+    pub pan: Vec2,
 }
 
 impl Default for CameraParams {
@@ -48,6 +155,9 @@ impl Default for CameraParams {
             fov_deg: 35.0,
             ortho: false,
             margin: 0.05,
+            up: UpAxis::Y,
+            target: None,
+            pan: Vec2::ZERO,
         }
     }
 }
@@ -91,7 +201,63 @@ impl CameraParams {
                 "it must be a finite number >= 0 (a fraction of the model's size)",
             ));
         }
+        if let Some(t) = self.target
+            && !t.is_finite()
+        {
+            return Err(ParamError::new(
+                "target",
+                t,
+                "the point looked at must have finite coordinates, e.g. 0,0,0",
+            ));
+        }
+        if !(self.pan.is_finite() && self.pan.abs().max_element() <= MAX_PAN) {
+            return Err(ParamError::new(
+                "pan",
+                self.pan,
+                "it must be two finite image fractions in [-10, 10], e.g. 0.1,0",
+            ));
+        }
         Ok(())
+    }
+
+    /// The unit direction from the point looked at toward the eye, and the picture's up
+    /// direction (perpendicular to it, also at the poles), for these angles and up axis.
+    pub fn orientation(&self) -> (Vec3, Vec3) {
+        let yaw = if self.yaw_deg.is_finite() {
+            self.yaw_deg.to_radians()
+        } else {
+            0.0
+        };
+        let pitch = if self.pitch_deg.is_finite() {
+            self.pitch_deg
+                .clamp(-PITCH_LIMIT_DEG, PITCH_LIMIT_DEG)
+                .to_radians()
+        } else {
+            0.0
+        };
+        let (r, u, f) = (self.up.right(), self.up.up(), self.up.front());
+        let horizontal = r * yaw.sin() + f * yaw.cos();
+        let dir = horizontal * pitch.cos() + u * pitch.sin();
+        // The derivative of `dir` by pitch: up in the picture, defined at the poles too.
+        let picture_up = u * pitch.cos() - horizontal * pitch.sin();
+        (
+            dir.try_normalize().unwrap_or(f),
+            picture_up.try_normalize().unwrap_or(u),
+        )
+    }
+
+    /// The lens shift as a clip-space translation (identity for no pan).
+    pub(crate) fn shift(&self) -> Mat4 {
+        let pan = if self.pan.is_finite() {
+            self.pan.clamp(Vec2::splat(-MAX_PAN), Vec2::splat(MAX_PAN))
+        } else {
+            Vec2::ZERO
+        };
+        if pan == Vec2::ZERO {
+            Mat4::IDENTITY
+        } else {
+            Mat4::from_translation(Vec3::new(2.0 * pan.x, 2.0 * pan.y, 0.0))
+        }
     }
 }
 
@@ -184,33 +350,26 @@ impl Camera {
             _ => auto_distance,
         };
 
-        let yaw = if params.yaw_deg.is_finite() {
-            params.yaw_deg.to_radians()
-        } else {
-            0.0
+        let (dir, up) = params.orientation();
+        // A look-at point away from the centre: keep the whole sphere in front of the eye.
+        let (target, distance) = match params.target {
+            Some(t) if t.is_finite() => {
+                let d = match params.distance {
+                    Some(d) if d.is_finite() && d > 0.0 => d,
+                    _ => auto_distance + t.distance(target),
+                };
+                (t, d)
+            }
+            _ => (target, distance),
         };
-        let pitch = if params.pitch_deg.is_finite() {
-            params
-                .pitch_deg
-                .clamp(-PITCH_LIMIT_DEG, PITCH_LIMIT_DEG)
-                .to_radians()
-        } else {
-            0.0
-        };
-        let dir = Vec3::new(
-            yaw.sin() * pitch.cos(),
-            pitch.sin(),
-            yaw.cos() * pitch.cos(),
-        );
         let eye = target + dir * distance;
-        let up = Vec3::Y;
         let view = Mat4::look_at_rh(eye, target, up);
-
         // Near and far bracket the sphere, with the near plane never closer than a small
         // fraction of its radius (inside the model the part behind the near plane is clipped).
         let min_near = radius * 1e-3;
-        let near = (distance - 1.01 * fit).max(min_near);
-        let far = (distance + 1.01 * fit).max(near + radius);
+        let reach = 1.01 * fit + (target - center_or_zero(center)).length();
+        let near = (distance - reach).max(min_near);
+        let far = (distance + reach).max(near + radius);
         let proj = if params.ortho {
             let (hw, hh) = if aspect >= 1.0 {
                 (fit * aspect, fit)
@@ -221,6 +380,7 @@ impl Camera {
         } else {
             Mat4::perspective_rh(2.0 * half_v, aspect, near, far)
         };
+        let proj = params.shift() * proj;
         Camera {
             view,
             proj,
@@ -233,6 +393,15 @@ impl Camera {
             far,
             radius,
         }
+    }
+
+    /// The picture's right and up unit vectors in world space.
+    pub fn screen_axes(&self) -> (Vec3, Vec3) {
+        let fwd = (self.target - self.eye)
+            .try_normalize()
+            .unwrap_or(Vec3::NEG_Z);
+        let right = fwd.cross(self.up).try_normalize().unwrap_or(Vec3::X);
+        (right, right.cross(fwd))
     }
 
     /// World to clip space (`proj * view`).
@@ -312,6 +481,11 @@ impl Camera {
         let b = self.project(self.target + right);
         (b - a).truncate().length()
     }
+}
+
+/// `c` if finite, else the origin (what the framings look at for a broken centre).
+fn center_or_zero(c: Vec3) -> Vec3 {
+    if c.is_finite() { c } else { Vec3::ZERO }
 }
 
 #[cfg(test)]

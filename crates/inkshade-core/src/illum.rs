@@ -236,6 +236,16 @@ pub struct ShadingParams {
     pub light: Vec3,
     /// The space `light` is given in. Default: [`LightSpace::View`].
     pub light_space: LightSpace,
+    /// Shading-normal smoothing radius, as a fraction of the bounding-box diagonal, in
+    /// `[0, 0.5]`: the shading uses normals smoothed with a Gaussian of this scale
+    /// ([`crate::normal_smoothing`]), so that a noisy scan shows a few coherent highlights
+    /// instead of flecks. 0 shades with the model's own normals (the paper's Eq. 3 and 5
+    /// exactly). Applied to the mesh by the caller before upload. Default: 0.
+    pub smooth_shading: f32,
+    /// Highlight flecks smaller than a disc of this diameter in pixels are dropped from the
+    /// picture ([`crate::highlight_size`]), `>= 0`; 0 keeps every highlight. Toon shading only.
+    /// Applied by the caller after rendering. Default: 0.
+    pub min_highlight_px: f32,
 }
 
 impl Default for ShadingParams {
@@ -259,6 +269,8 @@ impl Default for ShadingParams {
             aa: AaMode::All,
             light: Vec3::new(1.0, 1.0, 2.0),
             light_space: LightSpace::View,
+            smooth_shading: 0.0,
+            min_highlight_px: 0.0,
         }
     }
 }
@@ -361,6 +373,21 @@ impl ShadingParams {
             check_color("diffuse_material", c)?;
         }
         check_unit_range("diffuse_threshold (t_h)", self.diffuse_threshold, true)?;
+        if !(self.min_highlight_px >= 0.0 && self.min_highlight_px <= 1024.0) {
+            return Err(ParamError::new(
+                "min_highlight_px",
+                self.min_highlight_px,
+                "it must be a diameter in pixels in [0, 1024] (0 keeps every highlight)",
+            ));
+        }
+        if !(self.smooth_shading >= 0.0 && self.smooth_shading <= 0.5) {
+            return Err(ParamError::new(
+                "smooth_shading",
+                self.smooth_shading,
+                "it must be a fraction of the model's size in [0, 0.5] (0 turns smoothing off; \
+                 0.01 smooths a scan's noise)",
+            ));
+        }
         check_unit_range("specular_threshold (t_s)", self.specular_threshold, false)?;
         if !(self.shininess.is_finite() && self.shininess > 0.0) {
             return Err(ParamError::new(

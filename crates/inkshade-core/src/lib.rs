@@ -61,15 +61,19 @@ pub mod bands;
 pub mod bvh;
 pub mod camera;
 pub mod color;
+pub mod framing;
+pub mod highlight_size;
 pub mod illum;
 pub mod io;
 pub mod lines;
 pub mod linework;
 pub mod mesh;
+pub mod normal_smoothing;
 mod par;
 pub mod params;
 pub mod procedural;
 pub mod rescale;
+pub mod shape_kind;
 #[doc(hidden)]
 pub mod spatial_sort;
 pub mod stability;
@@ -77,6 +81,7 @@ pub mod stroke;
 pub mod style;
 pub mod svg;
 pub mod topology;
+pub mod up_axis;
 pub mod visibility;
 
 pub use camera::{Camera, CameraParams};

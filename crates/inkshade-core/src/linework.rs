@@ -16,7 +16,8 @@ use crate::lines::{
 };
 use crate::mesh::Mesh;
 use crate::stroke::{
-    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, project_strokes, stroke_widths,
+    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, blend_widths, project_strokes,
+    stroke_widths,
 };
 use crate::style::{LineDarkness, LineStyle};
 use crate::topology::{Generation, Topology};
@@ -84,6 +85,7 @@ pub fn stroke_style(style: &LineStyle) -> StrokeStyle {
         taper_px: style.taper_px,
         constant: !style.stylized,
         color: style.color,
+        width_blend_px: style.width_blend_px,
         ..StrokeStyle::default()
     }
 }
@@ -260,6 +262,7 @@ impl Linework {
             },
             &mut self.screen,
         );
+        blend_widths(&mut self.screen, stroke.width_blend_px);
         self.mesh.clear();
         self.tess
             .tessellate_all(&self.screen, &stroke, &mut self.mesh);

@@ -85,6 +85,10 @@ pub struct StrokeStyle {
     /// zero coverage (on a software rasterizer, with the few-pixel segments of fine meshes, a
     /// fringe of `1.0` drew about half again as many). Default: `0.5`.
     pub aa_px: f32,
+    /// Length in pixels over which a width change is spread along the stroke
+    /// ([`blend_widths`]): where the band-driven width steps at a tone boundary, the width
+    /// ramps over about this many pixels instead. `0` keeps the steps. Default: `0.0`.
+    pub width_blend_px: f32,
 }
 
 impl Default for StrokeStyle {
@@ -97,6 +101,7 @@ impl Default for StrokeStyle {
             color: Vec4::new(0.0, 0.0, 0.0, 1.0),
             min_width_px: 0.5,
             aa_px: 0.5,
+            width_blend_px: 0.0,
         }
     }
 }
@@ -262,6 +267,95 @@ pub fn project_strokes(
                     }
                     piece_start = out.points.len();
                 }
+            }
+        }
+    }
+}
+
+/// Spreads width changes along each stroke of `strokes` over `blend_px` pixels: every point's
+/// width becomes the mean of the stroke's width over the `blend_px` of arc length centred on
+/// it. The width along a stroke is piecewise linear in arc length (the tessellator
+/// interpolates it per segment), so the mean is exact: the difference of its running integral
+/// at the window's ends, divided by the window. A step between two close points (a tone
+/// boundary) becomes a ramp about `blend_px` long; a constant width stays exactly constant, and
+/// the mean never leaves the range of the widths it averages. Closed strokes wrap around; open
+/// ones use the part of the window that lies on the stroke. `blend_px <= 0` or non-finite
+/// changes nothing.
+pub fn blend_widths(strokes: &mut ScreenStrokes, blend_px: f32) {
+    if !(blend_px.is_finite() && blend_px > 0.0) {
+        return;
+    }
+    let half = 0.5 * f64::from(blend_px);
+    let mut s = Vec::new();
+    let mut w = Vec::new();
+    let mut integral = Vec::new();
+    for r in &strokes.strokes {
+        let range = r.start as usize..r.start as usize + r.len as usize;
+        let Some(pts) = strokes.points.get_mut(range) else {
+            continue;
+        };
+        if pts.len() < 2 {
+            continue;
+        }
+        // Arc length, widths and the running integral, with the closing segment for a loop.
+        s.clear();
+        w.clear();
+        integral.clear();
+        let mut acc = 0.0f64;
+        for (k, p) in pts.iter().enumerate() {
+            if k > 0 {
+                acc += f64::from(p.pos.distance(pts[k - 1].pos));
+            }
+            s.push(acc);
+            w.push(f64::from(p.width));
+        }
+        if r.closed {
+            acc += f64::from(pts[pts.len() - 1].pos.distance(pts[0].pos));
+            s.push(acc);
+            w.push(f64::from(pts[0].width));
+        }
+        let total = acc;
+        if !(total.is_finite() && total > 0.0) {
+            continue;
+        }
+        integral.push(0.0);
+        for k in 1..s.len() {
+            let prev = integral[k - 1];
+            integral.push(prev + 0.5 * (w[k] + w[k - 1]) * (s[k] - s[k - 1]));
+        }
+        // The integral from 0 to `x` in [0, total].
+        let at = |x: f64| -> f64 {
+            let x = x.clamp(0.0, total);
+            let k = s.partition_point(|&v| v <= x).clamp(1, s.len() - 1);
+            let (s0, s1) = (s[k - 1], s[k]);
+            let len = s1 - s0;
+            let t = if len > 0.0 { (x - s0) / len } else { 0.0 };
+            let wx = w[k - 1] + (w[k] - w[k - 1]) * t;
+            integral[k - 1] + 0.5 * (w[k - 1] + wx) * (x - s0)
+        };
+        let full = integral[integral.len() - 1];
+        let mean = |a: f64, b: f64| -> f64 {
+            if r.closed {
+                // Periodic: whole turns plus the remainders.
+                let wrap = |x: f64| {
+                    let turns = (x / total).floor();
+                    turns * full + at(x - turns * total)
+                };
+                (wrap(b) - wrap(a)) / (b - a)
+            } else {
+                let (a, b) = (a.max(0.0), b.min(total));
+                if b > a {
+                    (at(b) - at(a)) / (b - a)
+                } else {
+                    w[0]
+                }
+            }
+        };
+        let window = half.min(if r.closed { 0.5 * total } else { total });
+        for (k, p) in pts.iter_mut().enumerate() {
+            let m = mean(s[k] - window, s[k] + window);
+            if m.is_finite() {
+                p.width = m as f32;
             }
         }
     }
@@ -645,4 +739,83 @@ pub fn stroke_outline(
         ring.push(f.pos + d * f.half)
     });
     out.push(ring);
+}
+
+#[cfg(test)]
+mod blend_tests {
+    use super::*;
+
+    fn line(widths: &[f32], closed: bool) -> ScreenStrokes {
+        let mut s = ScreenStrokes::default();
+        let n = widths.len();
+        for (k, &width) in widths.iter().enumerate() {
+            let pos = if closed {
+                let a = k as f32 / n as f32 * std::f32::consts::TAU;
+                Vec2::new(a.cos(), a.sin()) * (n as f32 / std::f32::consts::TAU)
+            } else {
+                Vec2::new(k as f32, 0.0)
+            };
+            s.points.push(ScreenPoint {
+                pos,
+                depth: 0.5,
+                width,
+                source: k as u32,
+            });
+        }
+        s.strokes.push(ScreenStroke {
+            start: 0,
+            len: n as u32,
+            closed,
+            stroke: 0,
+        });
+        s
+    }
+
+    #[test]
+    fn a_width_step_becomes_a_ramp() {
+        let widths: Vec<f32> = (0..21).map(|k| if k < 10 { 1.0 } else { 4.0 }).collect();
+        let mut s = line(&widths, false);
+        blend_widths(&mut s, 4.0);
+        let w: Vec<f32> = s.points.iter().map(|p| p.width).collect();
+        // Unchanged far from the step, monotone across it, and no jump above the step over the
+        // window (3 px of width over 4 px of length, plus the one-pixel sampling).
+        assert_eq!(w[0], 1.0);
+        assert_eq!(w[20], 4.0);
+        for k in 1..w.len() {
+            assert!(w[k] >= w[k - 1] - 1e-6, "{w:?}");
+            assert!(w[k] - w[k - 1] <= 0.8, "{w:?}");
+        }
+        assert!(w.iter().all(|&x| (1.0..=4.0).contains(&x)));
+        // More than two points now lie strictly between the tones: a ramp, not a step.
+        assert!(
+            w.iter().filter(|&&x| x > 1.01 && x < 3.99).count() >= 3,
+            "{w:?}"
+        );
+        // Off: unchanged.
+        let mut s = line(&widths, false);
+        blend_widths(&mut s, 0.0);
+        assert!(s.points.iter().zip(&widths).all(|(p, w)| p.width == *w));
+    }
+
+    #[test]
+    fn constant_widths_and_loops_stay_exact() {
+        for closed in [false, true] {
+            let mut s = line(&[2.5; 40], closed);
+            blend_widths(&mut s, 6.0);
+            assert!(
+                s.points.iter().all(|p| (p.width - 2.5).abs() < 1e-5),
+                "{closed}"
+            );
+        }
+        // A loop with one thick half: the ramp wraps around the join (point 0).
+        let widths: Vec<f32> = (0..40).map(|k| if k < 20 { 1.0 } else { 3.0 }).collect();
+        let mut s = line(&widths, true);
+        blend_widths(&mut s, 4.0);
+        let (first, last) = (s.points[0].width, s.points[39].width);
+        assert!(first > 1.0 && last < 3.0, "{first} {last}");
+        // Degenerate strokes are left alone.
+        let mut s = line(&[1.0], false);
+        blend_widths(&mut s, 4.0);
+        assert_eq!(s.points[0].width, 1.0);
+    }
 }

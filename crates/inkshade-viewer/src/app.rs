@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use inkshade_core::camera::Camera;
 use inkshade_core::illum::AaMode;
 use inkshade_core::style::Style;
+use inkshade_core::up_axis::UpChoice;
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::WindowEvent;
@@ -122,6 +123,38 @@ struct App {
 struct Message {
     error: bool,
     text: String,
+    /// When it was posted: messages fade out after [`MESSAGE_SHOW`].
+    at: Instant,
+}
+
+/// How long an info message shows at full strength (errors twice as long), then it fades
+/// over [`MESSAGE_FADE`].
+const MESSAGE_SHOW: Duration = Duration::from_secs(4);
+const MESSAGE_FADE: Duration = Duration::from_secs(1);
+
+impl Message {
+    /// Opacity now, in `[0, 1]`: 1 while fresh, then fading to 0.
+    fn alpha(&self, now: Instant) -> f32 {
+        let show = if self.error {
+            2 * MESSAGE_SHOW
+        } else {
+            MESSAGE_SHOW
+        };
+        let age = now.saturating_duration_since(self.at);
+        if age <= show {
+            1.0
+        } else {
+            1.0 - ((age - show).as_secs_f32() / MESSAGE_FADE.as_secs_f32()).min(1.0)
+        }
+    }
+}
+
+/// The name of the preset `style` equals, if any.
+fn preset_named(style: &Style) -> Option<&'static str> {
+    inkshade_core::style::PRESETS
+        .iter()
+        .find(|(name, _, _)| Style::load(name).is_ok_and(|p| &p == style))
+        .map(|(name, _, _)| *name)
 }
 
 /// Smoke-test progress.
@@ -147,6 +180,11 @@ struct Viewer {
     background: [f32; 4],
     orbit: Orbit,
     model: Option<ModelInfo>,
+    /// A model arrived and is not framed yet (framing needs the view's size); `true` for the
+    /// first model, whose framing becomes the home view.
+    framing: Option<bool>,
+    /// `--up`: an axis, or `auto` for each model's convention.
+    up_choice: UpChoice,
     loading: Option<String>,
     /// Why the edited style is not valid (frames keep the last valid one).
     style_error: Option<String>,
@@ -277,6 +315,7 @@ impl Viewer {
         pipeline.send(Job::Load(
             opts.model.clone(),
             Box::new(opts.load_options.clone()),
+            opts.style.shading.smooth_shading,
         ));
         let mut v = Viewer {
             gfx,
@@ -295,6 +334,8 @@ impl Viewer {
             background: opts.background,
             orbit: Orbit::new(opts.camera),
             model: None,
+            framing: None,
+            up_choice: opts.up,
             loading: Some(opts.model.clone()),
             view_px: (0, 0),
             seq: 0,
@@ -332,7 +373,11 @@ impl Viewer {
     }
 
     fn push(&mut self, error: bool, text: String) {
-        self.messages.push(Message { error, text });
+        self.messages.push(Message {
+            error,
+            text,
+            at: Instant::now(),
+        });
         if self.messages.len() > MAX_MESSAGES {
             self.messages.remove(0);
         }
@@ -380,10 +425,14 @@ impl Viewer {
                         .window
                         .set_title(&format!("inkshade - {}", info.spec));
                     self.panel.model_path = info.spec.clone();
-                    if self.model.is_some() {
-                        // A new model: keep the angles, frame it.
-                        self.orbit.frame_all();
-                    }
+                    let up = match self.up_choice {
+                        UpChoice::Axis(a) => a,
+                        _ => info.auto_up.axis,
+                    };
+                    self.orbit.set_up(up);
+                    // A new model keeps the angles and is framed at its first frame; the
+                    // first one's framing is the home view.
+                    self.framing = Some(self.model.is_none());
                     self.model = Some(info);
                     self.dirty = true;
                 }
@@ -559,6 +608,15 @@ impl Viewer {
     }
 
     fn send_frame(&mut self, width: u32, height: u32, purpose: Purpose) {
+        if let (Some(home), Some(m)) = (self.framing, &self.model)
+            && self.view_px.0 > 0
+            && self.view_px.1 > 0
+        {
+            let (w, h) = self.view_px;
+            self.orbit
+                .fix_framing(&m.frame_points, m.bounds, w, h, home);
+            self.framing = None;
+        }
         self.seq += 1;
         let mut style = self.valid_style.clone();
         if purpose == Purpose::View {
@@ -603,7 +661,10 @@ impl Viewer {
 
     fn handle(&mut self, a: Actions, opts: &ViewerOptions) {
         if a.frame_all {
-            self.orbit.frame_all();
+            if let Some(m) = &self.model {
+                let (w, h) = (self.view_px.0.max(1), self.view_px.1.max(1));
+                self.orbit.frame_all(&m.frame_points, m.bounds, w, h);
+            }
             self.dirty = true;
         }
         if a.reset {
@@ -651,25 +712,36 @@ impl Viewer {
             } else {
                 self.loading = Some(spec.clone());
                 self.pipeline
-                    .send(Job::Load(spec, Box::new(opts.load_options.clone())));
+                    .send(Job::Load(
+                        spec,
+                        Box::new(opts.load_options.clone()),
+                        self.valid_style.shading.smooth_shading,
+                    ));
             }
         }
     }
 
-    /// Saves the style file and shows, prints and copies the reproducing command.
+    /// Shows, prints and copies the reproducing command; writes the style file only when the
+    /// panel asks, and says where (a preset style needs no file).
     fn make_command(&mut self, opts: &ViewerOptions) {
         let style_path = PathBuf::from(self.panel.style_path.trim());
-        if let Err(e) = write_atomic(&style_path, self.valid_style.to_toml().as_bytes()) {
-            self.error(format!("cannot save the style for the command: {e}"));
-            return;
+        let preset = preset_named(&self.valid_style);
+        let mut wrote = None;
+        if preset.is_none() && self.panel.command_saves_style {
+            if let Err(e) = write_atomic(&style_path, self.valid_style.to_toml().as_bytes()) {
+                self.error(format!("cannot save the style for the command: {e}"));
+                return;
+            }
+            wrote = Some(style_path.clone());
         }
         let model = self
             .model
             .as_ref()
             .map_or(opts.model.as_str(), |m| m.spec.as_str());
+        let style_arg = preset.map_or_else(|| style_path.clone(), PathBuf::from);
         let cmd = render_command(&CommandSpec {
             model,
-            style_path: &style_path,
+            style_path: &style_arg,
             camera: &self.orbit.params,
             size: self.shot_size(),
             background: self.background,
@@ -679,14 +751,22 @@ impl Viewer {
         println!("{cmd}");
         self.egui_ctx.copy_text(cmd.clone());
         self.panel.command = cmd;
+        let file = match (preset, wrote) {
+            (Some(name), _) => format!("the style is the `{name}` preset, so no file is needed"),
+            (None, Some(p)) => format!("wrote the style to {}", p.display()),
+            (None, None) => format!(
+                "the command reads the style from {}: tick \"and save the style file\" or \
+                 press Save style to write it",
+                style_path.display()
+            ),
+        };
         if self.orbit.has_viewer_only_state() {
-            self.info(
-                "note: `inkshade render` has no flags for the viewer's pan or orthographic \
-                 zoom; press F to frame the model for an exact match"
-                    .into(),
-            );
+            self.info(format!(
+                "command copied; {file}. note: `inkshade render` has no flag for the viewer's \
+                 orthographic zoom; press F to frame the model for an exact match"
+            ));
         } else {
-            self.info("command printed to stdout and copied".into());
+            self.info(format!("command copied to the clipboard; {file}"));
         }
     }
 
@@ -770,7 +850,8 @@ impl Viewer {
                 } else if resp.dragged_by(egui::PointerButton::Secondary)
                     || resp.dragged_by(egui::PointerButton::Middle)
                 {
-                    self.orbit.pan_by(d.x, d.y, &cam);
+                    self.orbit
+                        .pan_by(d.x, d.y, self.view_px.0.max(1), self.view_px.1.max(1));
                     *changed = true;
                     self.moved = Some(Instant::now());
                 }
@@ -790,13 +871,8 @@ impl Viewer {
     fn overlay(&self, painter: &egui::Painter, rect: egui::Rect, hovering: bool) {
         let s = &self.stats.summary;
         let mut text = format!(
-            "{:.1} fps   {:.1} ms/frame   lines {:.1} ms   render {:.1} ms   ui {:.1} ms\n\
-             {} triangles   {} line edges   {} strokes",
-            s.fps,
-            s.frame_ms,
-            s.lines_ms,
-            s.render_ms,
-            s.ui_ms,
+            "{}\n{} triangles   {} line edges   {} strokes",
+            crate::stats::Summary::overlay_line(&self.stats),
             s.last.triangles,
             s.last.line_edges,
             s.last.strokes
@@ -815,36 +891,38 @@ impl Viewer {
         );
         painter.galley(pos, galley, egui::Color32::WHITE);
 
-        // Messages, newest last, at the bottom; errors in red.
-        let mut y = rect.max.y - pad.y;
-        let mut lines: Vec<(bool, &str)> = self
-            .messages
-            .iter()
-            .map(|m| (m.error, m.text.as_str()))
-            .collect();
+        // The newest message only, one strip at the bottom, fading out; a style error stays
+        // while it lasts (with --stats every message also goes to stderr).
+        let now = Instant::now();
         let style_error = self
             .style_error
             .as_ref()
-            .map(|e| format!("style not applied: {e}"));
-        if let Some(e) = &style_error {
-            lines.push((true, e));
-        }
-        for (error, text) in lines.iter().rev() {
-            let color = if *error {
+            .map(|e| (true, format!("style not applied: {e}"), 1.0));
+        let newest = self
+            .messages
+            .last()
+            .map(|m| (m.error, m.text.clone(), m.alpha(now)))
+            .filter(|m| m.2 > 0.0);
+        if let Some((error, text, alpha)) = style_error.or(newest) {
+            let color = if error {
                 egui::Color32::from_rgb(255, 120, 110)
             } else {
                 egui::Color32::from_gray(230)
-            };
-            let galley =
-                painter.layout((*text).to_owned(), font.clone(), color, rect.width() - 20.0);
-            y -= galley.size().y + 6.0;
-            let p = egui::pos2(rect.min.x + pad.x, y);
+            }
+            .gamma_multiply(alpha);
+            let galley = painter.layout(text, font, color, rect.width() - 20.0);
+            let p = egui::pos2(rect.min.x + pad.x, rect.max.y - pad.y - galley.size().y);
             painter.rect_filled(
                 egui::Rect::from_min_size(p, galley.size()).expand(3.0),
                 3.0,
-                egui::Color32::from_black_alpha(150),
+                egui::Color32::from_black_alpha((150.0 * alpha) as u8),
             );
             painter.galley(p, galley, color);
+            if alpha > 0.0 {
+                painter
+                    .ctx()
+                    .request_repaint_after(Duration::from_millis(50));
+            }
         }
         if hovering {
             painter.rect_filled(rect, 0.0, egui::Color32::from_black_alpha(100));

@@ -2,7 +2,9 @@
 //!
 //! Shading and line parameters go through a style file (`--style FILE.toml`, the same TOML the
 //! panel saves), because flags cannot express everything a style holds (band colours, rim
-//! colour, ...). The camera goes through `--yaw`, `--pitch`, `--distance`, `--fov`, `--ortho`.
+//! colour, ...). The camera goes through `--up`, `--yaw`, `--pitch`, `--target`, `--distance`,
+//! `--pan`, `--fov`, `--ortho`: the viewer keeps the look-at point and distance it framed the
+//! model with, so the command names them and `render` shows the same picture.
 
 use std::path::Path;
 
@@ -56,11 +58,18 @@ pub(crate) fn render_command(spec: &CommandSpec<'_>) -> String {
         shell_quote(&spec.style_path.to_string_lossy()),
         "--size".into(),
         format!("{}x{}", spec.size.0, spec.size.1),
+        format!("--up={}", cam.up.name()),
         format!("--yaw={}", num(cam.yaw_deg)),
         format!("--pitch={}", num(cam.pitch_deg)),
     ];
+    if let Some(t) = cam.target {
+        args.push(format!("--target={},{},{}", num(t.x), num(t.y), num(t.z)));
+    }
     if let Some(d) = cam.distance {
         args.push(format!("--distance={}", num(d)));
+    }
+    if cam.pan != glam::Vec2::ZERO {
+        args.push(format!("--pan={},{}", num(cam.pan.x), num(cam.pan.y)));
     }
     if cam.fov_deg != CameraParams::default().fov_deg {
         args.push(format!("--fov={}", num(cam.fov_deg)));
@@ -102,6 +111,9 @@ mod tests {
             o.pitch_deg = 12.0;
             o.distance = Some(3.25);
             o.ortho = true;
+            o.up = inkshade_core::camera::UpAxis::Z;
+            o.target = Some(glam::Vec3::new(1.0, -2.5, 0.0));
+            o.pan = glam::Vec2::new(0.25, -0.1);
             o
         };
         let cmd = render_command(&CommandSpec {
@@ -115,8 +127,9 @@ mod tests {
         });
         assert_eq!(
             cmd,
-            "inkshade render '/tmp/a b.obj' --style view.toml --size 640x480 --yaw=-32.5 \
-             --pitch=12 --distance=3.25 --ortho --backend=vulkan -o out.png"
+            "inkshade render '/tmp/a b.obj' --style view.toml --size 640x480 --up=z --yaw=-32.5 \
+             --pitch=12 --target=1,-2.5,0 --distance=3.25 --pan=0.25,-0.1 --ortho \
+             --backend=vulkan -o out.png"
         );
         // Auto distance, default fov and background add no flags.
         let cmd = render_command(&CommandSpec {
@@ -130,7 +143,7 @@ mod tests {
         });
         assert_eq!(
             cmd,
-            "inkshade render knot --style s.toml --size 10x20 --yaw=0 --pitch=0 \
+            "inkshade render knot --style s.toml --size 10x20 --up=y --yaw=0 --pitch=0 \
              --background=0,0,0,1 -o o.png"
         );
     }

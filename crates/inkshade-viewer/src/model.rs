@@ -10,6 +10,8 @@ use inkshade_core::topology::{PrepareOptions, Prepared, prepare};
 pub(crate) struct LoadedModel {
     /// What the user gave (path or built-in name).
     pub spec: String,
+    /// The loader's format name (`"STL"`, `"glTF"`, `"built-in knot"`, ...).
+    pub format: String,
     /// The mesh and its topology.
     pub prepared: Prepared,
     /// Loader warnings.
@@ -26,7 +28,7 @@ pub(crate) struct LoadedModel {
 pub(crate) fn load_model(spec: &str, options: &LoadOptions) -> Result<LoadedModel, String> {
     let start = Instant::now();
     let loaded = load_spec(&spec.into(), options).map_err(|e| e.to_string())?;
-    let (mut mesh, mut warnings) = (loaded.mesh, loaded.warnings);
+    let (mut mesh, mut warnings, format) = (loaded.mesh, loaded.warnings, loaded.format);
     if mesh.indices.is_empty() {
         return Err(format!(
             "{spec}: the model has no triangles, so there is nothing to show"
@@ -44,6 +46,7 @@ pub(crate) fn load_model(spec: &str, options: &LoadOptions) -> Result<LoadedMode
     }
     Ok(LoadedModel {
         spec: spec.to_owned(),
+        format,
         prepared,
         warnings,
         load_time: start.elapsed(),

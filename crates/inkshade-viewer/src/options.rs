@@ -16,8 +16,12 @@ pub struct ViewerOptions {
     /// The style the viewer starts with (shading and lines); the panel edits a copy.
     /// Default: [`Style::default`] with lines turned on.
     pub style: Style,
-    /// Where the camera starts, and where `R` returns to. Default: [`CameraParams::default`].
+    /// Where the camera starts, and where `R` returns to (its `up` is replaced by
+    /// [`ViewerOptions::up`] resolved for each model; with no distance and look-at point the
+    /// model is framed on its projected outline). Default: [`CameraParams::default`].
     pub camera: CameraParams,
+    /// The models' up axis, or `auto` for each file's convention. Default: auto.
+    pub up: inkshade_core::up_axis::UpChoice,
     /// Background colour, linear RGBA (straight alpha). Default: opaque white.
     pub background: [f32; 4],
     /// Smoke-test mode: render this many 3D frames, save [`ViewerOptions::screenshot`] (if
@@ -80,6 +84,7 @@ impl Default for ViewerOptions {
             model: "knot".to_owned(),
             style,
             camera: CameraParams::default(),
+            up: inkshade_core::up_axis::UpChoice::Auto,
             background: [1.0; 4],
             frames: None,
             screenshot: None,

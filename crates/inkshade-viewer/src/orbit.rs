@@ -1,9 +1,14 @@
-//! The interactive orbit camera: yaw/pitch/distance as in [`CameraParams`] (so a view can be
-//! reproduced by `inkshade render --yaw --pitch --distance`), plus a screen-plane pan and an
-//! orthographic zoom that only the viewer has.
+//! The interactive orbit camera: yaw/pitch about the model's up axis, distance, look-at point
+//! and pan as in [`CameraParams`] (so a view can be reproduced by `inkshade render --yaw
+//! --pitch --distance --target --pan`), plus an orthographic zoom that only the viewer has.
+//!
+//! A model is framed once, when it arrives (and again on `F`), with [`Camera::fit`] on its
+//! projected outline, as `inkshade render` frames it; the fitted look-at point and distance
+//! are then kept, so orbiting turns about a fixed point without the model changing size, as
+//! in Blender's viewport.
 
 use glam::{Mat4, Vec2, Vec3};
-use inkshade_core::camera::{Camera, CameraParams};
+use inkshade_core::camera::{Camera, CameraParams, PITCH_LIMIT_DEG, UpAxis};
 use inkshade_core::mesh::Aabb;
 
 /// Degrees of orbit per pixel of mouse drag.
@@ -17,18 +22,20 @@ const MAX_DISTANCE: f32 = 200.0;
 const MIN_ORTHO_ZOOM: f32 = 0.02;
 const MAX_ORTHO_ZOOM: f32 = 100.0;
 /// Pitch limit, the same as `Camera::frame`'s.
-const PITCH_LIMIT: f32 = 89.0;
+const PITCH_LIMIT: f32 = PITCH_LIMIT_DEG;
 
 /// Camera state driven by the mouse.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Orbit {
-    /// Yaw, pitch, distance (`None`: auto-framed), field of view, projection.
+    /// Yaw, pitch, up axis, distance and look-at point (`None`: not framed yet), field of
+    /// view, projection and pan (image fractions).
     pub params: CameraParams,
-    /// Offset of the look-at point in the screen plane, in bounding radii (`x` right, `y` up).
-    pub pan: Vec2,
-    /// Orthographic magnification (1 frames the model).
+    /// Orthographic magnification relative to the bounding sphere's framing.
     pub ortho_zoom: f32,
+    /// The zoom that [`Orbit::fix_framing`] found (the one `inkshade render --ortho` gives).
+    fitted_zoom: f32,
     home: CameraParams,
+    home_zoom: f32,
 }
 
 impl Orbit {
@@ -36,33 +43,78 @@ impl Orbit {
     pub fn new(home: CameraParams) -> Self {
         Self {
             params: home,
-            pan: Vec2::ZERO,
             ortho_zoom: 1.0,
+            fitted_zoom: 1.0,
             home,
+            home_zoom: 1.0,
         }
     }
 
-    /// Whether the view has a pan or an orthographic zoom, which `inkshade render` flags cannot
-    /// express.
+    /// Whether the view has an orthographic zoom that `inkshade render` flags cannot express.
     pub fn has_viewer_only_state(&self) -> bool {
-        self.pan != Vec2::ZERO || (self.params.ortho && self.ortho_zoom != 1.0)
+        self.params.ortho && (self.ortho_zoom - self.fitted_zoom).abs() > 1e-4 * self.fitted_zoom
+    }
+
+    /// Sets the up axis (a model's, when it arrives) here and at home.
+    pub fn set_up(&mut self, up: UpAxis) {
+        self.params.up = up;
+        self.home.up = up;
+    }
+
+    /// Frames `points` (the model's used vertices) in a `width` × `height` view with the
+    /// current angles, as `inkshade render` does, and keeps the look-at point and distance it
+    /// finds (a given one stays). With `home`, that view also becomes the one `R` returns to.
+    pub fn fix_framing(
+        &mut self,
+        points: &[Vec3],
+        bounds: Aabb,
+        width: u32,
+        height: u32,
+        home: bool,
+    ) {
+        let fit = Camera::fit(points, &self.params, width, height);
+        self.params.target = Some(fit.target);
+        self.params.distance = Some(fit.eye.distance(fit.target));
+        if self.params.ortho {
+            // Magnify the sphere framing to the fitted scale (`proj` y scale is 1/half-height).
+            let mut p = self.params;
+            p.pan = Vec2::ZERO;
+            let sphere =
+                Camera::frame_sphere(bounds.center(), 0.5 * bounds.diagonal(), &p, width, height);
+            let z = fit.proj.y_axis.y / sphere.proj.y_axis.y;
+            self.fitted_zoom = if z.is_finite() && z > 0.0 {
+                z.clamp(MIN_ORTHO_ZOOM, MAX_ORTHO_ZOOM)
+            } else {
+                1.0
+            };
+            self.ortho_zoom = self.fitted_zoom;
+        }
+        if home {
+            self.home = self.params;
+            self.home_zoom = self.ortho_zoom;
+        }
     }
 
     /// The camera for a `width` × `height` view of `bounds`.
     pub fn camera(&self, bounds: Aabb, width: u32, height: u32) -> Camera {
-        let mut cam = Camera::frame(bounds, &self.params, width, height);
-        if self.pan != Vec2::ZERO && self.pan.is_finite() {
-            // Shift eye and target together in the screen plane: depths along the view axis
-            // do not change, so the near and far planes still bracket the model.
-            let (right, up) = screen_axes(&cam);
-            let off = (right * self.pan.x + up * self.pan.y) * cam.radius;
-            cam.eye += off;
-            cam.target += off;
-            cam.view = Mat4::look_at_rh(cam.eye, cam.target, cam.up);
-        }
+        let mut cam = Camera::frame_sphere(
+            bounds.center(),
+            0.5 * bounds.diagonal(),
+            &self.params,
+            width,
+            height,
+        );
         if cam.ortho && self.ortho_zoom != 1.0 && self.ortho_zoom.is_finite() {
-            cam.proj =
-                Mat4::from_scale(Vec3::new(self.ortho_zoom, self.ortho_zoom, 1.0)) * cam.proj;
+            // The zoom scales about the image centre, before the lens shift of the pan.
+            let shift = Mat4::from_translation(Vec3::new(
+                2.0 * self.params.pan.x,
+                2.0 * self.params.pan.y,
+                0.0,
+            ));
+            let unshifted = shift.inverse() * cam.proj;
+            cam.proj = shift
+                * Mat4::from_scale(Vec3::new(self.ortho_zoom, self.ortho_zoom, 1.0))
+                * unshifted;
         }
         cam
     }
@@ -79,22 +131,23 @@ impl Orbit {
             (self.params.pitch_deg + dy * ORBIT_DEG_PER_PX).clamp(-PITCH_LIMIT, PITCH_LIMIT);
     }
 
-    /// Turns the camera by `deg` degrees about the vertical axis (the spin of smoke mode).
+    /// Turns the camera by `deg` degrees about the up axis (the spin of smoke mode).
     pub fn spin(&mut self, deg: f32) {
         if deg.is_finite() {
             self.params.yaw_deg = wrap_degrees(self.params.yaw_deg + deg);
         }
     }
 
-    /// Moves the view so the model follows a drag of `(dx, dy)` pixels (`y` down).
-    pub fn pan_by(&mut self, dx: f32, dy: f32, cam: &Camera) {
-        let ppu = cam.pixels_per_unit();
-        if !(ppu.is_finite() && ppu > 0.0 && dx.is_finite() && dy.is_finite()) {
+    /// Moves the picture so the model follows a drag of `(dx, dy)` pixels (`y` down) in a
+    /// `width` × `height` view: a lens shift, in image fractions.
+    pub fn pan_by(&mut self, dx: f32, dy: f32, width: u32, height: u32) {
+        if !(dx.is_finite() && dy.is_finite()) {
             return;
         }
-        // The model moves with the pointer, so the look-at point moves the other way.
-        let scale = 1.0 / (ppu * cam.radius);
-        self.pan += Vec2::new(-dx, dy) * scale;
+        let (w, h) = (width.max(1) as f32, height.max(1) as f32);
+        let max = inkshade_core::camera::MAX_PAN;
+        self.params.pan = (self.params.pan + Vec2::new(dx / w, -dy / h))
+            .clamp(Vec2::splat(-max), Vec2::splat(max));
     }
 
     /// Zooms by `steps` wheel notches (positive: closer), keeping the distance within
@@ -116,26 +169,21 @@ impl Orbit {
         }
     }
 
-    /// Frames the whole model (`F`): no pan, automatic distance, no zoom; the angles stay.
-    pub fn frame_all(&mut self) {
-        self.pan = Vec2::ZERO;
-        self.ortho_zoom = 1.0;
+    /// Frames the whole model (`F`): no pan, the fitted look-at point, distance and zoom; the
+    /// angles stay.
+    pub fn frame_all(&mut self, points: &[Vec3], bounds: Aabb, width: u32, height: u32) {
+        self.params.pan = Vec2::ZERO;
+        self.params.target = None;
         self.params.distance = None;
+        self.ortho_zoom = 1.0;
+        self.fix_framing(points, bounds, width, height, false);
     }
 
     /// Back to the starting view (`R`).
     pub fn reset(&mut self) {
-        *self = Self::new(self.home);
+        self.params = self.home;
+        self.ortho_zoom = self.home_zoom;
     }
-}
-
-/// The camera's right and up unit vectors in world space.
-fn screen_axes(cam: &Camera) -> (Vec3, Vec3) {
-    let fwd = (cam.target - cam.eye)
-        .try_normalize()
-        .unwrap_or(Vec3::NEG_Z);
-    let right = fwd.cross(cam.up).try_normalize().unwrap_or(Vec3::X);
-    (right, right.cross(fwd))
 }
 
 /// `deg` wrapped into `(-180, 180]`.
@@ -155,6 +203,12 @@ mod tests {
         }
     }
 
+    fn corners() -> Vec<Vec3> {
+        (0..8)
+            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, (i >> 2) as f32) * 2.0 - 1.0)
+            .collect()
+    }
+
     #[test]
     fn pan_moves_the_model_with_the_pointer() {
         for ortho in [false, true] {
@@ -165,9 +219,10 @@ mod tests {
                 o.pitch_deg = 20.0;
                 o
             });
+            o.fix_framing(&corners(), unit_box(), 400, 300, true);
             let cam = o.camera(unit_box(), 400, 300);
             let before = cam.project(Vec3::ZERO);
-            o.pan_by(25.0, -10.0, &cam);
+            o.pan_by(25.0, -10.0, 400, 300);
             let cam2 = o.camera(unit_box(), 400, 300);
             let after = cam2.project(Vec3::ZERO);
             assert!(
@@ -178,10 +233,32 @@ mod tests {
                 (after.y - before.y + 10.0).abs() < 0.5,
                 "ortho {ortho}: {before} {after}"
             );
-            // Depth along the view axis is unchanged, so near/far still bracket the model.
+            // Depth is unchanged: a lens shift does not move the eye.
             assert!((after.z - before.z).abs() < 1e-4);
-            assert!(o.has_viewer_only_state());
+            assert!((o.params.pan - Vec2::new(25.0 / 400.0, 10.0 / 300.0)).length() < 1e-6);
+            assert!(!o.has_viewer_only_state());
         }
+    }
+
+    #[test]
+    fn fixed_framing_matches_the_fit_and_orbits_about_the_target() {
+        let mut o = Orbit::new(CameraParams::default());
+        o.fix_framing(&corners(), unit_box(), 320, 200, true);
+        let fit = Camera::fit(&corners(), &CameraParams::default(), 320, 200);
+        let cam = o.camera(unit_box(), 320, 200);
+        assert!(cam.eye.distance(fit.eye) < 1e-4 && cam.target.distance(fit.target) < 1e-4);
+        let t = cam.target;
+        o.orbit(80.0, 30.0);
+        let cam = o.camera(unit_box(), 320, 200);
+        assert!(cam.target.distance(t) < 1e-5);
+        assert!((cam.eye.distance(t) - fit.eye.distance(fit.target)).abs() < 1e-4);
+        // With +Z up, yaw turns about Z: the eye's height does not change.
+        let mut z = Orbit::new(CameraParams::default());
+        z.set_up(UpAxis::Z);
+        z.fix_framing(&corners(), unit_box(), 100, 100, true);
+        let h0 = z.camera(unit_box(), 100, 100).eye.z;
+        z.spin(73.0);
+        assert!((z.camera(unit_box(), 100, 100).eye.z - h0).abs() < 1e-4);
     }
 
     #[test]
@@ -203,6 +280,7 @@ mod tests {
     #[test]
     fn zoom_changes_distance_within_limits_and_frame_resets() {
         let mut o = Orbit::new(CameraParams::default());
+        o.fix_framing(&corners(), unit_box(), 200, 200, true);
         let cam = o.camera(unit_box(), 200, 200);
         let d0 = (cam.eye - cam.target).length();
         o.zoom(1.0, &cam);
@@ -214,8 +292,7 @@ mod tests {
         }
         let r = o.camera(unit_box(), 200, 200).radius;
         assert!(o.params.distance.unwrap() >= MIN_DISTANCE * r * 0.999);
-        o.frame_all();
-        assert_eq!(o.params.distance, None);
+        o.frame_all(&corners(), unit_box(), 200, 200);
         assert_eq!(o.camera(unit_box(), 200, 200), cam);
     }
 
@@ -228,15 +305,18 @@ mod tests {
             o
         };
         let mut o = Orbit::new(home);
+        o.fix_framing(&corners(), unit_box(), 200, 200, true);
+        let start = o;
         let cam = o.camera(unit_box(), 200, 200);
         let a = cam.project(Vec3::X) - cam.project(Vec3::ZERO);
         o.zoom(2.0, &cam);
+        assert!(o.has_viewer_only_state());
         let cam2 = o.camera(unit_box(), 200, 200);
         let b = cam2.project(Vec3::X) - cam2.project(Vec3::ZERO);
         let want = ZOOM_PER_STEP * ZOOM_PER_STEP;
         assert!((b.truncate().length() / a.truncate().length() - want).abs() < 1e-3);
         o.orbit(40.0, 40.0);
         o.reset();
-        assert_eq!(o, Orbit::new(home));
+        assert_eq!(o, start);
     }
 }

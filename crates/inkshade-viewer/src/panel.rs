@@ -43,6 +43,9 @@ pub(crate) struct PanelState {
     pub model_path: String,
     /// The last reproducing command.
     pub command: String,
+    /// Write the style file above when the command is made (the command needs it unless the
+    /// style is a preset).
+    pub command_saves_style: bool,
     /// Put the light behind the model (negative view-facing component) when dragged.
     pub light_behind: bool,
     /// While the camera moves, draw without MSAA (analytic band edges stay), and redraw at
@@ -62,9 +65,36 @@ impl PanelState {
             shot_size: shot_size.unwrap_or((1920, 1080)),
             model_path: model.to_owned(),
             command: String::new(),
+            command_saves_style: false,
             light_behind: false,
             fast_motion: true,
         }
+    }
+}
+
+/// A label that leads with words and gives the paper's symbol after them in smaller, weaker
+/// type: `"ambient light a_l"` is written `words("ambient light", "a_l")`.
+pub(crate) fn words(text: &str, symbol: &str) -> egui::text::LayoutJob {
+    let mut job = egui::text::LayoutJob::default();
+    let body = egui::TextStyle::Body.resolve(&egui::Style::default());
+    let small = egui::TextStyle::Small.resolve(&egui::Style::default());
+    let color = egui::Visuals::dark().text_color();
+    job.append(text, 0.0, egui::TextFormat::simple(body, color));
+    if !symbol.is_empty() {
+        job.append(
+            symbol,
+            6.0,
+            egui::TextFormat::simple(small, egui::Visuals::dark().weak_text_color()),
+        );
+    }
+    job
+}
+
+/// Splits `"ambient light (a_l)"`-style labels: the words, then the symbol in brackets.
+fn split_label(label: &str) -> (&str, &str) {
+    match label.rsplit_once(" (") {
+        Some((w, sym)) => (w, sym.trim_end_matches(')')),
+        None => (label, ""),
     }
 }
 
@@ -72,7 +102,8 @@ fn rgb(ui: &mut egui::Ui, label: &str, c: &mut Vec3) -> bool {
     ui.horizontal(|ui| {
         let mut a = c.to_array();
         let changed = ui.color_edit_button_rgb(&mut a).changed();
-        ui.label(label);
+        let (w, sym) = split_label(label);
+        ui.label(words(w, sym));
         if changed {
             *c = Vec3::from_array(a);
         }
@@ -88,7 +119,8 @@ fn optional_rgb(ui: &mut egui::Ui, label: &str, c: &mut Option<Vec3>) -> bool {
         let mut a = c.unwrap_or(Vec3::splat(0.8)).to_array();
         let edit = ui.add_enabled_ui(on, |ui| ui.color_edit_button_rgb(&mut a).changed());
         changed |= edit.inner;
-        ui.label(label);
+        let (w, sym) = split_label(label);
+        ui.label(words(w, sym));
         if changed {
             *c = on.then(|| Vec3::from_array(a));
         }
@@ -116,6 +148,17 @@ fn combo<T: PartialEq + Copy>(
             }
         });
     changed
+}
+
+/// The range of the light-direction sliders: at least ±1, and wide enough for the largest
+/// component (rounded up), so the sliders show the vector itself.
+pub(crate) fn light_slider_reach(light: Vec3) -> f32 {
+    let m = light.abs().max_element();
+    if m.is_finite() && m > 1.0 {
+        m.ceil().min(1e6)
+    } else {
+        1.0
+    }
 }
 
 /// A small sphere: the light direction is the point dragged on it (x right, y up, z toward the
@@ -175,34 +218,37 @@ fn shading_ui(ui: &mut egui::Ui, s: &mut ShadingParams, state: &mut PanelState) 
             (ShadingModel::Phong, "Phong (Eq. 1, 4)"),
         ],
     );
-    ch |= rgb(ui, "a_l ambient light", &mut s.ambient_light);
+    ch |= rgb(ui, "ambient light (a_l)", &mut s.ambient_light);
     ch |= optional_rgb(
         ui,
-        "a_m ambient material (override)",
+        "ambient material, override (a_m)",
         &mut s.ambient_material,
     );
-    ch |= rgb(ui, "d_l diffuse light", &mut s.diffuse_light);
+    ch |= rgb(ui, "diffuse light (d_l)", &mut s.diffuse_light);
     ch |= optional_rgb(
         ui,
-        "d_m diffuse material (override)",
+        "diffuse material, override (d_m)",
         &mut s.diffuse_material,
     );
-    ch |= rgb(ui, "S_l specular light", &mut s.specular_light);
-    ch |= rgb(ui, "S_m specular material", &mut s.specular_material);
+    ch |= rgb(ui, "specular light (S_l)", &mut s.specular_light);
+    ch |= rgb(ui, "specular material (S_m)", &mut s.specular_material);
     ch |= ui
-        .add(egui::Slider::new(&mut s.diffuse_threshold, -1.0..=1.0).text("t_h diffuse threshold"))
+        .add(
+            egui::Slider::new(&mut s.diffuse_threshold, -1.0..=1.0)
+                .text(words("diffuse threshold", "t_h")),
+        )
         .changed();
     ch |= ui
         .add(
             egui::Slider::new(&mut s.specular_threshold, -1.0..=0.999)
-                .text("t_s highlight threshold"),
+                .text(words("highlight threshold", "t_s")),
         )
         .changed();
     ch |= ui
         .add(
             egui::Slider::new(&mut s.shininess, 1.0..=512.0)
                 .logarithmic(true)
-                .text("shininess n"),
+                .text(words("shininess", "n")),
         )
         .changed();
     ch |= ui.checkbox(&mut s.specular_enabled, "highlight").changed();
@@ -248,10 +294,13 @@ fn shading_ui(ui: &mut egui::Ui, s: &mut ShadingParams, state: &mut PanelState) 
     ui.horizontal(|ui| {
         ch |= light_sphere(ui, &mut s.light, state.light_behind);
         ui.vertical(|ui| {
+            // The vector as the style holds it (a saved [1, 1, 2] shows 1, 1, 2): each slider
+            // spans the largest component, so none is clamped for display.
+            let reach = light_slider_reach(s.light);
             for (i, axis) in ["x", "y", "z"].iter().enumerate() {
                 let mut v = s.light[i];
                 if ui
-                    .add(egui::Slider::new(&mut v, -1.0..=1.0).text(*axis))
+                    .add(egui::Slider::new(&mut v, -reach..=reach).text(*axis))
                     .changed()
                 {
                     s.light[i] = v;
@@ -413,7 +462,7 @@ fn camera_ui(ui: &mut egui::Ui, orbit: &mut Orbit, actions: &mut Actions) -> boo
         .add(egui::Slider::new(&mut p.yaw_deg, -180.0..=180.0).text("yaw °"))
         .changed();
     ch |= ui
-        .add(egui::Slider::new(&mut p.pitch_deg, -89.0..=89.0).text("pitch °"))
+        .add(egui::Slider::new(&mut p.pitch_deg, -90.0..=90.0).text("pitch °"))
         .changed();
     ch |= ui
         .add(egui::Slider::new(&mut p.fov_deg, 5.0..=120.0).text("field of view °"))
@@ -486,13 +535,16 @@ fn files_ui(ui: &mut egui::Ui, state: &mut PanelState, actions: &mut Actions) {
     });
     actions.screenshot |= ui.button("Save screenshot").clicked();
     ui.separator();
-    actions.command |= ui
-        .button("Command for this view")
-        .on_hover_text(
-            "saves the style file above and prints the `inkshade render` command that \
-             reproduces this view (also copied to the clipboard)",
-        )
-        .clicked();
+    ui.horizontal(|ui| {
+        actions.command |= ui
+            .button("Command for this view")
+            .on_hover_text(
+                "shows the `inkshade render` command that reproduces this view and copies it \
+                 to the clipboard; a style that is no preset goes through the style file above",
+            )
+            .clicked();
+        ui.checkbox(&mut state.command_saves_style, "and save the style file");
+    });
     ui.add(
         egui::TextEdit::multiline(&mut state.command)
             .desired_rows(3)
@@ -502,4 +554,29 @@ fn files_ui(ui: &mut egui::Ui, state: &mut PanelState, actions: &mut Actions) {
     ui.label("model (path or built-in; or drop a file on the window)");
     ui.text_edit_singleline(&mut state.model_path);
     actions.load_model |= ui.button("Load model").clicked();
+}
+
+#[cfg(test)]
+mod label_tests {
+    use super::*;
+
+    #[test]
+    fn light_sliders_span_the_saved_vector() {
+        // A saved [1, 1, 2] must show 1, 1, 2: the sliders reach 2.
+        assert_eq!(light_slider_reach(Vec3::new(1.0, 1.0, 2.0)), 2.0);
+        assert_eq!(light_slider_reach(Vec3::new(0.2, -0.5, 0.3)), 1.0);
+        assert_eq!(light_slider_reach(Vec3::new(-3.5, 0.0, 0.0)), 4.0);
+        assert_eq!(light_slider_reach(Vec3::NAN), 1.0);
+    }
+
+    #[test]
+    fn labels_lead_with_words() {
+        assert_eq!(split_label("ambient light (a_l)"), ("ambient light", "a_l"));
+        let job = words("diffuse threshold", "t_h");
+        assert!(job.text.starts_with("diffuse threshold"));
+        assert!(job.text.ends_with("t_h"));
+        // The symbol is set smaller than the words.
+        let (w, s) = (&job.sections[0].format, &job.sections[1].format);
+        assert!(s.font_id.size < w.font_id.size);
+    }
 }

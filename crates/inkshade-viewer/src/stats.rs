@@ -43,7 +43,13 @@ pub(crate) struct Stats {
     pub workers: u32,
     /// The last completed second's summary.
     pub summary: Summary,
+    /// The last summary of a second in which frames were drawn (at least two, within
+    /// [`ACTIVE_SPAN`]): what the overlay shows, so an idle view never reads "0.0 fps".
+    pub active: Option<Summary>,
 }
+
+/// A window longer than this (the view sat idle inside it) gives no frame rate.
+pub(crate) const ACTIVE_SPAN: Duration = Duration::from_millis(1500);
 
 /// One second's averages.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -86,6 +92,7 @@ impl Stats {
             last: FrameInfo::default(),
             workers: 1,
             summary: Summary::default(),
+            active: None,
         }
     }
 
@@ -152,6 +159,9 @@ impl Stats {
             last: self.last,
         };
         self.summary = s;
+        if self.frames >= 2 && span <= ACTIVE_SPAN {
+            self.active = Some(s);
+        }
         self.window_start = now;
         self.frames = 0;
         self.ui_frames = 0;
@@ -195,9 +205,51 @@ impl Summary {
     }
 }
 
+impl Summary {
+    /// The overlay's first line: the last active second's figures (see [`Stats::active`]),
+    /// marked `idle` when the latest second drew no frames, or `idle` alone before any.
+    pub fn overlay_line(stats: &Stats) -> String {
+        let (current, active) = (&stats.summary, stats.active.as_ref());
+        let figures = |s: &Summary| {
+            format!(
+                "{:.1} fps   {:.1} ms/frame   lines {:.1} ms   render {:.1} ms   ui {:.1} ms",
+                s.fps, s.frame_ms, s.lines_ms, s.render_ms, s.ui_ms
+            )
+        };
+        match active {
+            Some(a) if a == current => figures(a),
+            Some(a) => format!("idle (last active: {})", figures(a)),
+            None => "idle".to_owned(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_idle_view_shows_the_last_active_figures() {
+        let mut s = Stats::new();
+        let t0 = s.window_start;
+        assert_eq!(Summary::overlay_line(&s), "idle");
+        for _ in 0..10 {
+            s.frame(FrameInfo::default());
+        }
+        s.tick(t0 + Duration::from_secs(1)).unwrap();
+        let line = Summary::overlay_line(&s);
+        assert!(line.starts_with("10.0 fps"), "{line}");
+        // A minute with one frame: never "0.0 fps" nor thousands of ms per frame.
+        s.frame(FrameInfo::default());
+        s.tick(t0 + Duration::from_secs(61)).unwrap();
+        let line = Summary::overlay_line(&s);
+        assert!(line.starts_with("idle (last active: 10.0 fps"), "{line}");
+        assert!(
+            !line.contains("0.0 fps   ") || line.contains("10.0 fps"),
+            "{line}"
+        );
+        assert!(!line.contains("60000"), "{line}");
+    }
 
     #[test]
     fn one_second_windows_average_frames() {

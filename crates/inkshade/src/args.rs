@@ -52,6 +52,19 @@ pub fn vec3(s: &str) -> Result<Vec3, String> {
     }
 }
 
+/// Parses `X,Y` image fractions for `--pan`, each in `[-10, 10]`.
+pub fn pan(s: &str) -> Result<glam::Vec2, String> {
+    match *floats(s, "pan")?.as_slice() {
+        [x, y] if x.abs() <= 10.0 && y.abs() <= 10.0 => Ok(glam::Vec2::new(x, y)),
+        [_, _] => Err(format!(
+            "pan `{s}` is out of range; each fraction must be in [-10, 10] (1 is a whole image)"
+        )),
+        _ => Err(format!(
+            "`{s}` is not a pan; write X,Y in image fractions, e.g. 0.1,0"
+        )),
+    }
+}
+
 /// Parses `X,Y,Z` into a non-zero direction, kept as written. Whether it is zero is decided
 /// in `f64` ([`inkshade_core::illum::unit_direction`]), so `1e20,1e20,1e20` and
 /// `1e-25,1e-25,1e-25` are the direction `1,1,1`.

@@ -182,6 +182,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         row.upload_ms = ms(scene.upload_time());
         let view = View {
             camera: CameraParams::default(),
+            up: inkshade_core::up_axis::UpChoice::Axis(inkshade_core::camera::UpAxis::Y),
+            turntable: false,
+            auto_creases: false,
             size: (width, height),
             background: glam::Vec4::ONE,
             surface: true,

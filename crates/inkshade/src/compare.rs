@@ -116,6 +116,8 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     }
     let base = args.render.style()?;
     let view = args.render.view()?;
+    // The panels choose their own shading and lines; only the camera flags can be moot.
+    crate::render_args::warn_once(args.render.camera.unused());
     let (pw, ph) = view.size;
     let cap = args.caption_height;
     let fig_w = pw as u64 * panels.len() as u64;
@@ -127,8 +129,9 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     let spec = args.model.as_deref().unwrap_or("sphere");
     let gpu = GpuStart::spawn(args.render.backend, &base, &view);
     let texture = args.render.texture.as_deref();
-    let model = load_model(spec, texture, &PrepareOptions::default())?;
+    let mut model = load_model(spec, texture, &PrepareOptions::default())?;
     model.print_texture_warning();
+    model.apply_style(&base)?;
     let (mut renderer, _) = gpu.join()?;
     let mut scene = Scene::new(model, &mut renderer)?;
 

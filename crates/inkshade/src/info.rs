@@ -58,6 +58,14 @@ struct Info {
     /// Why an open mesh is never culled (empty otherwise).
     no_culling_because: String,
     holes: usize,
+    /// The up axis `--up auto` picks (`y`, `z`, ...).
+    up: String,
+    /// Why.
+    up_because: String,
+    /// Whether `--creases auto` draws creases, and the measures it decides by.
+    creases_auto: bool,
+    sharp_edge_share: f32,
+    flat_edge_share: f32,
     warnings: Vec<String>,
     load_ms: f64,
     topology_ms: f64,
@@ -135,6 +143,11 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             .as_ref()
             .and_then(|c| c.as_ref().ok())
             .map_or(0, HoleCaps::hole_count),
+        up: m.auto_up.axis.name().to_owned(),
+        up_because: m.auto_up.reason.clone(),
+        creases_auto: m.shape.cad_like,
+        sharp_edge_share: m.shape.sharp_share,
+        flat_edge_share: m.shape.flat_share,
         warnings: m.warnings.clone(),
         load_ms: m.load_time.as_secs_f64() * 1e3,
         topology_ms: m.topology_time.as_secs_f64() * 1e3,
@@ -174,6 +187,8 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         c(y1),
         c(z1)
     );
+    println!("up axis (auto):     {} ({})", info.up, info.up_because);
+    println!("creases (auto):     {}", m.shape.describe());
     println!("welded vertices:    {}", info.welded_vertices);
     println!("edges:              {}", info.edges);
     println!("components:         {}", info.components);

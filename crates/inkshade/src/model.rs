@@ -5,8 +5,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use inkshade_core::io::{LoadOptions, ModelSpec, TEXTURE_WITHOUT_UVS, catch_panic, load_spec};
+use inkshade_core::mesh::Mesh;
 use inkshade_core::rescale::{self, Rescale};
+use inkshade_core::shape_kind::ShapeKind;
 use inkshade_core::topology::{CapRefusal, HoleCaps, PrepareOptions, Prepared, prepare};
+use inkshade_core::up_axis::{self, Source, UpChoice, UpDecision};
 
 /// A model ready to render, with what loading it took and found.
 pub struct Model {
@@ -32,6 +35,105 @@ pub struct Model {
     /// For an open mesh, its hole patches (which let the renderer cull its back faces where
     /// that is exact), or why it has none; `None` for a closed mesh.
     pub caps: Option<Result<HoleCaps, CapRefusal>>,
+    /// Whether the model looks like a CAD part (creases on by default), measured at 60°.
+    pub shape: ShapeKind,
+    /// The up axis `--up auto` gives this model, and why.
+    pub auto_up: UpDecision,
+    /// The positions of the vertices triangles use, once each: what the camera frames
+    /// (unused vertices must not shrink the model).
+    pub frame_points: Vec<glam::Vec3>,
+}
+
+/// The images a model without a material may mean, in its folder: `STEM.png` (or .jpg,
+/// .jpeg) first, then images whose name contains `texture`, those starting with the model's
+/// stem first, then by name.
+pub fn texture_candidates(model: &Path) -> Vec<std::path::PathBuf> {
+    let (Some(dir), Some(stem)) = (model.parent(), model.file_stem()) else {
+        return Vec::new();
+    };
+    let stem = stem.to_string_lossy().to_lowercase();
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut found: Vec<(u8, String, std::path::PathBuf)> = entries
+        .filter_map(Result::ok)
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter_map(|e| {
+            let path = e.path();
+            let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+            if !matches!(ext.as_str(), "png" | "jpg" | "jpeg") {
+                return None;
+            }
+            let name = path.file_stem()?.to_string_lossy().to_lowercase();
+            let prefix = stem.split(['_', '-', '.']).next().unwrap_or(&stem);
+            let rank = if name == stem {
+                0
+            } else if name.contains("texture") && name.starts_with(prefix) {
+                1
+            } else if name.contains("texture") {
+                2
+            } else {
+                return None;
+            };
+            Some((rank, name, path))
+        })
+        .collect();
+    found.sort();
+    found.into_iter().map(|(_, _, p)| p).collect()
+}
+
+/// An OBJ with texture coordinates but no textured material: uses an image beside it (see
+/// [`texture_candidates`]) and says so, or says how to give one.
+fn discover_texture(spec: &str, format: &str, mesh: &mut Mesh, warnings: &mut Vec<String>) {
+    let path = Path::new(spec);
+    let is_obj = format.starts_with("OBJ");
+    if !is_obj || mesh.uvs.is_none() || mesh.materials.iter().any(|m| m.texture.is_some()) {
+        return;
+    }
+    for candidate in texture_candidates(path) {
+        match inkshade_core::io::image::load_texture_file(&candidate) {
+            Ok(tex) => {
+                for m in &mut mesh.materials {
+                    m.texture = Some(tex.clone());
+                }
+                eprintln!(
+                    "note: {spec}: texture coordinates but no textured material; using {} \
+                     from the same folder (--texture IMAGE picks another)",
+                    candidate.display()
+                );
+                return;
+            }
+            Err(e) => warnings.push(format!(
+                "{}: not used as the texture: {e}",
+                candidate.display()
+            )),
+        }
+    }
+    eprintln!(
+        "hint: {spec} has texture coordinates but no textured material; give --texture IMAGE \
+         to colour it"
+    );
+}
+
+/// The positions of the vertices `mesh`'s triangles use, each once, in index order.
+pub fn used_positions(mesh: &inkshade_core::mesh::Mesh) -> Vec<glam::Vec3> {
+    let mut used = vec![false; mesh.positions.len()];
+    for &i in mesh.indices.iter().flatten() {
+        if let Some(u) = used.get_mut(i as usize) {
+            *u = true;
+        }
+    }
+    mesh.positions
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| **u)
+        .map(|(p, _)| *p)
+        .collect()
 }
 
 /// What a model file may read and how large it may expand: flags of every command.
@@ -90,6 +192,9 @@ pub fn load_model(spec: &str, texture: Option<&Path>, opts: &PrepareOptions) -> 
     let model = ModelSpec::new(spec).with_texture(texture.map(Path::to_path_buf));
     let loaded = load_spec(&model, &load_options())?;
     let (mut mesh, format, mut warnings) = (loaded.mesh, loaded.format, loaded.warnings);
+    if texture.is_none() {
+        discover_texture(spec, &format, &mut mesh, &mut warnings);
+    }
     let load_time = start.elapsed();
     let (file_triangles, file_vertices) = (mesh.triangle_count(), mesh.vertex_count());
     let rescale = rescale::fit_range(&mut mesh).unwrap_or(Rescale::IDENTITY);
@@ -106,7 +211,17 @@ pub fn load_model(spec: &str, texture: Option<&Path>, opts: &PrepareOptions) -> 
         let build = std::panic::AssertUnwindSafe(|| HoleCaps::build(&prepared));
         Some(std::panic::catch_unwind(build).unwrap_or(Err(CapRefusal::Failed)))
     };
+    let auto_up = up_axis::resolve(
+        UpChoice::Auto,
+        Source::from_format_name(&format),
+        &prepared.mesh,
+    );
+    let frame_points = used_positions(&prepared.mesh);
+    let shape = ShapeKind::measure(&prepared.topology, 60.0);
     Ok(Model {
+        auto_up,
+        frame_points,
+        shape,
         spec: spec.to_owned(),
         format,
         file_triangles,
@@ -121,6 +236,20 @@ pub fn load_model(spec: &str, texture: Option<&Path>, opts: &PrepareOptions) -> 
 }
 
 impl Model {
+    /// Smooths the shading normals as `style` asks (`smooth_shading`), once, before the model
+    /// is uploaded or drawn as SVG.
+    ///
+    /// # Errors
+    /// A radius too large for this model, naming the model and what to do.
+    pub fn apply_style(&mut self, style: &inkshade_core::style::Style) -> Result<()> {
+        let r = style.shading.smooth_shading;
+        if r > 0.0 && self.prepared.mesh.normals.is_some() {
+            inkshade_core::normal_smoothing::smooth_normals(&mut self.prepared.mesh, r)
+                .with_context(|| format!("{}: --smooth-shading", self.spec))?;
+        }
+        Ok(())
+    }
+
     /// Prints the loader's warnings, `warning: SPEC: ...` each, on stderr.
     pub fn print_warnings(&self) {
         for w in &self.warnings {

@@ -3,10 +3,12 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 use inkshade_core::camera::CameraParams;
+use inkshade_core::framing::MAX_FIT_MARGIN;
 use inkshade_core::illum::{AaMode, Band, Evaluate, LightSpace, Rim, ShadingModel, SpecularModel};
 use inkshade_core::style::{LineDarkness, Style};
+use inkshade_core::up_axis::UpChoice;
 
 use crate::args;
 use crate::scene::View;
@@ -74,6 +76,17 @@ pub enum DarknessArg {
     Smooth,
 }
 
+/// `--creases`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CreasesArg {
+    /// On CAD-like models (default).
+    Auto,
+    /// Always.
+    On,
+    /// Never (unless the style or --line-types asks for them).
+    Off,
+}
+
 /// `--backend`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BackendArg {
@@ -83,6 +96,173 @@ pub enum BackendArg {
     Vulkan,
     /// OpenGL (EGL) only.
     Gl,
+}
+
+/// `--view`: a named direction, as yaw and pitch about the model's up axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ViewArg {
+    /// From the model's front (yaw 0, pitch 0).
+    Front,
+    /// From behind (yaw 180).
+    Back,
+    /// From the model's left side (yaw -90).
+    Left,
+    /// From the model's right side (yaw 90).
+    Right,
+    /// Straight down (pitch 90).
+    Top,
+    /// Straight up (pitch -90).
+    Bottom,
+    /// The isometric direction: yaw 45, pitch 35.26 (each axis foreshortened alike).
+    Iso,
+    /// Front, right and above: yaw 45, pitch 26, as Blender's default camera (default).
+    ThreeQuarter,
+}
+
+impl ViewArg {
+    /// `(yaw, pitch)` in degrees.
+    pub fn angles(self) -> (f32, f32) {
+        match self {
+            ViewArg::Front => (0.0, 0.0),
+            ViewArg::Back => (180.0, 0.0),
+            ViewArg::Left => (-90.0, 0.0),
+            ViewArg::Right => (90.0, 0.0),
+            ViewArg::Top => (0.0, 90.0),
+            ViewArg::Bottom => (0.0, -90.0),
+            // atan(1/sqrt(2)): the cube's diagonal points at the eye.
+            ViewArg::Iso => (45.0, 35.264_39),
+            ViewArg::ThreeQuarter => (45.0, 26.0),
+        }
+    }
+}
+
+/// The camera flags every command that renders shares (`render`, `compare`, `turntable`,
+/// `view`, and batches), with the same defaults: a three-quarter view about the model's own
+/// up axis, framed on its projected outline.
+#[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Camera")]
+pub struct CameraArgs {
+    /// The model's up axis: auto, y, z, -y, -z, x or -x. `auto` follows the file's convention:
+    /// glTF is +Y up; STL (CAD, 3D printing) is +Z up; OBJ and PLY are +Y up unless the part
+    /// lies on a flat base facing -Z (`inkshade info` prints the choice and why). Also the
+    /// style key `up`. Yaw turns about this axis.
+    #[arg(long, value_name = "AXIS", value_parser = UpChoice::parse, allow_hyphen_values = true)]
+    pub up: Option<UpChoice>,
+    /// A named view direction; --yaw and --pitch replace its angles.
+    #[arg(long, value_enum, default_value_t = ViewArg::ThreeQuarter)]
+    pub view: ViewArg,
+    /// Orbit angle about the up axis, in degrees, from the front toward the model's right
+    /// (default: from --view).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub yaw: Option<f32>,
+    /// Elevation above the model, in degrees, -90 to 90 (default: from --view).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub pitch: Option<f32>,
+    /// Orthographic projection.
+    #[arg(long)]
+    pub ortho: bool,
+    /// Camera distance from the point looked at, in model units (default: the distance that
+    /// fits the model).
+    #[arg(long, value_name = "UNITS")]
+    pub distance: Option<f32>,
+    /// Vertical field of view in degrees, perspective only [default: 35].
+    #[arg(long, value_name = "DEG")]
+    pub fov: Option<f32>,
+    /// Free space around the model's projected outline, as a fraction of the image's smaller
+    /// side, on each side (0 to 0.45) [default: 0.05].
+    #[arg(long, value_name = "FRACTION")]
+    pub margin: Option<f32>,
+    /// The point to look at, X,Y,Z in the model's units (default: the model's centre).
+    #[arg(long, value_name = "X,Y,Z", value_parser = args::vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// What the camera fits into the picture: `outline`, the model's projected outline
+    /// (the default of stills), or `spin`, its bounding cylinder about the up axis, which
+    /// gives every yaw the same distance (the default of `turntable`).
+    #[arg(long, value_enum, value_name = "HOW")]
+    pub fit: Option<FitArg>,
+    /// Shift the picture by X image widths to the right and Y image heights up, after
+    /// framing (e.g. 0.1,0).
+    #[arg(long, value_name = "X,Y", value_parser = args::pan, allow_hyphen_values = true)]
+    pub pan: Option<Vec2>,
+}
+
+/// `--fit`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FitArg {
+    /// The projected outline of the model's vertices.
+    Outline,
+    /// The bounding cylinder about the up axis (the same at every yaw).
+    Spin,
+}
+
+/// `--margin`'s default: 5% of the smaller side on each side.
+pub const DEFAULT_MARGIN: f32 = 0.05;
+
+impl CameraArgs {
+    /// The camera parameters these flags ask for. The up axis is left at `+Y`: it depends on
+    /// the model (see [`CameraArgs::up_choice`]).
+    ///
+    /// # Errors
+    /// A value out of range, naming the flag.
+    pub fn params(&self) -> anyhow::Result<CameraParams> {
+        let (yaw, pitch) = self.view.angles();
+        let margin = self.margin.unwrap_or(DEFAULT_MARGIN);
+        if !(margin.is_finite() && (0.0..=MAX_FIT_MARGIN).contains(&margin)) {
+            anyhow::bail!(
+                "--margin {margin}: give a fraction of the image's smaller side from 0 to \
+                 {MAX_FIT_MARGIN}, e.g. 0.05"
+            );
+        }
+        if let Some(p) = self.pitch
+            && !(-90.0..=90.0).contains(&p)
+        {
+            anyhow::bail!("--pitch {p}: give an elevation in degrees from -90 to 90");
+        }
+        let params = {
+            let mut o = CameraParams::default();
+            o.yaw_deg = self.yaw.unwrap_or(yaw);
+            o.pitch_deg = self.pitch.unwrap_or(pitch);
+            o.distance = self.distance;
+            o.fov_deg = self.fov.unwrap_or(o.fov_deg);
+            o.ortho = self.ortho;
+            o.margin = margin;
+            o.target = self.target;
+            o.pan = self.pan.unwrap_or(Vec2::ZERO);
+            o
+        };
+        params
+            .validate()
+            .map_err(|e| anyhow::anyhow!("camera: {e}"))?;
+        Ok(params)
+    }
+
+    /// Camera flags that change nothing here, each as a sentence for a warning.
+    pub fn unused(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.ortho && self.fov.is_some() {
+            out.push(
+                "--fov has no effect with --ortho (an orthographic view has no field of view)"
+                    .into(),
+            );
+        }
+        if self.ortho && self.distance.is_some() {
+            out.push(
+                "--distance has no effect on an orthographic picture's size; the model is \
+                 framed by --margin"
+                    .into(),
+            );
+        }
+        if self.margin.is_some() && self.target.is_some() && self.distance.is_some() && !self.ortho
+        {
+            out.push("--margin has no effect with both --target and --distance".into());
+        }
+        out
+    }
+
+    /// `--up`, or the style's `up` key when the flag is absent.
+    pub fn up_choice(&self, style: &Style) -> UpChoice {
+        self.up.unwrap_or(style.up)
+    }
 }
 
 /// Camera, shading, line and output flags. Flags win over `--style`.
@@ -102,33 +282,8 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value_t = BackendArg::Auto, help_heading = "Output")]
     pub backend: BackendArg,
 
-    /// Orthographic projection (with yaw 0 and pitch 0 the camera looks down world -Z).
-    #[arg(long, help_heading = "Camera")]
-    pub ortho: bool,
-    /// Orbit angle about the world Y axis, in degrees.
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_negative_numbers = true,
-        help_heading = "Camera"
-    )]
-    pub yaw: f32,
-    /// Orbit elevation, in degrees (clamped short of ±90).
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_negative_numbers = true,
-        help_heading = "Camera"
-    )]
-    pub pitch: f32,
-    /// Camera distance from the model's centre, in model units (default: auto-framed).
-    #[arg(long, value_name = "UNITS", help_heading = "Camera")]
-    pub distance: Option<f32>,
-    /// Vertical field of view in degrees (perspective only).
-    #[arg(long, value_name = "DEG", default_value_t = CameraParams::default().fov_deg, help_heading = "Camera")]
-    pub fov: f32,
+    #[command(flatten)]
+    pub camera: CameraArgs,
 
     /// Shading model.
     #[arg(long, value_enum, help_heading = "Shading")]
@@ -152,6 +307,16 @@ pub struct RenderArgs {
     /// highlight would cover all of the model or none of it); the default is Phong's R·v.
     #[arg(long, value_enum, help_heading = "Shading")]
     pub specular: Option<SpecularArg>,
+    /// Smooth the shading normals over RADIUS (a fraction of the bounding-box diagonal),
+    /// after Rusinkiewicz et al. 2006: bumpy scans then show a few coherent highlights and
+    /// bands instead of flecks. 0 shades with the model's own normals (the paper's Eq. 3 and 5
+    /// exactly; the `paper` preset does). Lines are unaffected. [default: 0.01]
+    #[arg(long, value_name = "RADIUS", help_heading = "Shading")]
+    pub smooth_shading: Option<f32>,
+    /// Drop highlight flecks smaller than a disc of PX pixels across (toon shading; 0 keeps
+    /// every highlight). Costs a second render pass for the highlight mask. [default: 0]
+    #[arg(long, value_name = "PX", help_heading = "Shading")]
+    pub min_highlight: Option<f32>,
     /// Phong shininess n (> 0); shapes the Phong baseline's highlight.
     #[arg(long, value_name = "N", help_heading = "Shading")]
     pub shininess: Option<f32>,
@@ -198,12 +363,23 @@ pub struct RenderArgs {
     #[arg(long, value_name = "IMAGE", help_heading = "Colours")]
     pub texture: Option<PathBuf>,
 
-    /// Draw stylized lines (silhouettes and boundaries by default).
+    /// Draw no lines: shading only. Lines (silhouettes and boundaries, and creases on
+    /// CAD-like models, see --creases) are drawn by default, as the paper's result is toon
+    /// shading with stylized lines.
+    #[arg(long, help_heading = "Lines", conflicts_with = "lines")]
+    pub no_lines: bool,
+    /// Draw lines even where the style file turns them off (`lines.enabled = false`).
     #[arg(long, help_heading = "Lines")]
     pub lines: bool,
     /// Line types, comma-separated: silhouette, boundary, crease, material.
     #[arg(long, value_name = "TYPES", help_heading = "Lines")]
     pub line_types: Option<String>,
+    /// Creases (edges sharper than --crease-angle): `auto` draws them on CAD-like models only,
+    /// those with at least 2% of their edges sharper than 60° and 20% between coplanar
+    /// triangles (flat faces split in few triangles), or 10% sharp edges (a box); `on` always;
+    /// `off` never. --line-types overrides `auto`. `inkshade info` prints the measures.
+    #[arg(long, value_enum, value_name = "WHEN", help_heading = "Lines")]
+    pub creases: Option<CreasesArg>,
     /// Dihedral angle in degrees above which an edge is a crease.
     #[arg(long, value_name = "DEG", help_heading = "Lines")]
     pub crease_angle: Option<f32>,
@@ -242,7 +418,8 @@ impl RenderArgs {
     pub fn style(&self) -> anyhow::Result<Style> {
         let mut style = match &self.style {
             Some(s) => Style::load(s)?,
-            None => Style::default(),
+            // The `default` preset: lines on, smoothed shading normals.
+            None => Style::load("default")?,
         };
         let sh = &mut style.shading;
         match self.shading {
@@ -277,6 +454,12 @@ impl RenderArgs {
         }
         if let Some(n) = self.shininess {
             sh.shininess = n;
+        }
+        if let Some(r) = self.smooth_shading {
+            sh.smooth_shading = r;
+        }
+        if let Some(d) = self.min_highlight {
+            sh.min_highlight_px = d;
         }
         if let Some(e) = self.evaluate {
             sh.evaluate = match e {
@@ -322,8 +505,17 @@ impl RenderArgs {
         }
 
         let li = &mut style.lines;
+        if self.no_lines && self.shading == Some(ShadingArg::None) {
+            anyhow::bail!(
+                "--shading none with --no-lines draws nothing; drop one of them (--shading none \
+                 draws lines only)"
+            );
+        }
         if self.lines || self.shading == Some(ShadingArg::None) {
             li.enabled = true;
+        }
+        if self.no_lines {
+            li.enabled = false;
         }
         if let Some(types) = &self.line_types {
             li.silhouette = false;
@@ -348,6 +540,11 @@ impl RenderArgs {
                     ),
                 }
             }
+        }
+        match self.creases {
+            Some(CreasesArg::On) => li.crease = true,
+            Some(CreasesArg::Off) if self.line_types.is_none() => li.crease = false,
+            _ => {}
         }
         if let Some(a) = self.crease_angle {
             li.crease_angle_deg = a;
@@ -381,34 +578,120 @@ impl RenderArgs {
         Ok(style)
     }
 
+    /// The flags that change nothing in a picture drawn with `style`, each as a sentence for a
+    /// warning: line flags with lines off, Phong-only flags with toon shading and toon-only
+    /// flags with Phong, highlight flags without a highlight, facing hysteresis in a single
+    /// image (`animation` false), and camera flags another flag overrides.
+    pub fn unused(&self, style: &Style, animation: bool) -> Vec<String> {
+        let mut out = self.camera.unused();
+        let toon = style.shading.shading == ShadingModel::Toon;
+        if !style.lines.enabled {
+            let why = if self.no_lines {
+                "--no-lines"
+            } else {
+                "lines off (the style's lines.enabled = false)"
+            };
+            let given = [
+                ("--line-types", self.line_types.is_some()),
+                ("--crease-angle", self.crease_angle.is_some()),
+                ("--creases", self.creases.is_some()),
+                ("--line-width", self.line_width.is_some()),
+                ("--line-color", self.line_color.is_some()),
+                ("--no-line-style", self.no_line_style),
+                ("--taper", self.taper.is_some()),
+                ("--line-darkness", self.line_darkness.is_some()),
+                ("--min-stroke-length", self.min_stroke_length.is_some()),
+                ("--facing-hysteresis", self.facing_hysteresis.is_some()),
+            ];
+            for (flag, _) in given.iter().filter(|g| g.1) {
+                out.push(format!("{flag} has no effect with {why}"));
+            }
+        } else if self.facing_hysteresis.is_some() && !animation {
+            out.push(
+                "--facing-hysteresis has no effect on a single image (it keeps the previous \
+                 frame's facing in animations)"
+                    .into(),
+            );
+        }
+        if !toon && self.min_highlight.is_some() {
+            out.push(
+                "--min-highlight has no effect in Phong shading (it drops toon highlight flecks)"
+                    .into(),
+            );
+        }
+        if toon && self.shininess.is_some() {
+            out.push(
+                "--shininess has no effect in toon shading (it shapes the Phong baseline's \
+                 highlight); add --shading phong"
+                    .into(),
+            );
+        }
+        if !toon {
+            for (flag, given) in [
+                ("--diffuse-threshold", self.diffuse_threshold.is_some()),
+                ("--specular-threshold", self.specular_threshold.is_some()),
+                ("--bands", self.bands.is_some()),
+            ] {
+                if given {
+                    out.push(format!(
+                        "{flag} has no effect in Phong shading (the thresholds are the toon \
+                         model's); add --shading toon"
+                    ));
+                }
+            }
+        }
+        if !style.shading.specular_enabled {
+            for (flag, given) in [
+                ("--specular", self.specular.is_some()),
+                (
+                    "--specular-threshold",
+                    self.specular_threshold.is_some() && toon,
+                ),
+            ] {
+                if given {
+                    out.push(format!("{flag} has no effect without a highlight (--no-specular or the style's specular_enabled = false)"));
+                }
+            }
+        }
+        out
+    }
+
+    /// Prints each of [`RenderArgs::unused`] once on stderr, as `warning: ...`.
+    pub fn warn_unused(&self, style: &Style, animation: bool) {
+        warn_once(self.unused(style, animation));
+    }
+
     /// Whether the surface is shaded at all (`--shading none` draws lines only).
     pub fn draws_surface(&self) -> bool {
         self.shading != Some(ShadingArg::None)
     }
 
     /// Camera, size, background and surface as one [`View`].
+    ///
+    /// # Errors
+    /// A camera value out of range, or a bad style (for its `up` key).
     pub fn view(&self) -> anyhow::Result<View> {
+        let style = self.style()?;
         Ok(View {
-            camera: self.camera()?,
+            camera: self.camera.params()?,
+            up: self.camera.up_choice(&style),
+            turntable: self.camera.fit == Some(FitArg::Spin),
+            auto_creases: self.line_types.is_none()
+                && matches!(self.creases, None | Some(CreasesArg::Auto)),
             size: self.size,
             background: self.background,
             surface: self.draws_surface(),
         })
     }
+}
 
-    /// The camera flags.
-    pub fn camera(&self) -> anyhow::Result<CameraParams> {
-        let params = {
-            let mut o = CameraParams::default();
-            o.yaw_deg = self.yaw;
-            o.pitch_deg = self.pitch;
-            o.distance = self.distance;
-            o.fov_deg = self.fov;
-            o.ortho = self.ortho;
-            o
-        };
-        params.validate().map_err(anyhow::Error::msg)?;
-        Ok(params)
+/// Prints each warning once on stderr, as `warning: ...`.
+pub fn warn_once(warnings: impl IntoIterator<Item = String>) {
+    let mut seen = std::collections::HashSet::new();
+    for w in warnings {
+        if seen.insert(w.clone()) {
+            eprintln!("warning: {w}");
+        }
     }
 }
 

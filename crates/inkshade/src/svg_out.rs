@@ -51,6 +51,24 @@ pub struct SvgArgs {
     pub hidden_lines: HiddenArg,
 }
 
+/// The SVG flags given for a raster (PNG, GIF) output, where they change nothing, each as a
+/// sentence for a warning.
+pub fn unused_for_raster(args: &SvgArgs, output: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (flag, given) in [
+        ("--svg-fill", args.svg_fill != SvgFill::None),
+        ("--svg-plotter", args.svg_plotter),
+        ("--hidden-lines", args.hidden_lines != HiddenArg::None),
+    ] {
+        if given {
+            out.push(format!(
+                "{flag} has no effect on {output} output; it applies to .svg files"
+            ));
+        }
+    }
+    out
+}
+
 /// Whether this SVG needs the GPU (only the raster fill does).
 pub fn needs_gpu(args: &SvgArgs) -> bool {
     args.svg_fill == SvgFill::Raster
@@ -112,12 +130,10 @@ pub fn write_frame(
 ) -> Result<SvgRender> {
     let mut style = style.clone();
     style.lines.enabled = true;
+    let style = crate::scene::style_for(model, &style, view).into_owned();
     let mesh = &model.prepared.mesh;
     let topo = &model.prepared.topology;
-    let sphere = mesh
-        .bounding_sphere()
-        .with_context(|| format!("{}: the model has no triangles", model.spec))?;
-    let camera = camera_for(model, sphere, view);
+    let camera = camera_for(model, view);
     linework
         .frame(mesh, topo, &camera, &style.shading, &style.lines)
         .with_context(|| format!("{}: line extraction", model.spec))?;

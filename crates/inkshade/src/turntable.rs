@@ -142,12 +142,23 @@ pub fn run(args: &TurntableArgs) -> Result<()> {
     }
     let sink = sink_for(&args.output, args.format)?;
     let style = args.render.style()?;
-    let view = args.render.view()?;
+    // Framed on the bounding cylinder about the up axis unless `--fit outline`: the same
+    // distance at every yaw.
+    let view = View {
+        turntable: args.render.camera.fit != Some(crate::render_args::FitArg::Outline),
+        ..args.render.view()?
+    };
     let spec = args.model.as_deref().unwrap_or(DEFAULT_MODEL);
+    let mut warnings = args.render.unused(&style, true);
+    if args.format != FrameFormat::Svg {
+        warnings.extend(svg_out::unused_for_raster(&args.svg, "GIF and PNG"));
+    }
+    crate::render_args::warn_once(warnings);
     let gpu = GpuStart::spawn(args.render.backend, &style, &view);
     let texture = args.render.texture.as_deref();
-    let model = load_model(spec, texture, &PrepareOptions::default())?;
+    let mut model = load_model(spec, texture, &PrepareOptions::default())?;
     model.print_texture_warning();
+    model.apply_style(&style)?;
     let (mut renderer, _) = gpu.join()?;
     let mut scene = Scene::new(model, &mut renderer)?;
 

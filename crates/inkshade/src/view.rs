@@ -19,9 +19,6 @@ pub struct ViewCmd {
     /// Window size in pixels: `WxH`, or one number for a square.
     #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = crate::args::size)]
     pub window: (u32, u32),
-    /// Start without lines (the viewer shows silhouettes and boundaries by default).
-    #[arg(long)]
-    pub no_lines: bool,
     /// Render this many frames, save --screenshot and exit (a headless smoke test under Xvfb).
     #[arg(long, value_name = "N")]
     pub frames: Option<u32>,
@@ -74,12 +71,14 @@ impl From<PresentArg> for inkshade_viewer::Present {
 
 /// Runs `inkshade view`.
 pub fn run(cmd: &ViewCmd) -> Result<()> {
-    let mut style = cmd.render.style()?;
-    style.lines.enabled |= !cmd.no_lines;
+    let style = cmd.render.style()?;
+    cmd.render.warn_unused(&style, true);
+    let up = cmd.render.camera.up_choice(&style);
     inkshade_viewer::run(inkshade_viewer::ViewerOptions {
         model: cmd.model.clone().unwrap_or_else(|| DEFAULT_MODEL.into()),
         style,
-        camera: cmd.render.camera()?,
+        camera: cmd.render.camera.params()?,
+        up,
         background: cmd.render.background.to_array(),
         frames: cmd.frames,
         screenshot: cmd.screenshot.clone(),

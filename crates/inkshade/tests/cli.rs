@@ -247,6 +247,7 @@ fn compare_panel_b_equals_a_toon_render() {
         "sphere",
         "--shading",
         "toon",
+        "--no-lines",
         "--size",
         "96x80",
         "-q",
@@ -316,6 +317,8 @@ fn turntable_gif_has_n_frames_and_frame_k_is_render_at_yaw() {
         "cube",
         "--yaw",
         "120",
+        "--fit",
+        "spin",
         "--size",
         "48x48",
         "-q",
@@ -669,7 +672,7 @@ fn gl_frames_with_lines_say_they_have_no_msaa() {
         "{e}"
     );
     // Without lines, or with MSAA not asked for, there is nothing to say.
-    for extra in [&["--aa", "analytic", "--lines"][..], &[][..]] {
+    for extra in [&["--aa", "analytic", "--lines"][..], &["--no-lines"][..]] {
         let o = bin()
             .args(["render", "--backend", "gl", "--size", "64x64", "-o"])
             .arg(&out)
@@ -757,5 +760,377 @@ fn bench_json_reports_stages_and_culling() {
     assert!(
         row["steady_frame_ms"].as_f64().is_some_and(|t| t > 0.0),
         "{row}"
+    );
+}
+
+#[test]
+fn flags_without_effect_say_so_once() {
+    // SVG output needs no GPU: the checks that apply to it run everywhere.
+    let svg = tmp("moot.svg");
+    let svg = svg.to_str().unwrap();
+    let cases_svg: &[(&[&str], &str)] = &[
+        (&["--no-lines"], "--no-lines has no effect on SVG output"),
+        (
+            &["--shininess", "8"],
+            "--shininess has no effect in toon shading",
+        ),
+        (
+            &["--shading", "phong", "--diffuse-threshold", "0.2"],
+            "--diffuse-threshold has no effect in Phong shading",
+        ),
+        (
+            &["--ortho", "--fov", "20"],
+            "--fov has no effect with --ortho",
+        ),
+        (
+            &["--ortho", "--distance", "5"],
+            "--distance has no effect on an orthographic",
+        ),
+        (
+            &["--target", "0,0,0", "--distance", "5", "--margin", "0.2"],
+            "--margin has no effect with both --target and --distance",
+        ),
+        (
+            &["--facing-hysteresis", "3"],
+            "--facing-hysteresis has no effect on a single image",
+        ),
+        (
+            &["--no-specular", "--specular", "blinn"],
+            "--specular has no effect without a highlight",
+        ),
+    ];
+    for (flags, want) in cases_svg {
+        let mut args = vec!["render", "cube", "--size", "32x32", "-o", svg];
+        args.extend_from_slice(flags);
+        let o = run(&args);
+        assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.matches(want).count(), 1, "{flags:?}: {err}");
+        assert!(
+            err.contains(&format!("warning: {want}")),
+            "{flags:?}: {err}"
+        );
+    }
+    // A plain render warns about nothing.
+    let o = run(&["render", "cube", "--size", "32x32", "-o", svg]);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+
+    if !gpu_available() {
+        return;
+    }
+    let png = tmp("moot.png");
+    let png = png.to_str().unwrap();
+    let cases_png: &[(&[&str], &str)] = &[
+        (
+            &["--no-lines", "--line-types", "crease", "--taper", "2"],
+            "--line-types has no effect with --no-lines",
+        ),
+        (
+            &["--no-lines", "--taper", "2"],
+            "--taper has no effect with --no-lines",
+        ),
+        (
+            &["--hidden-lines", "dashed"],
+            "--hidden-lines has no effect on PNG output",
+        ),
+        (
+            &["--svg-fill", "bands"],
+            "--svg-fill has no effect on PNG output",
+        ),
+        (
+            &["--svg-plotter"],
+            "--svg-plotter has no effect on PNG output",
+        ),
+    ];
+    for (flags, want) in cases_png {
+        let mut args = vec!["render", "cube", "--size", "8x8", "-o", png];
+        args.extend_from_slice(flags);
+        let o = run(&args);
+        assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.matches(want).count(), 1, "{flags:?}: {err}");
+    }
+    // Batches and turntables warn once, not once per model or frame.
+    let dir = tmp("moot-batch/");
+    let o = run(&[
+        "render",
+        "cube",
+        "sphere:8",
+        "--size",
+        "8x8",
+        "--shininess",
+        "4",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o).matches("--shininess has no effect").count(),
+        1,
+        "{}",
+        stderr(&o)
+    );
+    let gif = tmp("moot.gif");
+    let o = run(&[
+        "turntable",
+        "cube",
+        "--frames",
+        "2",
+        "--size",
+        "8x8",
+        "-q",
+        "--svg-plotter",
+        "-o",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o)
+            .matches("--svg-plotter has no effect on GIF and PNG output")
+            .count(),
+        1,
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Connected groups (4-neighbours) of pixels where `keep` holds, as their sizes.
+fn components(w: usize, h: usize, keep: impl Fn(usize) -> bool) -> Vec<usize> {
+    let mut seen = vec![false; w * h];
+    let mut sizes = Vec::new();
+    for start in 0..w * h {
+        if seen[start] || !keep(start) {
+            continue;
+        }
+        seen[start] = true;
+        let (mut stack, mut n) = (vec![start], 0);
+        while let Some(i) = stack.pop() {
+            n += 1;
+            let (x, y) = (i % w, i / w);
+            let mut push = |j: usize| {
+                if !seen[j] && keep(j) {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            };
+            if x > 0 {
+                push(i - 1);
+            }
+            if x + 1 < w {
+                push(i + 1);
+            }
+            if y > 0 {
+                push(i - w);
+            }
+            if y + 1 < h {
+                push(i + w);
+            }
+        }
+        sizes.push(n);
+    }
+    sizes
+}
+
+/// Highlight components larger than 4 px in a toon render of `model` on a transparent
+/// background (highlight: the near-white tone above the lit one).
+fn highlight_blobs(model: &str, extra: &[&str]) -> usize {
+    let out = tmp(&format!(
+        "hl-{}.png",
+        extra.join("_").replace(['-', '.'], "")
+    ));
+    let mut args = vec![
+        "render",
+        model,
+        "--no-lines",
+        "--size",
+        "400x400",
+        "--background",
+        "transparent",
+        "-q",
+        "-o",
+    ];
+    let o_str = out.to_str().unwrap().to_owned();
+    args.push(&o_str);
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (w, h, px) = read_png(&out);
+    let hl = |i: usize| {
+        let p = &px[i * 4..i * 4 + 4];
+        p[3] == 255 && p[0] >= 250 && p[1] >= 250 && p[2] >= 250
+    };
+    components(w as usize, h as usize, hl)
+        .into_iter()
+        .filter(|&n| n > 4)
+        .count()
+}
+
+#[test]
+fn smoothed_shading_gives_the_bunny_a_few_coherent_highlights() {
+    let Some(bunny) = inkshade_testkit::model("stanford-bunny.obj") else {
+        eprintln!("SKIP: stanford-bunny.obj not found (set INKSHADE_MODELS)");
+        return;
+    };
+    if !gpu_available() {
+        return;
+    }
+    let bunny = bunny.to_str().unwrap();
+    // N = 8: the bunny's smooth parts (back, haunch, head, ears, chest) each catch at most one
+    // or two highlights from the default light; more means noise flecks are left.
+    let smooth = highlight_blobs(bunny, &[]);
+    let raw = highlight_blobs(bunny, &["--smooth-shading", "0"]);
+    assert!(
+        smooth <= 8,
+        "{smooth} highlight blobs with smoothing (raw: {raw})"
+    );
+    assert!(
+        raw > 2 * smooth.max(4),
+        "smoothing must matter: {raw} raw vs {smooth}"
+    );
+    // The paper's preset shades with the model's own normals, exactly as without smoothing.
+    let a = tmp("paper-a.png");
+    let b = tmp("paper-b.png");
+    for (out, extra) in [(&a, &[][..]), (&b, &["--smooth-shading", "0"][..])] {
+        let mut args = vec![
+            "render", bunny, "--style", "paper", "--size", "200x200", "-q", "-o",
+        ];
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(read_png(&a), read_png(&b));
+}
+
+#[test]
+fn the_ink_preset_has_a_visible_black_shadow() {
+    if !gpu_available() {
+        return;
+    }
+    for name in ["teapot.obj", "stanford-bunny.obj"] {
+        let Some(path) = inkshade_testkit::model(name) else {
+            eprintln!("SKIP: {name} not found (set INKSHADE_MODELS)");
+            continue;
+        };
+        let out = tmp(&format!("ink-{name}.png"));
+        let o = run(&[
+            "render",
+            path.to_str().unwrap(),
+            "--style",
+            "ink",
+            "--no-lines",
+            "--size",
+            "200x200",
+            "--background",
+            "transparent",
+            "-q",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (_, _, px) = read_png(&out);
+        let model: Vec<&[u8]> = px.chunks_exact(4).filter(|p| p[3] == 255).collect();
+        let black = model.iter().filter(|p| p[0] < 30).count();
+        let share = black as f64 / model.len() as f64;
+        // A visible shadow: a sizeable black region, not a rim of a few pixels.
+        assert!(
+            share > 0.15 && share < 0.85,
+            "{name}: {:.0}% black",
+            share * 100.0
+        );
+    }
+}
+
+#[test]
+fn an_obj_with_uvs_finds_its_texture_or_says_how() {
+    let dir = tmp("texdisc");
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n";
+    let model = dir.join("cow.obj");
+    std::fs::write(&model, obj).unwrap();
+    // No image beside it: a hint naming --texture.
+    let o = run(&["info", model.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--texture"), "{}", stderr(&o));
+    // An image named like `*texture*` beside it: used, and said.
+    let mut png = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png, 2, 2);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.write_header()
+            .unwrap()
+            .write_image_data(&[200; 16])
+            .unwrap();
+    }
+    std::fs::write(dir.join("cow_texture.png"), &png).unwrap();
+    let o = run(&["info", model.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("using") && e.contains("cow_texture.png"), "{e}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["textured_materials"], 1, "{v}");
+}
+
+#[test]
+fn info_prints_the_up_axis_and_why() {
+    let dir = tmp("upinfo");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stl = dir.join("part.stl");
+    std::fs::write(
+        &stl,
+        "solid p\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n\
+         endloop\nendfacet\nendsolid p\n",
+    )
+    .unwrap();
+    let o = run(&["info", stl.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("up axis (auto):     z (STL"), "{out}");
+    let o = run(&["info", "knot"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("up axis (auto):     y (built-in"), "{out}");
+}
+
+#[test]
+fn without_o_the_picture_is_named_after_the_model() {
+    if !gpu_available() {
+        return;
+    }
+    let dir = tmp("naming");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = bin()
+        .current_dir(&dir)
+        .args(["render", "sphere:12", "--size", "8x8", "-q"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("sphere_12.png").is_file());
+    // A batch into the current folder: names differing only in case do not collide.
+    let a = dir.join("a");
+    let b = dir.join("b");
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(a.join("Part.obj"), tri).unwrap();
+    std::fs::write(b.join("part.obj"), tri).unwrap();
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let o = bin()
+        .current_dir(&out)
+        .args(["render", "../a/Part.obj", "../b/part.obj", "--size", "8x8"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["Part.png", "part_obj.png"], "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("../b/part.obj -> part_obj.png"),
+        "{}",
+        stderr(&o)
     );
 }

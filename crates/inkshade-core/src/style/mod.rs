@@ -85,6 +85,10 @@ pub struct LineStyle {
     /// silhouettes on near-grazing faces stop flickering. A single image is unaffected (it has
     /// no previous frame). Default: 0 (off).
     pub facing_hysteresis_deg: f32,
+    /// Length in pixels, in `[0, 64]`, over which a stroke's width changes where it crosses a
+    /// tone boundary (band darkness steps there): the width ramps smoothly along the stroke
+    /// instead of stepping. 0 keeps the step. Default: 3.
+    pub width_blend_px: f32,
 }
 
 impl Default for LineStyle {
@@ -104,6 +108,7 @@ impl Default for LineStyle {
             stylized: true,
             min_length_px: 0.0,
             facing_hysteresis_deg: 0.0,
+            width_blend_px: 3.0,
         }
     }
 }
@@ -162,6 +167,13 @@ impl LineStyle {
                 "it must be an angle in degrees in [0, 45] (0 turns it off; 2 to 5 removes most silhouette flicker)",
             ));
         }
+        if !(self.width_blend_px >= 0.0 && self.width_blend_px <= 64.0) {
+            return Err(ParamError::new(
+                "width_blend_px",
+                self.width_blend_px,
+                "it must be a length in pixels in [0, 64] (0 keeps the width's steps)",
+            ));
+        }
         if !self.color.is_finite() || self.color.min_element() < 0.0 || self.color.w > 1.0 {
             return Err(ParamError::new(
                 "color",
@@ -173,12 +185,15 @@ impl LineStyle {
     }
 }
 
-/// A complete style: shading plus lines.
+/// A complete style: the model's up axis, shading and lines.
 #[derive(Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "style", derive(Serialize, Deserialize))]
 #[cfg_attr(feature = "style", serde(default, deny_unknown_fields))]
 #[non_exhaustive]
 pub struct Style {
+    /// The model's up axis (`up = "z"`), or `"auto"` for the file's convention (see
+    /// [`crate::up_axis`]). Default: auto.
+    pub up: crate::up_axis::UpChoice,
     /// The illumination model's parameters.
     pub shading: ShadingParams,
     /// The line parameters.

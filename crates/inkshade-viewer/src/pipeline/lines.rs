@@ -29,13 +29,30 @@ pub(super) fn lines_thread(
     let mut spare: Vec<StrokeMesh> = Vec::new();
     while let Ok(job) = jobs.recv() {
         let stage = match job {
-            Job::Load(spec, options) => match load_model(&spec, &options) {
-                Ok(m) => {
+            Job::Load(spec, options, smooth) => match load_model(&spec, &options) {
+                Ok(mut m) => {
+                    // Shading normals smoothed as the starting style asks (what `inkshade
+                    // render` does with the same style); a refused radius keeps the normals.
+                    if smooth > 0.0
+                        && let Err(e) = inkshade_core::normal_smoothing::smooth_normals(
+                            &mut m.prepared.mesh,
+                            smooth,
+                        )
+                    {
+                        m.warnings.push(format!("smooth_shading not applied: {e}"));
+                    }
                     let bounds = m.prepared.mesh.bounds().unwrap_or(Aabb {
                         min: glam::Vec3::splat(-1.0),
                         max: glam::Vec3::splat(1.0),
                     });
+                    let auto_up = inkshade_core::up_axis::resolve(
+                        inkshade_core::up_axis::UpChoice::Auto,
+                        inkshade_core::up_axis::Source::from_format_name(&m.format),
+                        &m.prepared.mesh,
+                    );
                     let info = ModelInfo {
+                        auto_up,
+                        frame_points: Arc::new(used_positions(&m.prepared.mesh)),
                         spec: m.spec,
                         triangles: m.prepared.mesh.triangle_count(),
                         vertices: m.prepared.mesh.vertex_count(),
@@ -92,6 +109,22 @@ impl Lazy {
             _ => None,
         }
     }
+}
+
+/// The positions of the vertices `mesh`'s triangles use, each once, in index order.
+fn used_positions(mesh: &inkshade_core::mesh::Mesh) -> Vec<glam::Vec3> {
+    let mut used = vec![false; mesh.positions.len()];
+    for &i in mesh.indices.iter().flatten() {
+        if let Some(u) = used.get_mut(i as usize) {
+            *u = true;
+        }
+    }
+    mesh.positions
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| **u)
+        .map(|(p, _)| *p)
+        .collect()
 }
 
 /// The lines half of a frame: the camera, then (when lines are on) the strokes for it.

@@ -42,7 +42,7 @@ pub(crate) struct FrameRequest {
 pub(crate) enum Job {
     /// Load and prepare a model (path or built-in) with these loader limits, replacing the
     /// current one on success.
-    Load(String, Box<inkshade_core::io::LoadOptions>),
+    Load(String, Box<inkshade_core::io::LoadOptions>, f32),
     /// Make a frame.
     Frame(Box<FrameRequest>),
 }
@@ -58,6 +58,10 @@ pub(crate) struct ModelInfo {
     pub vertices: usize,
     /// Bounds.
     pub bounds: Aabb,
+    /// The up axis `auto` gives this model, and why.
+    pub auto_up: inkshade_core::up_axis::UpDecision,
+    /// The positions of the vertices triangles use: what the camera frames.
+    pub frame_points: std::sync::Arc<Vec<glam::Vec3>>,
     /// Loader warnings.
     pub warnings: Vec<String>,
     /// Load, prepare and upload.

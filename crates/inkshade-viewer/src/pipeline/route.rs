@@ -96,6 +96,11 @@ mod tests {
             },
             warnings: Vec::new(),
             load_time: Duration::ZERO,
+            auto_up: inkshade_core::up_axis::UpDecision {
+                axis: inkshade_core::camera::UpAxis::Y,
+                reason: String::new(),
+            },
+            frame_points: Arc::new(Vec::new()),
         };
         Stage::Model(Arc::new(prepared), None, info)
     }

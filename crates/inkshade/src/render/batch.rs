@@ -41,41 +41,52 @@ fn expand(models: &[String]) -> Result<Vec<String>> {
     Ok(out)
 }
 
-/// `DIR/NAME.png` for each model, unique even when two models share a file stem.
-fn output_names(dir: &Path, specs: &[String]) -> Vec<PathBuf> {
+/// `DIR/NAME.png` for each model, unique even when two models share a file stem, also when
+/// the stems differ only in case (`Bunny.obj` and `bunny.ply` would be one file on a
+/// case-insensitive file system): the second gets its extension added (`bunny_ply.png`), then
+/// a number. Returns the names and, for each renamed one, a line for the log.
+fn output_names(dir: &Path, specs: &[String]) -> (Vec<PathBuf>, Vec<String>) {
     let mut used = HashSet::new();
-    specs
+    let mut renamed = Vec::new();
+    let names = specs
         .iter()
         .map(|s| {
-            let p = Path::new(s);
-            let stem = p
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| s.clone())
-                .replace([':', '/', '\\'], "_");
+            let stem = super::output_stem(s);
             let mut name = stem.clone();
-            if !used.insert(name.clone()) {
-                let ext = p
+            if !used.insert(name.to_lowercase()) {
+                let ext = Path::new(s)
                     .extension()
                     .map(|e| e.to_string_lossy().into_owned())
                     .unwrap_or_default();
-                name = format!("{stem}_{ext}");
+                name = if ext.is_empty() {
+                    format!("{stem}_2")
+                } else {
+                    format!("{stem}_{ext}")
+                };
                 let mut k = 2;
-                while !used.insert(name.clone()) {
-                    name = format!("{stem}_{ext}_{k}");
+                while !used.insert(name.to_lowercase()) {
                     k += 1;
+                    name = if ext.is_empty() {
+                        format!("{stem}_{k}")
+                    } else {
+                        format!("{stem}_{ext}_{k}")
+                    };
                 }
+                renamed.push(format!(
+                    "{s} -> {name}.png (another model of the batch is named {stem})"
+                ));
             }
             dir.join(format!("{name}.png"))
         })
-        .collect()
+        .collect();
+    (names, renamed)
 }
 
 /// Runs a batch render.
 pub fn run(cmd: &RenderCmd) -> Result<()> {
     let start = Instant::now();
     let specs = expand(&cmd.models)?;
-    let dir = cmd.output.clone();
+    let dir = cmd.output.clone().unwrap_or_else(|| PathBuf::from("."));
     if dir
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"))
@@ -90,7 +101,13 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
     let style = cmd.render.style()?;
     let view = cmd.render.view()?;
-    let outputs = output_names(&dir, &specs);
+    super::warn_unused(cmd, &style, false);
+    let (outputs, renamed) = output_names(&dir, &specs);
+    if !cmd.quiet {
+        for r in &renamed {
+            eprintln!("note: {r}");
+        }
+    }
     let mut renderer = gpu::start(cmd.render.backend)?;
 
     let bar = if cmd.quiet {
@@ -114,6 +131,7 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     let mut written = 0usize;
     std::thread::scope(|s| {
         let specs_ref = &specs;
+        let style_ref = &style;
         s.spawn(move || {
             specs_ref
                 .par_iter()
@@ -122,10 +140,12 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
                     if crate::signals::interrupted() {
                         return;
                     }
-                    let model = load_model(spec, texture.as_deref(), &PrepareOptions::default());
-                    if let Ok(m) = &model {
-                        m.print_texture_warning();
-                    }
+                    let model = load_model(spec, texture.as_deref(), &PrepareOptions::default())
+                        .and_then(|mut m| {
+                            m.print_texture_warning();
+                            m.apply_style(style_ref)?;
+                            Ok(m)
+                        });
                     let _ = tx.send((i, model));
                 });
         });
@@ -209,12 +229,33 @@ mod tests {
 
     #[test]
     fn output_names_are_unique() {
-        let specs = ["a/bunny.obj", "b/bunny.ply", "sphere:32", "c/bunny.obj"].map(String::from);
-        let names = output_names(Path::new("out"), &specs);
-        let set: HashSet<_> = names.iter().collect();
-        assert_eq!(set.len(), 4, "{names:?}");
+        let specs = [
+            "a/bunny.obj",
+            "b/bunny.ply",
+            "sphere:32",
+            "c/bunny.obj",
+            "d/BUNNY.obj",
+            "e/Bunny_ply.ply",
+        ]
+        .map(String::from);
+        let (names, renamed) = output_names(Path::new("out"), &specs);
+        let set: HashSet<_> = names
+            .iter()
+            .map(|p| p.to_string_lossy().to_lowercase())
+            .collect();
+        assert_eq!(
+            set.len(),
+            specs.len(),
+            "unique also without case: {names:?}"
+        );
         assert_eq!(names[0], Path::new("out/bunny.png"));
         assert_eq!(names[1], Path::new("out/bunny_ply.png"));
         assert_eq!(names[2], Path::new("out/sphere_32.png"));
+        // Every renamed model is reported, naming the model and its file.
+        assert_eq!(renamed.len(), 4, "{renamed:?}");
+        assert!(
+            renamed[0].starts_with("b/bunny.ply -> bunny_ply.png"),
+            "{renamed:?}"
+        );
     }
 }

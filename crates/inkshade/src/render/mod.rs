@@ -21,14 +21,10 @@ pub struct RenderCmd {
     pub models: Vec<String>,
     /// Output image; the format follows the extension: .png (raster) or .svg (vector, with
     /// exact hidden-line removal). For a batch, a folder (ending in `/`) that receives one
-    /// `NAME.png` per model.
-    #[arg(
-        short,
-        long,
-        value_name = "OUT.png|DIR/",
-        default_value = "inkshade.png"
-    )]
-    pub output: PathBuf,
+    /// `NAME.png` per model. Default: `MODEL_NAME.png` in the current folder (e.g.
+    /// `bunny.png` for `models/bunny.obj`; for a batch, one such file per model).
+    #[arg(short, long, value_name = "OUT.png|DIR/")]
+    pub output: Option<PathBuf>,
     /// Print per-stage timings.
     #[arg(long)]
     pub timings: bool,
@@ -44,10 +40,41 @@ pub struct RenderCmd {
 impl RenderCmd {
     /// Whether this is a batch: several models, a glob, or an output folder.
     pub fn is_batch(&self) -> bool {
-        let out = self.output.to_string_lossy();
-        let is_dir =
-            out.ends_with('/') || out.ends_with(std::path::MAIN_SEPARATOR) || self.output.is_dir();
+        let is_dir = self.output.as_ref().is_some_and(|o| {
+            let out = o.to_string_lossy();
+            out.ends_with('/') || out.ends_with(std::path::MAIN_SEPARATOR) || o.is_dir()
+        });
         self.models.len() > 1 || is_dir || self.models.iter().any(|m| is_glob(m))
+    }
+
+    /// The output of a single render: `-o`, or `MODEL_NAME.png` in the current folder.
+    pub fn single_output(&self, spec: &str) -> PathBuf {
+        self.output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{}.png", output_stem(spec))))
+    }
+}
+
+/// The file name a model's picture gets without `-o`: the file's stem, or the built-in's name
+/// with `:` made `_` (`sphere:64` gives `sphere_64`).
+pub fn output_stem(spec: &str) -> String {
+    let stem = Path::new(spec)
+        .file_stem()
+        .map_or_else(|| spec.to_owned(), |s| s.to_string_lossy().into_owned());
+    let clean: String = stem
+        .chars()
+        .map(|c| {
+            if matches!(c, ':' | '/' | '\\') || c.is_control() {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    if clean.is_empty() || clean == "." || clean == ".." {
+        "model".to_owned()
+    } else {
+        clean
     }
 }
 
@@ -69,6 +96,24 @@ pub fn check_output(path: &Path) -> Result<()> {
             path.display()
         ),
     }
+}
+
+/// Warns, once each, about the flags that change nothing in this render: an SVG always has
+/// lines, a PNG ignores the SVG flags.
+pub fn warn_unused(cmd: &RenderCmd, style: &inkshade_core::style::Style, svg: bool) {
+    let mut warnings = Vec::new();
+    if svg {
+        let mut lines_on = style.clone();
+        lines_on.lines.enabled = true;
+        if cmd.render.no_lines {
+            warnings.push("--no-lines has no effect on SVG output, which is its lines".to_owned());
+        }
+        warnings.extend(cmd.render.unused(&lines_on, false));
+    } else {
+        warnings.extend(cmd.render.unused(style, false));
+        warnings.extend(crate::svg_out::unused_for_raster(&cmd.svg, "PNG"));
+    }
+    crate::render_args::warn_once(warnings);
 }
 
 /// Whether a MODEL argument is a glob pattern rather than a path.

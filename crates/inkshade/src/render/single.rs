@@ -15,13 +15,14 @@ use crate::scene::Scene;
 pub fn run(cmd: &RenderCmd) -> Result<()> {
     let spec = cmd.models.first().map_or(DEFAULT_MODEL, String::as_str);
     let start = Instant::now();
-    check_output(&cmd.output)?;
+    let out = cmd.single_output(spec);
+    check_output(&out)?;
     let style = cmd.render.style()?;
     let view = cmd.render.view()?;
-    let is_svg = cmd
-        .output
+    let is_svg = out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    super::warn_unused(cmd, &style, is_svg);
     // Only shading uses the mesh's vertex normals (stroke widths sample welded normals the
     // line stage makes itself), so plain vector output skips generating them.
     let shades = !is_svg || cmd.svg.svg_fill != crate::svg_out::SvgFill::None;
@@ -31,8 +32,9 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         o
     };
     let gpu = (!is_svg).then(|| GpuStart::spawn(cmd.render.backend, &style, &view));
-    let model = load_model(spec, cmd.render.texture.as_deref(), &prepare)?;
+    let mut model = load_model(spec, cmd.render.texture.as_deref(), &prepare)?;
     model.print_warnings();
+    model.apply_style(&style)?;
     if is_svg {
         let t = Instant::now();
         // Only the raster fill needs a GPU: plain vector output runs on the CPU alone.
@@ -43,12 +45,12 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         } else {
             (model, None)
         };
-        let r = crate::svg_out::write(&cmd.output, &model, raster, &style, &view, &cmd.svg)?;
+        let r = crate::svg_out::write(&out, &model, raster, &style, &view, &cmd.svg)?;
         if !cmd.quiet {
             eprintln!(
                 "wrote {} ({}x{}, {} visible pieces, {} hidden, {} band rings) in {:.0} ms \
                  (svg {:.0} ms)",
-                cmd.output.display(),
+                out.display(),
                 view.size.0,
                 view.size.1,
                 r.visible_pieces,
@@ -76,7 +78,7 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
     let mut scene = Scene::new(model, &mut renderer)?;
     let inkshade_gpu::Frame { image, report } = scene.frame(&mut renderer, &style, &view)?;
     let t_png = Instant::now();
-    output::write_png(&cmd.output, image.width, image.height, &image.rgba8)?;
+    output::write_png(&out, image.width, image.height, &image.rgba8)?;
     let png = t_png.elapsed();
     let triangles = scene.model.prepared.mesh.triangle_count();
     if cmd.timings {
@@ -145,7 +147,7 @@ pub fn run(cmd: &RenderCmd) -> Result<()> {
         }
         eprintln!(
             "wrote {} ({}x{}, {triangles} triangles) in {:.0} ms",
-            cmd.output.display(),
+            out.display(),
             image.width,
             image.height,
             start.elapsed().as_secs_f64() * 1e3
