@@ -18,7 +18,7 @@ use crate::lines::{
 };
 use crate::mesh::Mesh;
 use crate::stroke::{
-    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, project_strokes_lifted,
+    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, blend_widths, project_strokes_lifted,
     stroke_widths,
 };
 use crate::style::{LineDarkness, LineStyle};
@@ -99,6 +99,7 @@ pub fn stroke_style(style: &LineStyle) -> StrokeStyle {
         taper_px: style.taper_px,
         constant: !style.stylized,
         color: style.color,
+        width_blend_px: style.width_blend_px,
         ..StrokeStyle::default()
     }
 }
@@ -306,6 +307,7 @@ impl Linework {
             },
             &mut self.screen,
         );
+        blend_widths(&mut self.screen, stroke.width_blend_px);
         self.mesh.clear();
         self.tess
             .tessellate_all(&self.screen, &stroke, &mut self.mesh);
