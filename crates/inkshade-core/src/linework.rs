@@ -119,7 +119,7 @@ pub fn darkness(mode: LineDarkness, shading: &ShadingParams, l: Vec3, n: Vec3) -
 
 /// The length of stroke `r` on `camera`'s screen in pixels, over the segments whose both ends
 /// project (in front of the eye, between the near and far planes).
-fn screen_length(
+pub(crate) fn screen_length(
     vertices: &[u32],
     r: &crate::lines::StrokeRange,
     positions: &[Vec3],

@@ -134,6 +134,55 @@ impl LineKinds {
         self.0 == 0
     }
 
+    /// Every line type by its name, in the order of their bits: the names `--line-types`, the
+    /// style files and line sets accept. A new type adds one entry here.
+    pub const NAMES: &'static [(&'static str, Self)] = &[
+        ("silhouette", Self::SILHOUETTE),
+        ("boundary", Self::BOUNDARY),
+        ("crease", Self::CREASE),
+        ("material", Self::MATERIAL),
+    ];
+
+    /// Every type in [`LineKinds::NAMES`].
+    pub fn all() -> Self {
+        Self::NAMES.iter().fold(Self::NONE, |a, &(_, k)| a | k)
+    }
+
+    /// The type named `name` (case-insensitive, surrounding spaces ignored); `"all"` is every
+    /// type. `None` for an unknown name ([`LineKinds::valid_names`] lists the known ones).
+    pub fn from_name(name: &str) -> Option<Self> {
+        let name = name.trim();
+        if name.eq_ignore_ascii_case("all") {
+            return Some(Self::all());
+        }
+        Self::NAMES
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(name))
+            .map(|&(_, k)| k)
+    }
+
+    /// The known names, comma-separated, for error messages (`"silhouette, boundary, ..."`).
+    pub fn valid_names() -> String {
+        Self::NAMES
+            .iter()
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// The names of the types in the set, in [`LineKinds::NAMES`] order.
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        Self::NAMES
+            .iter()
+            .filter(move |&&(_, k)| self.contains(k))
+            .map(|&(n, _)| n)
+    }
+
+    /// The types in both sets.
+    pub const fn intersection(self, other: Self) -> Self {
+        Self(self.0 & other.0)
+    }
+
     /// The highest-priority single type in the set, in the order silhouette, boundary, crease,
     /// material ([`LineKinds::NONE`] for an empty set). Chaining groups edges by this class.
     pub const fn primary(self) -> Self {
@@ -188,6 +237,16 @@ impl LineTypes {
             boundary: false,
             crease: false,
             material: false,
+        }
+    }
+
+    /// The types of `kinds` enabled, the others off.
+    pub fn from_mask(kinds: LineKinds) -> Self {
+        LineTypes {
+            silhouette: kinds.contains(LineKinds::SILHOUETTE),
+            boundary: kinds.contains(LineKinds::BOUNDARY),
+            crease: kinds.contains(LineKinds::CREASE),
+            material: kinds.contains(LineKinds::MATERIAL),
         }
     }
 

@@ -6,7 +6,7 @@ use crate::params::ParamError;
 /// The built-in presets: name, one-line description, TOML text.
 ///
 /// Each is a style file, so `inkshade styles show NAME` can print it for users to copy.
-pub const PRESETS: [(&str, &str, &str); 6] = [
+pub const PRESETS: [(&str, &str, &str); 8] = [
     (
         "default",
         "toon shading, phong highlight, silhouette and boundary lines",
@@ -36,6 +36,16 @@ pub const PRESETS: [(&str, &str, &str); 6] = [
         "rim",
         "two tones plus a rim light near the silhouette",
         include_str!("../presets/rim.toml"),
+    ),
+    (
+        "technical",
+        "line sets: bold outlines, thin constant creases, hidden lines dashed grey",
+        include_str!("../presets/technical.toml"),
+    ),
+    (
+        "sketch",
+        "line sets: tapered pencil strokes over a soft grey tone",
+        include_str!("../presets/sketch.toml"),
     ),
 ];
 
@@ -201,9 +211,25 @@ fn describe_toml_error(e: &toml::de::Error, text: &str, quote: bool) -> String {
     let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
     let line_no = text[..at].matches('\n').count() + 1;
     let column = text[line_start..at].chars().count() + 1;
-    let mut out = format!("line {line_no}, column {column}: {what}");
+    let line = text[line_start..].lines().next().unwrap_or("");
+    // The key of a `key = value` line, named unless the message names it already (only for
+    // files that are quoted anyway: see `Style::load`).
+    let key = line
+        .split_once('=')
+        .map(|(k, _)| k.trim())
+        .filter(|k| {
+            quote
+                && !k.is_empty()
+                && k.len() <= 64
+                && k.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+                && !what.contains(&format!("`{k}`"))
+        });
+    let mut out = match key {
+        Some(k) => format!("line {line_no}, column {column}: key `{k}`: {what}"),
+        None => format!("line {line_no}, column {column}: {what}"),
+    };
     if quote {
-        let line = text[line_start..].lines().next().unwrap_or("");
         out.push_str(&format!("\n  | {}", crate::io::display_name(line)));
     } else {
         out.push_str(" (the file is not quoted: its name does not end in .toml)");

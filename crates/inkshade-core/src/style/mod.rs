@@ -15,6 +15,11 @@
 //! width_max = 3.0
 //! ```
 //!
+//! `[lines]` may also hold any number of `[[lines.set]]` tables, each a selection of lines with
+//! its own style ([`LineSet`], `sets.rs`). Without sets, the `[lines]` keys are one implicit
+//! set ([`LineStyle::effective_sets`]). Widths are pixels at an image height of 1024 unless
+//! `units = "px"` ([`LineStyle::width_scale`]).
+//!
 //! Unknown keys are errors that name the key and the line, so a typo never passes silently.
 //! Reading and writing TOML and the presets (`file.rs`) need the `style` feature (on by
 //! default); the types and their checks are always there.
@@ -28,6 +33,11 @@ use crate::params::ParamError;
 
 #[cfg(feature = "style")]
 mod file;
+mod sets;
+pub use sets::{
+    LineSet, MAX_WIDTH, REFERENCE_HEIGHT, SetVisibility, SetWidth, WidthFrom, WidthUnits,
+    glob_match,
+};
 #[cfg(feature = "style")]
 pub use file::{MAX_STYLE_BYTES, PRESETS, StyleError, preset, preset_names};
 
@@ -62,7 +72,8 @@ pub struct LineStyle {
     pub material: bool,
     /// Dihedral angle in degrees above which an edge is a crease, in `(0, 180)`. Default: 60.
     pub crease_angle_deg: f32,
-    /// Stroke width in pixels where the surface is lit (darkness 0), `> 0`. Default: 1.5.
+    /// Stroke width in pixels (at the reference height, see [`LineStyle::units`]) where the
+    /// surface is lit (darkness 0), `> 0`. Default: 1.5.
     pub width_min: f32,
     /// Stroke width in pixels where the surface is darkest (darkness 1), `>= width_min`.
     /// Default: 4.0.
@@ -85,6 +96,18 @@ pub struct LineStyle {
     /// silhouettes on near-grazing faces stop flickering. A single image is unaffected (it has
     /// no previous frame). Default: 0 (off).
     pub facing_hysteresis_deg: f32,
+    /// What widths, tapers, dashes and the minimum stroke length are measured in: pixels at an
+    /// image height of [`REFERENCE_HEIGHT`] (1024), scaled with the image height
+    /// ([`WidthUnits::Reference`]), or absolute pixels ([`WidthUnits::Px`]). Applies to the
+    /// `[lines]` keys and to every set. Default: [`WidthUnits::Reference`].
+    pub units: WidthUnits,
+    /// Line sets (`[[lines.set]]`), each a selection drawn with its own style, in their
+    /// [`LineSet::order`]. Empty (the default): the keys above are one implicit set.
+    #[cfg_attr(
+        feature = "style",
+        serde(rename = "set", skip_serializing_if = "Vec::is_empty")
+    )]
+    pub sets: Vec<LineSet>,
 }
 
 impl Default for LineStyle {
@@ -104,11 +127,79 @@ impl Default for LineStyle {
             stylized: true,
             min_length_px: 0.0,
             facing_hysteresis_deg: 0.0,
+            units: WidthUnits::Reference,
+            sets: Vec::new(),
         }
     }
 }
 
 impl LineStyle {
+    /// The factor from style pixels to image pixels for an image `height` pixels high:
+    /// `height / 1024` with [`WidthUnits::Reference`] (1 for a zero height), 1 with
+    /// [`WidthUnits::Px`].
+    pub fn width_scale(&self, height: u32) -> f32 {
+        match self.units {
+            WidthUnits::Px => 1.0,
+            WidthUnits::Reference if height == 0 => 1.0,
+            WidthUnits::Reference => height as f32 / REFERENCE_HEIGHT,
+        }
+    }
+
+    /// The line types of the `[lines]` keys (`silhouette`, `boundary`, ...).
+    pub fn kinds(&self) -> crate::lines::LineKinds {
+        use crate::lines::LineKinds;
+        let mut k = LineKinds::NONE;
+        for (on, bit) in [
+            (self.silhouette, LineKinds::SILHOUETTE),
+            (self.boundary, LineKinds::BOUNDARY),
+            (self.crease, LineKinds::CREASE),
+            (self.material, LineKinds::MATERIAL),
+        ] {
+            if on {
+                k |= bit;
+            }
+        }
+        k
+    }
+
+    /// The set the `[lines]` keys make when there are no `[[lines.set]]` tables: their types,
+    /// colour, widths (constant at `width_min` when not `stylized`) and taper, visible pieces
+    /// only, named `lines`.
+    pub fn implicit_set(&self) -> LineSet {
+        LineSet {
+            name: "lines".to_owned(),
+            types: self.kinds(),
+            color: self.color,
+            width: if self.stylized {
+                SetWidth::Range {
+                    min: self.width_min,
+                    max: self.width_max,
+                }
+            } else {
+                SetWidth::Constant(self.width_min)
+            },
+            width_from: if self.stylized {
+                WidthFrom::Darkness
+            } else {
+                WidthFrom::Constant
+            },
+            taper: self.taper_px,
+            ..LineSet::default()
+        }
+    }
+
+    /// The sets drawn, in drawing order ([`LineSet::order`], ties in file order), each with its
+    /// index in [`LineStyle::sets`] (0 for the implicit set): the `[[lines.set]]` tables, or
+    /// [`LineStyle::implicit_set`] when there are none.
+    pub fn effective_sets(&self) -> Vec<(usize, LineSet)> {
+        if self.sets.is_empty() {
+            return vec![(0, self.implicit_set())];
+        }
+        let mut sets: Vec<(usize, LineSet)> = self.sets.iter().cloned().enumerate().collect();
+        sets.sort_by_key(|(i, s)| (s.order, *i));
+        sets
+    }
+
     /// Checks every value.
     ///
     /// # Errors
@@ -168,6 +259,10 @@ impl LineStyle {
                 self.color,
                 "components must be finite and >= 0, alpha at most 1",
             ));
+        }
+        for (i, set) in self.sets.iter().enumerate() {
+            set.validate()
+                .map_err(|e| e.in_section(&format!("set[{}] ({})", i + 1, set.display_name(i))))?;
         }
         Ok(())
     }

@@ -53,6 +53,39 @@ pub struct SvgStroke {
     pub class: Option<String>,
 }
 
+/// A named group of strokes: one line set, written as an Inkscape layer
+/// (`<g id=".." inkscape:label=".." inkscape:groupmode="layer">`) so that an illustrator can
+/// select, hide and edit each set on its own.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SvgGroup {
+    /// The `id` attribute: made XML-safe by [`svg_id`] when written.
+    pub id: String,
+    /// The `inkscape:label` (escaped).
+    pub label: String,
+    /// Its strokes, drawn in order.
+    pub strokes: Vec<SvgStroke>,
+}
+
+/// `name` as an XML id: letters, digits, `-`, `_` and `.` kept, anything else `_`, and a
+/// leading `_` added when it would not start with a letter or `_`.
+pub fn svg_id(name: &str) -> String {
+    let mut id: String = name
+        .chars()
+        .take(64)
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if !id.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_') {
+        id.insert(0, '_');
+    }
+    id
+}
+
 /// An SVG document (see the module docs for the layer order).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SvgDocument {
@@ -70,6 +103,8 @@ pub struct SvgDocument {
     pub fills: Vec<SvgFill>,
     /// Stroke paths, drawn in order after the fills.
     pub strokes: Vec<SvgStroke>,
+    /// Line sets, each its own group inside the lines group, drawn in order after `strokes`.
+    pub groups: Vec<SvgGroup>,
 }
 
 /// Writes `doc` as SVG text to `out`.
@@ -82,9 +117,14 @@ pub fn write_svg(out: &mut impl Write, doc: &SvgDocument) -> fmt::Result {
         out,
         r#"<?xml version="1.0" encoding="UTF-8" standalone="no"?>"#
     )?;
+    let inkscape = if doc.groups.is_empty() {
+        ""
+    } else {
+        r#" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape""#
+    };
     writeln!(
         out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" version="1.1" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#
+        r#"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"{inkscape} version="1.1" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#
     )?;
     if let Some(t) = &doc.title {
         writeln!(out, "<title>{}</title>", Escaped(t))?;
@@ -122,9 +162,38 @@ pub fn write_svg(out: &mut impl Write, doc: &SvgDocument) -> fmt::Result {
         }
         writeln!(out, "</g>")?;
     }
-    if !doc.strokes.is_empty() {
+    if !doc.strokes.is_empty() || !doc.groups.is_empty() {
         writeln!(out, r#"<g id="lines">"#)?;
-        for s in &doc.strokes {
+        write_strokes(out, &doc.strokes)?;
+        let mut used: Vec<String> = Vec::new();
+        for g in &doc.groups {
+            // Ids stay unique when two names make the same id.
+            let base = svg_id(&g.id);
+            let mut id = base.clone();
+            let mut n = 2;
+            while used.contains(&id) {
+                id = format!("{base}-{n}");
+                n += 1;
+            }
+            writeln!(
+                out,
+                r#"<g id="{}" inkscape:label="{}" inkscape:groupmode="layer">"#,
+                Escaped(&id),
+                Escaped(&g.label)
+            )?;
+            used.push(id);
+            write_strokes(out, &g.strokes)?;
+            writeln!(out, "</g>")?;
+        }
+        writeln!(out, "</g>")?;
+    }
+    writeln!(out, "</svg>")
+}
+
+/// Writes the paths of `strokes`.
+fn write_strokes(out: &mut impl Write, strokes: &[SvgStroke]) -> fmt::Result {
+    {
+        for s in strokes {
             let mut d = String::new();
             match &s.shape {
                 SvgShape::Outline(rings) => {
@@ -174,9 +243,8 @@ pub fn write_svg(out: &mut impl Write, doc: &SvgDocument) -> fmt::Result {
                 }
             }
         }
-        writeln!(out, "</g>")?;
     }
-    writeln!(out, "</svg>")
+    Ok(())
 }
 
 /// Appends `M x y L x y ... Z` for a closed ring (skipped when under 3 finite points).

@@ -177,23 +177,7 @@ pub fn render_svg(
     opts: &SvgOptions<'_>,
     widths: &[f32],
 ) -> Result<SvgRender, SvgError> {
-    if opts.width == 0 || opts.height == 0 {
-        return Err(SvgError::Size {
-            width: opts.width,
-            height: opts.height,
-        });
-    }
-    if topo.face_normals.len() != mesh.indices.len()
-        || topo.edge_face_start.len() != topo.edges.len() + 1
-    {
-        return Err(SvgError::TopologyMismatch(format!(
-            "{} face normals and {} edge offsets for {} triangles and {} edges",
-            topo.face_normals.len(),
-            topo.edge_face_start.len(),
-            mesh.indices.len(),
-            topo.edges.len()
-        )));
-    }
+    check_inputs(mesh, topo, opts)?;
     let project = |p| camera.project_visible(p);
     let view = &viewpoint(camera);
     let mut vopts = opts.visibility;
@@ -211,31 +195,106 @@ pub fn render_svg(
         &vopts,
         &mut pieces,
     )?;
-    let fills = match &opts.bands {
-        Some(layer) => {
-            let groups = band_polygons(mesh, bvh, &layer.spec, project, view, &layer.options)?;
-            let nb = layer.spec.band_count();
-            groups
-                .into_iter()
-                .map(|g| SvgFill {
-                    color: layer
-                        .colors
-                        .get(g.material as usize * nb + g.band as usize)
-                        .copied()
-                        .unwrap_or(Vec4::new(0.5, 0.5, 0.5, 1.0)),
-                    class: Some(format!("band{} material{}", g.band, g.material)),
-                    rings: g.rings,
-                })
-                .collect()
-        }
-        None => Vec::new(),
-    };
+    let fills = band_fills(mesh, bvh, opts, &project, view)?;
     let (doc, mut result) = build_document(&pieces, &project, opts, fills);
     let mut svg = String::new();
     // Writing to a String cannot fail.
     let _ = write_svg(&mut svg, &doc);
     result.svg = svg;
     Ok(result)
+}
+
+/// The band polygons of `opts.bands` as fills (none without bands).
+pub(super) fn band_fills(
+    mesh: &Mesh,
+    bvh: &Bvh,
+    opts: &SvgOptions<'_>,
+    project: &(impl Fn(Vec3) -> Option<Vec3> + Sync),
+    view: &crate::lines::Viewpoint,
+) -> Result<Vec<SvgFill>, SvgError> {
+    let Some(layer) = &opts.bands else {
+        return Ok(Vec::new());
+    };
+    let groups = band_polygons(mesh, bvh, &layer.spec, project, view, &layer.options)?;
+    let nb = layer.spec.band_count();
+    Ok(groups
+        .into_iter()
+        .map(|g| SvgFill {
+            color: layer
+                .colors
+                .get(g.material as usize * nb + g.band as usize)
+                .copied()
+                .unwrap_or(Vec4::new(0.5, 0.5, 0.5, 1.0)),
+            class: Some(format!("band{} material{}", g.band, g.material)),
+            rings: g.rings,
+        })
+        .collect())
+}
+
+/// Checks the canvas size and that `topo` belongs to `mesh` (what [`render_svg`] refuses).
+pub(super) fn check_inputs(
+    mesh: &Mesh,
+    topo: &Topology,
+    opts: &SvgOptions<'_>,
+) -> Result<(), SvgError> {
+    if opts.width == 0 || opts.height == 0 {
+        return Err(SvgError::Size {
+            width: opts.width,
+            height: opts.height,
+        });
+    }
+    if topo.face_normals.len() != mesh.indices.len()
+        || topo.edge_face_start.len() != topo.edges.len() + 1
+    {
+        return Err(SvgError::TopologyMismatch(format!(
+            "{} face normals and {} edge offsets for {} triangles and {} edges",
+            topo.face_normals.len(),
+            topo.edge_face_start.len(),
+            mesh.indices.len(),
+            topo.edges.len()
+        )));
+    }
+    Ok(())
+}
+
+/// The runs of piece `i` whose points project, as screen polylines with their widths: a point
+/// that does not project splits the piece (and opens a closed one).
+pub(super) fn piece_runs(
+    pieces: &Pieces,
+    i: usize,
+    project: &(impl Fn(Vec3) -> Option<Vec3> + Sync),
+) -> Vec<(Polyline, Vec<f32>)> {
+    let Some(p) = pieces.pieces.get(i) else {
+        return Vec::new();
+    };
+    let (p3, w3) = (pieces.piece_points(i), pieces.piece_widths(i));
+    let mut runs: Vec<(Vec<Vec2>, Vec<f32>)> = Vec::new();
+    let mut pts: Vec<Vec2> = Vec::new();
+    let mut ws: Vec<f32> = Vec::new();
+    let mut gap = false;
+    for (k, &q) in p3.iter().enumerate() {
+        match project(q).filter(|s| s.is_finite()) {
+            Some(s) => {
+                pts.push(s.truncate());
+                ws.push(w3.get(k).copied().unwrap_or(0.0));
+            }
+            None => {
+                gap = true;
+                if pts.len() >= 2 {
+                    runs.push((std::mem::take(&mut pts), std::mem::take(&mut ws)));
+                }
+                pts.clear();
+                ws.clear();
+            }
+        }
+    }
+    if pts.len() >= 2 {
+        runs.push((pts, ws));
+    }
+    let closed = p.closed && !gap;
+    runs.into_iter()
+        .map(|(points, widths)| (Polyline { points, closed }, widths))
+        .collect()
 }
 
 /// Builds the document from visibility pieces and band fills (see [`render_svg`]); the returned
@@ -257,41 +316,12 @@ pub fn build_document(
     });
     let mut visible: Vec<(Polyline, Vec<f32>)> = Vec::new();
     let mut hidden: Vec<Polyline> = Vec::new();
-    let mut pts: Vec<Vec2> = Vec::new();
-    let mut ws: Vec<f32> = Vec::new();
     for i in 0..pieces.pieces.len() {
         let p = pieces.pieces[i];
         if p.qi > 0 && opts.hidden == HiddenLines::None {
             continue;
         }
-        let (p3, w3) = (pieces.piece_points(i), pieces.piece_widths(i));
-        // Runs of points that project; a gap splits the piece (and opens a closed one).
-        let mut runs: Vec<(Vec<Vec2>, Vec<f32>)> = Vec::new();
-        pts.clear();
-        ws.clear();
-        let mut gap = false;
-        for (k, &q) in p3.iter().enumerate() {
-            match project(q).filter(|s| s.is_finite()) {
-                Some(s) => {
-                    pts.push(s.truncate());
-                    ws.push(w3.get(k).copied().unwrap_or(0.0));
-                }
-                None => {
-                    gap = true;
-                    if pts.len() >= 2 {
-                        runs.push((pts.clone(), ws.clone()));
-                    }
-                    pts.clear();
-                    ws.clear();
-                }
-            }
-        }
-        if pts.len() >= 2 {
-            runs.push((pts.clone(), ws.clone()));
-        }
-        let closed = p.closed && !gap;
-        for (points, widths) in runs {
-            let line = Polyline { points, closed };
+        for (line, widths) in piece_runs(pieces, i, project) {
             if p.qi > 0 {
                 hidden.push(line);
             } else {
@@ -363,6 +393,7 @@ pub fn build_document(
         raster_png: opts.raster_png.map(<[u8]>::to_vec),
         fills,
         strokes,
+        groups: Vec::new(),
     };
     (doc, result)
 }
