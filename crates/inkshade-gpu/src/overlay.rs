@@ -53,11 +53,11 @@ pub trait Overlay {
     ) -> Result<(), GpuError>;
 }
 
-/// The stroke layer as an [`Overlay`]: its stroke and composite passes after the mesh pass.
+/// The stroke layers as an [`Overlay`]: each set's stroke and composite passes after the mesh
+/// pass, in order (layer `i` draws set `i`; there are at least as many layers as sets).
 pub(crate) struct StrokeOverlay<'a> {
-    pub layer: StrokeLayer,
-    pub strokes: &'a StrokeMesh,
-    pub depth: StrokeDepth,
+    pub layers: Vec<StrokeLayer>,
+    pub sets: &'a [(&'a StrokeMesh, StrokeDepth)],
 }
 
 impl Overlay for StrokeOverlay<'_> {
@@ -66,17 +66,19 @@ impl Overlay for StrokeOverlay<'_> {
         ctx: &OverlayContext<'_>,
         encoder: &mut wgpu::CommandEncoder,
     ) -> Result<(), GpuError> {
-        self.layer.encode(
-            ctx.device,
-            ctx.queue,
-            encoder,
-            self.strokes,
-            self.depth,
-            ctx.depth_view,
-            ctx.sample_count,
-            (ctx.color_view, ctx.color_format),
-            (ctx.width, ctx.height),
-        );
+        for (layer, &(strokes, depth)) in self.layers.iter_mut().zip(self.sets) {
+            layer.encode(
+                ctx.device,
+                ctx.queue,
+                encoder,
+                strokes,
+                depth,
+                ctx.depth_view,
+                ctx.sample_count,
+                (ctx.color_view, ctx.color_format),
+                (ctx.width, ctx.height),
+            );
+        }
         Ok(())
     }
 }

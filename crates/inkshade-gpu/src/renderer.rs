@@ -185,8 +185,9 @@ pub struct Renderer {
     tuning: RasterTuning,
     targets: Option<Targets>,
     readback: Option<Readback>,
-    /// The stroke layer's pipelines and buffers, made on the first frame with strokes.
-    stroke_layer: Option<StrokeLayer>,
+    /// The stroke layers' pipelines and buffers, one per line set, made on the first frame
+    /// with that many sets.
+    stroke_layers: Vec<StrokeLayer>,
     init_time: Duration,
     /// The buffers of the draw plans (see [`DrawPlan`]), kept for their capacity.
     scratch: cull::Scratch,
@@ -282,7 +283,7 @@ impl Renderer {
             tuning,
             targets: None,
             readback: None,
-            stroke_layer: None,
+            stroke_layers: Vec::new(),
             init_time: start.elapsed(),
             scratch: cull::Scratch::default(),
             culled_buffer: None,
@@ -571,7 +572,28 @@ impl Renderer {
         strokes: Option<&StrokeMesh>,
         depth: StrokeDepth,
     ) -> Result<Frame, GpuError> {
-        self.with_strokes(strokes, depth, |r, overlay| {
+        let sets: Vec<(&StrokeMesh, StrokeDepth)> = strokes.map(|s| (s, depth)).into_iter().collect();
+        self.render_line_sets(mesh, camera, params, opts, &sets)
+    }
+
+    /// [`Renderer::render_lines`] with several stroke layers, one per line set, drawn and
+    /// composited in the order given: each set's strokes are max-blended in a layer of their
+    /// own (so overlaps within a set count once) and composited over the image and the sets
+    /// before it, so a later set covers an earlier one where both draw. Each set has its own
+    /// depth test ([`StrokeDepth::hidden`] draws only the lines behind the surface). An empty
+    /// slice renders the mesh alone.
+    ///
+    /// # Errors
+    /// As [`Renderer::render_with`].
+    pub fn render_line_sets(
+        &mut self,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+        sets: &[(&StrokeMesh, StrokeDepth)],
+    ) -> Result<Frame, GpuError> {
+        self.with_strokes(sets, |r, overlay| {
             r.render_with(mesh, camera, params, opts, overlay)
         })
     }
@@ -595,34 +617,47 @@ impl Renderer {
         strokes: Option<&StrokeMesh>,
         depth: StrokeDepth,
     ) -> Result<FrameReport, GpuError> {
-        self.with_strokes(strokes, depth, |r, overlay| {
+        let sets: Vec<(&StrokeMesh, StrokeDepth)> = strokes.map(|s| (s, depth)).into_iter().collect();
+        self.render_line_sets_to_view(target, mesh, camera, params, opts, &sets)
+    }
+
+    /// [`Renderer::render_line_sets`] into the caller's `target`, as
+    /// [`Renderer::render_to_view`] draws.
+    ///
+    /// # Errors
+    /// As [`Renderer::render_to_view`].
+    pub fn render_line_sets_to_view(
+        &mut self,
+        target: ViewTarget<'_>,
+        mesh: &GpuMesh,
+        camera: &Camera,
+        params: &ShadingParams,
+        opts: &FrameOptions,
+        sets: &[(&StrokeMesh, StrokeDepth)],
+    ) -> Result<FrameReport, GpuError> {
+        self.with_strokes(sets, |r, overlay| {
             r.render_to_view(target, mesh, camera, params, opts, overlay)
         })
     }
 
-    /// Runs `draw` with the stroke overlay of `strokes` (none without strokes). The layer is
-    /// moved out for the frame so the overlay can borrow it mutably while the renderer is
-    /// borrowed too; it goes back afterwards, also on error.
+    /// Runs `draw` with the stroke overlay of `sets` (none without sets). The layers are
+    /// moved out for the frame so the overlay can borrow them mutably while the renderer is
+    /// borrowed too; they go back afterwards, also on error.
     fn with_strokes<T>(
         &mut self,
-        strokes: Option<&StrokeMesh>,
-        depth: StrokeDepth,
+        sets: &[(&StrokeMesh, StrokeDepth)],
         draw: impl FnOnce(&mut Self, Option<&mut dyn Overlay>) -> Result<T, GpuError>,
     ) -> Result<T, GpuError> {
-        let Some(strokes) = strokes else {
+        if sets.is_empty() {
             return draw(self, None);
-        };
-        let layer = match self.stroke_layer.take() {
-            Some(l) => l,
-            None => StrokeLayer::new(&self.device),
-        };
-        let mut overlay = StrokeOverlay {
-            layer,
-            strokes,
-            depth,
-        };
+        }
+        let mut layers = std::mem::take(&mut self.stroke_layers);
+        while layers.len() < sets.len() {
+            layers.push(StrokeLayer::new(&self.device));
+        }
+        let mut overlay = StrokeOverlay { layers, sets };
         let result = draw(self, Some(&mut overlay));
-        self.stroke_layer = Some(overlay.layer);
+        self.stroke_layers = overlay.layers;
         result
     }
 

@@ -6,6 +6,7 @@
 //!    where stroke pieces overlap (round joins, crossings) coverage counts once and a
 //!    transparent line colour never darkens at joins; visibility is tested per fragment at the
 //!    stroke's centre line against the scene depth (see `stroke.wgsl`);
+//!    (hidden line sets invert the test, see [`StrokeDepth::hidden`]);
 //! 2. the layer composited over the resolved colour image with premultiplied "over" blending,
 //!    drawn as quads over the 16x16-pixel tiles that stroke triangles touch (not a full-screen
 //!    triangle, and not the stroke triangles again): each pixel of those tiles once, with few
@@ -22,6 +23,7 @@ use std::collections::HashMap;
 
 use bytemuck::{Pod, Zeroable};
 use inkshade_core::stroke::{StrokeMesh, StrokeVertex};
+use inkshade_core::style::SetVisibility;
 
 use crate::targets::COLOR_FORMAT;
 
@@ -52,6 +54,9 @@ pub struct StrokeDepth {
     /// Tolerance in NDC depth added to the scene depth before comparing. The caller also moves
     /// stroke points toward the eye before projecting them; this only absorbs rounding.
     pub epsilon: f32,
+    /// With `test`, draw the fragments that fail it instead (hidden lines: those behind the
+    /// surface), exactly the complement of the visible ones. Default: `false`.
+    pub hidden: bool,
 }
 
 impl Default for StrokeDepth {
@@ -59,7 +64,22 @@ impl Default for StrokeDepth {
         Self {
             test: true,
             epsilon: 1e-5,
+            hidden: false,
         }
+    }
+}
+
+impl StrokeDepth {
+    /// The depth test of a line set: visible sets pass the test, hidden sets draw exactly the
+    /// fragments that fail it ([`StrokeDepth::hidden`]), `all` skips it.
+    pub fn for_set(visibility: SetVisibility) -> Self {
+        let mut d = StrokeDepth::default();
+        match visibility {
+            SetVisibility::Visible => {}
+            SetVisibility::Hidden => d.hidden = true,
+            SetVisibility::All => d.test = false,
+        }
+        d
     }
 }
 
@@ -458,7 +478,11 @@ impl StrokeLayer {
             bytemuck::bytes_of(&StrokeUniform {
                 viewport: [width as f32, height as f32],
                 depth_eps: depth.epsilon,
-                depth_test: if depth.test { 1.0 } else { 0.0 },
+                depth_test: match (depth.test, depth.hidden) {
+                    (false, _) => 0.0,
+                    (true, false) => 1.0,
+                    (true, true) => 2.0,
+                },
             }),
         );
         Self::upload(

@@ -5,7 +5,10 @@ use glam::{Vec3, Vec4};
 use inkshade_core::illum::{
     AaMode, Band, Evaluate, LightSpace, MAX_BANDS, Rim, ShadingModel, ShadingParams, SpecularModel,
 };
-use inkshade_core::style::{LineDarkness, LineStyle, Style};
+use inkshade_core::lines::LineKinds;
+use inkshade_core::style::{
+    LineDarkness, LineSet, LineStyle, SetVisibility, SetWidth, Style, WidthFrom, WidthUnits,
+};
 
 use crate::orbit::Orbit;
 
@@ -406,6 +409,194 @@ fn lines_ui(ui: &mut egui::Ui, l: &mut LineStyle) -> bool {
     ch
 }
 
+/// A comma-separated list of name globs, edited as text.
+fn globs_ui(ui: &mut egui::Ui, label: &str, globs: &mut Vec<String>, hint: &str) -> bool {
+    ui.horizontal(|ui| {
+        let mut text = globs.join(", ");
+        let changed = ui
+            .add(egui::TextEdit::singleline(&mut text).desired_width(120.0))
+            .on_hover_text(hint)
+            .changed();
+        ui.label(label);
+        if changed {
+            *globs = text
+                .split(',')
+                .map(str::trim)
+                .filter(|g| !g.is_empty())
+                .map(str::to_owned)
+                .collect();
+        }
+        changed
+    })
+    .inner
+}
+
+/// One set's selection and style; returns whether it changed.
+fn set_ui(ui: &mut egui::Ui, set: &mut LineSet) -> bool {
+    let mut ch = false;
+    ui.horizontal(|ui| {
+        ch |= ui
+            .add(egui::TextEdit::singleline(&mut set.name).desired_width(120.0))
+            .changed();
+        ui.label("name");
+    });
+    ui.label("selection");
+    ui.horizontal_wrapped(|ui| {
+        for &(name, kind) in LineKinds::NAMES {
+            let mut on = set.types.contains(kind);
+            if ui.checkbox(&mut on, name).changed() {
+                let others = LineKinds::from_bits_truncate(set.types.bits() & !kind.bits());
+                let next = if on { set.types | kind } else { others };
+                // A set keeps at least one type.
+                if !next.is_empty() {
+                    set.types = next;
+                    ch = true;
+                }
+            }
+        }
+    });
+    ch |= combo(
+        ui,
+        "visibility",
+        &mut set.visibility,
+        &[
+            (SetVisibility::Visible, "visible"),
+            (SetVisibility::Hidden, "hidden"),
+            (SetVisibility::All, "all"),
+        ],
+    );
+    ch |= globs_ui(
+        ui,
+        "materials",
+        &mut set.materials,
+        "material name patterns, comma-separated (* and ?); empty: all",
+    );
+    ch |= globs_ui(
+        ui,
+        "objects",
+        &mut set.objects,
+        "object name patterns (* and ?); they select or drop the whole model; empty: all",
+    );
+    ui.label("style");
+    ui.horizontal(|ui| {
+        let mut c = set.color.to_array();
+        if ui.color_edit_button_rgba_unmultiplied(&mut c).changed() {
+            set.color = Vec4::from_array(c);
+            ch = true;
+        }
+        ui.label("colour");
+    });
+    ch |= combo(
+        ui,
+        "width from",
+        &mut set.width_from,
+        &[
+            (WidthFrom::Darkness, "darkness"),
+            (WidthFrom::Constant, "constant"),
+            (WidthFrom::Depth, "depth"),
+        ],
+    );
+    let (mut min, mut max) = set.width.min_max();
+    let wc = ui
+        .add(egui::Slider::new(&mut min, 0.25..=32.0).text("min width"))
+        .changed()
+        | ui.add(egui::Slider::new(&mut max, 0.25..=64.0).text("max width"))
+            .changed();
+    if wc {
+        max = max.max(min);
+        set.width = if min == max {
+            SetWidth::Constant(min)
+        } else {
+            SetWidth::Range { min, max }
+        };
+        ch = true;
+    }
+    ch |= ui
+        .add(egui::Slider::new(&mut set.taper, 0.0..=64.0).text("taper"))
+        .changed();
+    ui.horizontal(|ui| {
+        let mut dashed = set.dash.is_some();
+        if ui.checkbox(&mut dashed, "dashed").changed() {
+            set.dash = dashed.then_some([4.0, 3.0]);
+            ch = true;
+        }
+        if let Some([on, off]) = set.dash.as_mut() {
+            ch |= ui
+                .add(egui::DragValue::new(on).range(0.25..=256.0).prefix("on "))
+                .changed();
+            ch |= ui
+                .add(egui::DragValue::new(off).range(0.25..=256.0).prefix("off "))
+                .changed();
+        }
+    });
+    ch |= ui
+        .add(egui::Slider::new(&mut set.opacity, 0.0..=1.0).text("opacity"))
+        .changed();
+    ui.horizontal(|ui| {
+        ch |= ui.add(egui::DragValue::new(&mut set.order).range(-99..=99)).changed();
+        ui.label("order (higher draws on top)");
+    });
+    ch
+}
+
+/// The line sets: one collapsible section per set, and buttons to add and remove sets.
+fn sets_ui(ui: &mut egui::Ui, l: &mut LineStyle) -> bool {
+    let mut ch = false;
+    if l.sets.is_empty() {
+        ui.label("No sets: the Lines section above is one implicit set.");
+    }
+    let mut remove = None;
+    for (i, set) in l.sets.iter_mut().enumerate() {
+        let title = format!(
+            "{} ({}, {})",
+            set.display_name(i),
+            set.types.names().collect::<Vec<_>>().join("+"),
+            set.visibility.name()
+        );
+        egui::CollapsingHeader::new(title)
+            .id_salt(("line set", i))
+            .default_open(false)
+            .show(ui, |ui| {
+                ch |= set_ui(ui, set);
+                if ui.button("Remove this set").clicked() {
+                    remove = Some(i);
+                }
+            });
+    }
+    if let Some(i) = remove {
+        l.sets.remove(i);
+        ch = true;
+    }
+    ui.horizontal(|ui| {
+        if ui.button("Add a set").clicked() {
+            let mut set = if l.sets.is_empty() {
+                // The first set starts as the implicit one, so the image does not change.
+                l.implicit_set()
+            } else {
+                LineSet::default()
+            };
+            set.name = format!("set {}", l.sets.len() + 1);
+            set.order = l.sets.iter().map(|s| s.order).max().map_or(0, |o| o + 1);
+            l.sets.push(set);
+            ch = true;
+        }
+    });
+    let mut px = l.units == WidthUnits::Px;
+    if ui
+        .checkbox(&mut px, "widths in absolute pixels")
+        .on_hover_text("off: pixels at an image height of 1024, scaled with the image")
+        .changed()
+    {
+        l.units = if px {
+            WidthUnits::Px
+        } else {
+            WidthUnits::Reference
+        };
+        ch = true;
+    }
+    ch
+}
+
 fn camera_ui(ui: &mut egui::Ui, orbit: &mut Orbit, actions: &mut Actions) -> bool {
     let mut ch = false;
     let p = &mut orbit.params;
@@ -446,6 +637,9 @@ pub(crate) fn panel_ui(
         egui::CollapsingHeader::new("Lines")
             .default_open(true)
             .show(ui, |ui| changed |= lines_ui(ui, &mut style.lines));
+        egui::CollapsingHeader::new("Line sets")
+            .default_open(!style.lines.sets.is_empty())
+            .show(ui, |ui| changed |= sets_ui(ui, &mut style.lines));
         egui::CollapsingHeader::new("Camera")
             .default_open(false)
             .show(ui, |ui| {

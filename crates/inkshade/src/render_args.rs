@@ -6,7 +6,8 @@ use clap::{Args, ValueEnum};
 use glam::{Vec3, Vec4};
 use inkshade_core::camera::CameraParams;
 use inkshade_core::illum::{AaMode, Band, Evaluate, LightSpace, Rim, ShadingModel, SpecularModel};
-use inkshade_core::style::{LineDarkness, Style};
+use inkshade_core::lines::LineKinds;
+use inkshade_core::style::{LineDarkness, Style, WidthUnits};
 
 use crate::args;
 use crate::scene::View;
@@ -72,6 +73,16 @@ pub enum DarknessArg {
     Band,
     /// Continuous: 1 - max(L·n, 0).
     Smooth,
+}
+
+/// `--line-units`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UnitsArg {
+    /// Pixels at an image height of 1024: a 2048-high image draws lines twice as wide, so
+    /// every size looks the same (default).
+    Reference,
+    /// Absolute pixels at every image size.
+    Px,
 }
 
 /// `--backend`.
@@ -201,13 +212,14 @@ pub struct RenderArgs {
     /// Draw stylized lines (silhouettes and boundaries by default).
     #[arg(long, help_heading = "Lines")]
     pub lines: bool,
-    /// Line types, comma-separated: silhouette, boundary, crease, material.
+    /// Line types, comma-separated: silhouette, boundary, crease, material (or all).
     #[arg(long, value_name = "TYPES", help_heading = "Lines")]
     pub line_types: Option<String>,
     /// Dihedral angle in degrees above which an edge is a crease.
     #[arg(long, value_name = "DEG", help_heading = "Lines")]
     pub crease_angle: Option<f32>,
-    /// Line width in pixels: MIN (lit) and MAX (darkest), e.g. 1.5,4.
+    /// Line width: MIN (lit) and MAX (darkest), e.g. 1.5,4. In pixels at an image height of
+    /// 1024 (scaled with the image height) unless --line-units px.
     #[arg(long, value_name = "MIN[,MAX]", value_parser = args::widths, help_heading = "Lines")]
     pub line_width: Option<(f32, Option<f32>)>,
     /// Line colour (`R,G,B[,A]` linear, or `#RRGGBB[AA]`).
@@ -216,7 +228,7 @@ pub struct RenderArgs {
     /// Constant line width (no thickening toward dark regions).
     #[arg(long, help_heading = "Lines")]
     pub no_line_style: bool,
-    /// Taper open stroke ends over this many pixels.
+    /// Taper open stroke ends over this many pixels (reference pixels, as --line-width).
     #[arg(long, value_name = "PX", help_heading = "Lines")]
     pub taper: Option<f32>,
     /// What stroke width follows.
@@ -232,6 +244,12 @@ pub struct RenderArgs {
     /// single image is unaffected.
     #[arg(long, value_name = "DEG", help_heading = "Lines")]
     pub facing_hysteresis: Option<f32>,
+    /// What line widths, tapers, dashes and --min-stroke-length are measured in: `reference`
+    /// pixels at an image height of 1024, scaled with the image (a 3072-high image draws 3x
+    /// wider lines, so it looks the same), or absolute `px`. Default: the style's `units`
+    /// (reference).
+    #[arg(long, value_enum, value_name = "UNITS", help_heading = "Lines")]
+    pub line_units: Option<UnitsArg>,
 }
 
 impl RenderArgs {
@@ -325,29 +343,36 @@ impl RenderArgs {
         if self.lines || self.shading == Some(ShadingArg::None) {
             li.enabled = true;
         }
-        if let Some(types) = &self.line_types {
-            li.silhouette = false;
-            li.boundary = false;
-            li.crease = false;
-            li.material = false;
-            for t in types.split(',').map(str::trim).filter(|t| !t.is_empty()) {
-                match t {
-                    "silhouette" => li.silhouette = true,
-                    "boundary" => li.boundary = true,
-                    "crease" => li.crease = true,
-                    "material" => li.material = true,
-                    "all" => {
-                        li.silhouette = true;
-                        li.boundary = true;
-                        li.crease = true;
-                        li.material = true;
-                    }
-                    other => anyhow::bail!(
-                        "--line-types: unknown line type `{other}`; choose from silhouette, \
-                         boundary, crease, material (or all)"
-                    ),
-                }
+        if !li.sets.is_empty() {
+            // The set flags style the implicit set; a style with sets styles each set itself.
+            let given = [
+                ("--line-types", self.line_types.is_some()),
+                ("--line-width", self.line_width.is_some()),
+                ("--line-color", self.line_color.is_some()),
+                ("--no-line-style", self.no_line_style),
+                ("--taper", self.taper.is_some()),
+            ];
+            if let Some((flag, _)) = given.iter().find(|g| g.1) {
+                anyhow::bail!(
+                    "{flag}: the style `{}` has line sets ([[lines.set]]), which set their own \
+                     types, widths, colours and tapers; edit them in a copy of the style \
+                     (`inkshade styles show NAME` prints a preset) or drop the flag",
+                    self.style.as_deref().unwrap_or("")
+                );
             }
+        }
+        if let Some(types) = &self.line_types {
+            let kinds = parse_line_types(types)?;
+            li.silhouette = kinds.contains(LineKinds::SILHOUETTE);
+            li.boundary = kinds.contains(LineKinds::BOUNDARY);
+            li.crease = kinds.contains(LineKinds::CREASE);
+            li.material = kinds.contains(LineKinds::MATERIAL);
+        }
+        if let Some(u) = self.line_units {
+            li.units = match u {
+                UnitsArg::Reference => WidthUnits::Reference,
+                UnitsArg::Px => WidthUnits::Px,
+            };
         }
         if let Some(a) = self.crease_angle {
             li.crease_angle_deg = a;
@@ -410,6 +435,22 @@ impl RenderArgs {
         params.validate().map_err(anyhow::Error::msg)?;
         Ok(params)
     }
+}
+
+/// `--line-types a,b,...`: the types named (see [`LineKinds::from_name`]).
+pub fn parse_line_types(types: &str) -> anyhow::Result<LineKinds> {
+    let mut kinds = LineKinds::NONE;
+    for t in types.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        match LineKinds::from_name(t) {
+            Some(k) => kinds |= k,
+            None => anyhow::bail!(
+                "--line-types: unknown line type `{}`; choose from {} (or all)",
+                inkshade_core::io::display_name(t),
+                LineKinds::valid_names()
+            ),
+        }
+    }
+    Ok(kinds)
 }
 
 /// `--bands T1,T2,...`: tones brighten evenly from the shadow tone (below T1) to fully lit.

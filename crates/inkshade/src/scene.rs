@@ -4,8 +4,10 @@
 use anyhow::{Context, Result};
 use glam::Vec4;
 use inkshade_core::camera::{Camera, CameraParams};
-use inkshade_core::linework::{LineStats, Linework};
+use inkshade_core::line_sets::LineSetPass;
+use inkshade_core::linework::LineStats;
 use inkshade_core::style::Style;
+use inkshade_core::stroke::StrokeMesh;
 use inkshade_gpu::{Frame, FrameOptions, GpuMesh, Renderer, StrokeDepth};
 
 use crate::model::Model;
@@ -40,7 +42,7 @@ pub struct Scene {
     /// The prepared model.
     pub model: Model,
     gpu_mesh: GpuMesh,
-    linework: Linework,
+    linework: LineSetPass,
     sphere: (glam::Vec3, f32),
 }
 
@@ -59,7 +61,7 @@ impl Scene {
         Ok(Self {
             model,
             gpu_mesh,
-            linework: Linework::new(),
+            linework: LineSetPass::new(),
             sphere,
         })
     }
@@ -81,7 +83,7 @@ impl Scene {
 
     /// The model and the line pipeline (which keeps the previous frame's facing, for
     /// hysteresis), borrowed together.
-    pub fn model_and_linework(&mut self) -> (&Model, &mut Linework) {
+    pub fn model_and_linework(&mut self) -> (&Model, &mut LineSetPass) {
         (&self.model, &mut self.linework)
     }
 
@@ -91,8 +93,9 @@ impl Scene {
         let camera = self.camera(view);
         let (mesh, topo) = (&self.model.prepared.mesh, &self.model.prepared.topology);
         self.linework
-            .extract_and_chain(mesh, topo, &camera, &style.lines)
+            .strokes(mesh, topo, &camera, &style.shading, &style.lines)
             .with_context(|| format!("{}: line extraction", self.model.spec))?;
+        print_warnings(&mut self.linework);
         Ok(())
     }
 
@@ -102,14 +105,16 @@ impl Scene {
         let camera = self.camera(view);
         let mesh = &self.model.prepared.mesh;
         let topo = &self.model.prepared.topology;
-        let strokes = if style.lines.enabled {
-            Some(
-                self.linework
-                    .frame(mesh, topo, &camera, &style.shading, &style.lines)
-                    .with_context(|| format!("{}: line extraction", self.model.spec))?,
-            )
+        let sets: Vec<(&StrokeMesh, StrokeDepth)> = if style.lines.enabled {
+            let sets = self
+                .linework
+                .frame(mesh, topo, &camera, &style.shading, &style.lines)
+                .with_context(|| format!("{}: line extraction", self.model.spec))?;
+            sets.iter()
+                .map(|s| (&s.geometry, StrokeDepth::for_set(s.visibility)))
+                .collect()
         } else {
-            None
+            Vec::new()
         };
         let opts = {
             let mut o = FrameOptions::default();
@@ -119,13 +124,15 @@ impl Scene {
             o.surface = view.surface;
             o
         };
-        Ok(renderer.render_lines(
-            &self.gpu_mesh,
-            &camera,
-            &style.shading,
-            &opts,
-            strokes,
-            StrokeDepth::default(),
-        )?)
+        let frame = renderer.render_line_sets(&self.gpu_mesh, &camera, &style.shading, &opts, &sets)?;
+        print_warnings(&mut self.linework);
+        Ok(frame)
+    }
+}
+
+/// Prints the line pass's new warnings (a set that selected nothing: once per set).
+pub fn print_warnings(linework: &mut LineSetPass) {
+    for w in linework.take_warnings() {
+        eprintln!("warning: {w}");
     }
 }

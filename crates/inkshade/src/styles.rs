@@ -28,7 +28,7 @@ pub fn run(args: &StylesArgs) -> Result<()> {
     match &args.action {
         None | Some(StylesAction::List) => {
             for (name, about, _) in PRESETS {
-                println!("{name:<8} {about}");
+                println!("{name:<10} {about}");
             }
             println!();
             println!("Use one with `--style NAME`; print it with `inkshade styles show NAME`.");

@@ -7,9 +7,11 @@ use glam::{Vec3, Vec4};
 use inkshade_core::bands::{BandField, BandOptions, BandSpec};
 use inkshade_core::bvh::Bvh;
 use inkshade_core::illum::{Evaluate, specular_dot};
-use inkshade_core::linework::{Linework, stroke_style};
+use inkshade_core::line_sets::LineSetPass;
 use inkshade_core::style::Style;
-use inkshade_core::svg::{BandLayer, HiddenLines, LineMode, SvgOptions, SvgRender, render_svg};
+use inkshade_core::svg::{
+    BandLayer, HiddenLines, LineMode, SvgOptions, SvgRender, render_svg, render_svg_sets,
+};
 use inkshade_gpu::Renderer;
 
 use crate::model::Model;
@@ -46,7 +48,8 @@ pub struct SvgArgs {
     /// Plain constant-width centre lines, merged and ordered to cut pen-up travel.
     #[arg(long, help_heading = "SVG")]
     pub svg_plotter: bool,
-    /// Whether lines hidden by the surface are written (dashed) or removed.
+    /// Whether lines hidden by the surface are written (dashed) or removed. A style with line
+    /// sets chooses per set instead (`visibility = "hidden"`).
     #[arg(long, value_enum, default_value_t = HiddenArg::None, help_heading = "SVG")]
     pub hidden_lines: HiddenArg,
 }
@@ -92,7 +95,7 @@ pub fn write(
         style,
         view,
         args,
-        &mut Linework::new(),
+        &mut LineSetPass::new(),
     )
 }
 
@@ -108,10 +111,18 @@ pub fn write_frame(
     style: &Style,
     view: &View,
     args: &SvgArgs,
-    linework: &mut Linework,
+    linework: &mut LineSetPass,
 ) -> Result<SvgRender> {
     let mut style = style.clone();
     style.lines.enabled = true;
+    let with_sets = !style.lines.sets.is_empty();
+    if with_sets && args.hidden_lines != HiddenArg::None {
+        anyhow::bail!(
+            "--hidden-lines: this style has line sets, which choose their own visibility; add a \
+             [[lines.set]] with visibility = \"hidden\" (as the `technical` preset does) or \
+             drop the flag"
+        );
+    }
     let mesh = &model.prepared.mesh;
     let topo = &model.prepared.topology;
     let sphere = mesh
@@ -119,8 +130,10 @@ pub fn write_frame(
         .with_context(|| format!("{}: the model has no triangles", model.spec))?;
     let camera = camera_for(model, sphere, view);
     linework
-        .frame(mesh, topo, &camera, &style.shading, &style.lines)
+        .strokes(mesh, topo, &camera, &style.shading, &style.lines)
         .with_context(|| format!("{}: line extraction", model.spec))?;
+    crate::scene::print_warnings(linework);
+    let scale = style.lines.width_scale(height_of(view));
     let sh = &style.shading;
 
     // The band field, from the same light and normals as the shading: per pixel (the
@@ -187,7 +200,11 @@ pub fn write_frame(
         let mut o = SvgOptions::default();
         o.width = width;
         o.height = height;
-        o.style = stroke_style(&style.lines);
+        if let Some(set) = linework.sets().first() {
+            o.style = set.style;
+        }
+        o.hidden_width_px *= scale;
+        o.hidden_dash = o.hidden_dash.map(|d| d * scale);
         o.mode = if args.svg_plotter {
             LineMode::Plotter
         } else {
@@ -210,15 +227,16 @@ pub fn write_frame(
         o.title = Some(&title);
         o
     };
-    let result = render_svg(
-        mesh,
-        topo,
-        bvh,
-        linework.strokes(),
-        &camera,
-        &opts,
-        linework.widths(),
-    )
+    let result = if with_sets {
+        render_svg_sets(mesh, topo, bvh, linework.sets(), &camera, &opts)
+    } else {
+        // The implicit set: exactly the single-style output, with `--hidden-lines`.
+        let set = linework
+            .sets()
+            .first()
+            .context("no line set was made (this is a bug)")?;
+        render_svg(mesh, topo, bvh, &set.strokes, &camera, &opts, &set.widths)
+    }
     .with_context(|| format!("{}: SVG output", model.spec))?;
     output::write_atomic(path, |out| {
         out.write_all(result.svg.as_bytes())?;
@@ -226,4 +244,9 @@ pub fn write_frame(
     })
     .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(result)
+}
+
+/// The image height of `view`, which sets the width scale of reference units.
+fn height_of(view: &View) -> u32 {
+    view.size.1
 }

@@ -19,7 +19,8 @@ struct StrokeFrame {
     viewport: vec2<f32>,
     // Depth tolerance added to the scene depth before comparing (NDC depth units).
     depth_eps: f32,
-    // 1.0 to test visibility against the depth buffer, 0.0 to draw every stroke.
+    // 1.0 to test visibility against the depth buffer, 2.0 to draw only what fails the test
+    // (hidden lines: exactly the complement of 1.0), 0.0 to draw every stroke.
     depth_test: f32,
 };
 
@@ -65,9 +66,6 @@ fn vs_main(v: VertexIn) -> VertexOut {
 }
 
 fn centre_visible(center: vec2<f32>, depth: f32) -> bool {
-    if frame.depth_test < 0.5 {
-        return true;
-    }
     let size = vec2<i32>(textureDimensions(scene_depth));
     let c = vec2<i32>(floor(center));
     var farthest = 0.0;
@@ -82,7 +80,7 @@ fn centre_visible(center: vec2<f32>, depth: f32) -> bool {
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    if !centre_visible(in.center, in.depth) {
+    if frame.depth_test > 0.5 && centre_visible(in.center, in.depth) == (frame.depth_test > 1.5) {
         discard;
     }
     // Coverage from the distance to the segment (StrokeVertex::coverage): `dist` across it,

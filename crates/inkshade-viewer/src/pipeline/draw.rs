@@ -25,13 +25,16 @@ pub(super) fn draw(
         camera,
         strokes,
         mut info,
+        ..
     } = done;
     let seq = req.seq;
     let result = match mesh {
         None => Err("no model is uploaded".to_owned()),
         Some(m) => {
             let t0 = Instant::now();
-            let r = render_frame(renderer, m, &camera, &req, strokes.as_ref());
+            let sets: Vec<(&StrokeMesh, StrokeDepth)> =
+                strokes.iter().map(|(m, d)| (m, *d)).collect();
+            let r = render_frame(renderer, m, &camera, &req, &sets);
             info.render = t0.elapsed();
             r.map(|frame| {
                 info.readback = frame.report.timings.readback;
@@ -41,7 +44,7 @@ pub(super) fn draw(
             })
         }
     };
-    if let Some(s) = strokes {
+    for (s, _) in strokes {
         let _ = recycle.send(s);
     }
     let done = result.and_then(|image| match &req.purpose {
@@ -65,13 +68,13 @@ pub(super) fn draw(
     done.map_err(|e| (seq, e))
 }
 
-/// One GPU frame with its strokes (depth-tested against the surface), read back.
+/// One GPU frame with the strokes of its line sets (each with its depth test), read back.
 fn render_frame(
     renderer: &mut Renderer,
     mesh: &GpuMesh,
     camera: &Camera,
     req: &FrameRequest,
-    strokes: Option<&StrokeMesh>,
+    sets: &[(&StrokeMesh, StrokeDepth)],
 ) -> Result<Frame, String> {
     let opts = {
         let mut o = FrameOptions::default();
@@ -82,14 +85,7 @@ fn render_frame(
         o
     };
     catch_panic("render", || {
-        renderer.render_lines(
-            mesh,
-            camera,
-            &req.style.shading,
-            &opts,
-            strokes,
-            StrokeDepth::default(),
-        )
+        renderer.render_line_sets(mesh, camera, &req.style.shading, &opts, sets)
     })?
     .map_err(|e| e.to_string())
 }

@@ -5,7 +5,8 @@ use std::sync::Arc;
 use std::sync::mpsc::Receiver;
 use std::time::Instant;
 
-use inkshade_core::linework::Linework;
+use inkshade_core::line_sets::LineSetPass;
+use inkshade_gpu::StrokeDepth;
 use inkshade_core::mesh::Aabb;
 use inkshade_core::stroke::StrokeMesh;
 use inkshade_core::topology::{HoleCaps, Prepared};
@@ -25,7 +26,7 @@ pub(super) fn lines_thread(
     let mut workers = Lazy::Waiting(workers);
     let mut turn = 0;
     let mut model: Option<Arc<Prepared>> = None;
-    let mut linework = Linework::new();
+    let mut linework = LineSetPass::new();
     let mut spare: Vec<StrokeMesh> = Vec::new();
     while let Ok(job) = jobs.recv() {
         let stage = match job {
@@ -53,7 +54,7 @@ pub(super) fn lines_thread(
                     let prepared = Arc::new(m.prepared);
                     model = Some(prepared.clone());
                     // Buffers sized for the old model are dropped with it.
-                    linework = Linework::new();
+                    linework = LineSetPass::new();
                     Stage::Model(prepared, caps, info)
                 }
                 Err(e) => Stage::Failed(e),
@@ -98,7 +99,7 @@ impl Lazy {
 fn frame_lines(
     req: Box<FrameRequest>,
     model: Option<&Prepared>,
-    linework: &mut Linework,
+    linework: &mut LineSetPass,
     spare: &mut Vec<StrokeMesh>,
 ) -> Stage {
     let Some(model) = model else {
@@ -113,7 +114,7 @@ fn frame_lines(
         msaa: req.style.shading.aa.msaa(),
         ..FrameInfo::default()
     };
-    let strokes = if req.style.lines.enabled {
+    let strokes: Vec<(StrokeMesh, StrokeDepth)> = if req.style.lines.enabled {
         let t0 = Instant::now();
         let result = catch_panic("lines", || {
             linework
@@ -124,13 +125,19 @@ fn frame_lines(
                     &req.style.shading,
                     &req.style.lines,
                 )
-                .map(|m| {
-                    // Copy into a recycled mesh: no allocation once the buffers have grown.
-                    let mut out = spare.pop().unwrap_or_default();
-                    out.clear();
-                    out.vertices.extend_from_slice(&m.vertices);
-                    out.indices.extend_from_slice(&m.indices);
-                    out
+                .map(|sets| {
+                    sets.iter()
+                        .map(|set| {
+                            // Copy into a recycled mesh: no allocation once the buffers have
+                            // grown.
+                            let m = &set.geometry;
+                            let mut out = spare.pop().unwrap_or_default();
+                            out.clear();
+                            out.vertices.extend_from_slice(&m.vertices);
+                            out.indices.extend_from_slice(&m.indices);
+                            (out, StrokeDepth::for_set(set.visibility))
+                        })
+                        .collect::<Vec<_>>()
                 })
                 .map_err(|e| e.to_string())
         });
@@ -141,22 +148,23 @@ fn frame_lines(
                 info.strokes = s.strokes;
                 info.stroke_triangles = s.triangles;
                 info.lines = t0.elapsed();
-                Some(m)
+                m
             }
             Ok(Err(e)) => return Stage::FrameFailed(req.seq, format!("lines: {e}")),
             Err(e) => {
                 // State after a panic is unknown: start the line buffers afresh.
-                *linework = Linework::new();
+                *linework = LineSetPass::new();
                 return Stage::FrameFailed(req.seq, e);
             }
         }
     } else {
-        None
+        Vec::new()
     };
     Stage::Frame(Box::new(LinesDone {
         req,
         camera,
         strokes,
+        warnings: linework.take_warnings(),
         info,
     }))
 }

@@ -79,7 +79,8 @@ mod tests {
         Stage::Frame(Box::new(LinesDone {
             req: Box::new(req),
             camera,
-            strokes: None,
+            strokes: Vec::new(),
+            warnings: Vec::new(),
             info: FrameInfo::default(),
         }))
     }

@@ -7,6 +7,7 @@ use std::sync::mpsc::Sender;
 
 use inkshade_core::camera::Camera;
 use inkshade_core::stroke::StrokeMesh;
+use inkshade_gpu::StrokeDepth;
 use inkshade_core::topology::{HoleCaps, Prepared};
 
 use super::messages::{FrameRequest, ModelInfo};
@@ -30,8 +31,11 @@ pub(super) struct LinesDone {
     pub req: Box<FrameRequest>,
     /// The camera, for the current model.
     pub camera: Camera,
-    /// The strokes, when lines are on.
-    pub strokes: Option<StrokeMesh>,
+    /// The strokes of each line set in drawing order, with its depth test (empty when lines
+    /// are off).
+    pub strokes: Vec<(StrokeMesh, StrokeDepth)>,
+    /// Warnings of the line pass (a set that selected nothing), shown once each.
+    pub warnings: Vec<String>,
     /// Counts and stage times so far.
     pub info: FrameInfo,
 }

@@ -195,8 +195,13 @@ fn serve(
             }
             Stage::Failed(e) => Event::ModelFailed(e),
             Stage::FrameFailed(seq, e) => Event::Frame(Err((seq, e))),
-            Stage::Frame(done) => {
+            Stage::Frame(mut done) => {
                 let seq = done.req.seq;
+                for w in std::mem::take(&mut done.warnings) {
+                    if !out.send(Event::Notice(format!("warning: {w}"))) {
+                        return;
+                    }
+                }
                 if let Some((p, me)) = pace {
                     p.start(me, seq);
                 }
