@@ -8,7 +8,7 @@ use inkshade_core::camera::CameraParams;
 use inkshade_core::framing::MAX_FIT_MARGIN;
 use inkshade_core::illum::{AaMode, Band, Evaluate, LightSpace, Rim, ShadingModel, SpecularModel};
 use inkshade_core::lines::LineKinds;
-use inkshade_core::style::{LineDarkness, Style};
+use inkshade_core::style::{LineDarkness, Style, WidthUnits};
 use inkshade_core::up_axis::UpChoice;
 
 use crate::args;
@@ -86,6 +86,16 @@ pub enum CreasesArg {
     On,
     /// Never (unless the style or --line-types asks for them).
     Off,
+}
+
+/// `--line-units`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum UnitsArg {
+    /// Pixels at an image height of 1024: a 2048-high image draws lines twice as wide, so
+    /// every size looks the same (default).
+    Reference,
+    /// Absolute pixels at every image size.
+    Px,
 }
 
 /// `--backend`.
@@ -394,7 +404,8 @@ pub struct RenderArgs {
     /// Dihedral angle in degrees above which an edge is a crease.
     #[arg(long, value_name = "DEG", help_heading = "Lines")]
     pub crease_angle: Option<f32>,
-    /// Line width in pixels: MIN (lit) and MAX (darkest), e.g. 1.5,4.
+    /// Line width: MIN (lit) and MAX (darkest), e.g. 1.5,4. In pixels at an image height of
+    /// 1024 (scaled with the image height) unless --line-units px.
     #[arg(long, value_name = "MIN[,MAX]", value_parser = args::widths, help_heading = "Lines")]
     pub line_width: Option<(f32, Option<f32>)>,
     /// Line colour (`R,G,B[,A]` linear, or `#RRGGBB[AA]`).
@@ -403,7 +414,7 @@ pub struct RenderArgs {
     /// Constant line width (no thickening toward dark regions).
     #[arg(long, help_heading = "Lines")]
     pub no_line_style: bool,
-    /// Taper open stroke ends over this many pixels.
+    /// Taper open stroke ends over this many pixels (reference pixels, as --line-width).
     #[arg(long, value_name = "PX", help_heading = "Lines")]
     pub taper: Option<f32>,
     /// What stroke width follows.
@@ -419,6 +430,12 @@ pub struct RenderArgs {
     /// single image is unaffected.
     #[arg(long, value_name = "DEG", help_heading = "Lines")]
     pub facing_hysteresis: Option<f32>,
+    /// What line widths, tapers, dashes and --min-stroke-length are measured in: `reference`
+    /// pixels at an image height of 1024, scaled with the image (a 3072-high image draws 3x
+    /// wider lines, so it looks the same), or absolute `px`. Default: the style's `units`
+    /// (reference).
+    #[arg(long, value_enum, value_name = "UNITS", help_heading = "Lines")]
+    pub line_units: Option<UnitsArg>,
 }
 
 impl RenderArgs {
@@ -528,19 +545,26 @@ impl RenderArgs {
         if self.no_lines {
             li.enabled = false;
         }
-        if let Some(types) = &self.line_types {
-            let mut mask = LineKinds::NONE;
-            for t in types.split(',').map(str::trim).filter(|t| !t.is_empty()) {
-                match (t, LineKinds::from_name(t)) {
-                    ("all", _) => mask |= LineKinds::EDGE_TYPES,
-                    (_, Some(k)) => mask |= k,
-                    (other, None) => anyhow::bail!(
-                        "--line-types: unknown line type `{other}`; choose from {} (or all, \
-                         which means the four edge types silhouette, boundary, crease, material)",
-                        LineKinds::name_list()
-                    ),
-                }
+        if !li.sets.is_empty() {
+            // The set flags style the implicit set; a style with sets styles each set itself.
+            let given = [
+                ("--line-types", self.line_types.is_some()),
+                ("--line-width", self.line_width.is_some()),
+                ("--line-color", self.line_color.is_some()),
+                ("--no-line-style", self.no_line_style),
+                ("--taper", self.taper.is_some()),
+            ];
+            if let Some((flag, _)) = given.iter().find(|g| g.1) {
+                anyhow::bail!(
+                    "{flag}: the style `{}` has line sets ([[lines.set]]), which set their own \
+                     types, widths, colours and tapers; edit them in a copy of the style \
+                     (`inkshade styles show NAME` prints a preset) or drop the flag",
+                    self.style.as_deref().unwrap_or("")
+                );
             }
+        }
+        if let Some(types) = &self.line_types {
+            let mask = parse_line_types(types)?;
             let on = |k| mask.contains(k);
             li.silhouette = on(LineKinds::SILHOUETTE);
             li.boundary = on(LineKinds::BOUNDARY);
@@ -562,6 +586,12 @@ impl RenderArgs {
             Some(CreasesArg::On) => li.crease = true,
             Some(CreasesArg::Off) if self.line_types.is_none() => li.crease = false,
             _ => {}
+        }
+        if let Some(u) = self.line_units {
+            li.units = match u {
+                UnitsArg::Reference => WidthUnits::Reference,
+                UnitsArg::Px => WidthUnits::Px,
+            };
         }
         if let Some(a) = self.crease_angle {
             li.crease_angle_deg = a;
@@ -710,6 +740,22 @@ pub fn warn_once(warnings: impl IntoIterator<Item = String>) {
             eprintln!("warning: {w}");
         }
     }
+}
+
+/// `--line-types a,b,...`: the types named (see [`LineKinds::from_name`]).
+pub fn parse_line_types(types: &str) -> anyhow::Result<LineKinds> {
+    let mut kinds = LineKinds::NONE;
+    for t in types.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        match LineKinds::from_name(t) {
+            Some(k) => kinds |= k,
+            None => anyhow::bail!(
+                "--line-types: unknown line type `{}`; choose from {}",
+                inkshade_core::io::display_name(t),
+                LineKinds::valid_names()
+            ),
+        }
+    }
+    Ok(kinds)
 }
 
 /// `--bands T1,T2,...`: tones brighten evenly from the shadow tone (below T1) to fully lit.

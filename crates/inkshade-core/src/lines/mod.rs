@@ -152,7 +152,7 @@ impl LineKinds {
 
     /// Every type with its name, in bit order: `silhouette`, `boundary`, `crease`, `material`,
     /// `contour`, `suggestive`, `ridge`, `valley`, `intersection`.
-    pub const NAMES: [(&'static str, LineKinds); 9] = [
+    pub const NAMES: &'static [(&'static str, LineKinds)] = &[
         ("silhouette", Self::SILHOUETTE),
         ("boundary", Self::BOUNDARY),
         ("crease", Self::CREASE),
@@ -164,17 +164,26 @@ impl LineKinds {
         ("intersection", Self::INTERSECTION),
     ];
 
-    /// The single type named `name` (as in [`LineKinds::NAMES`]), `None` for any other name.
+    /// The type named `name` (as in [`LineKinds::NAMES`]; case-insensitive, surrounding spaces
+    /// ignored), or [`LineKinds::EDGE_TYPES`] for `all`; `None` for any other name.
     pub fn from_name(name: &str) -> Option<LineKinds> {
+        let name = name.trim();
+        if name.eq_ignore_ascii_case("all") {
+            return Some(Self::EDGE_TYPES);
+        }
         Self::NAMES
             .iter()
-            .find(|(n, _)| *n == name)
+            .find(|(n, _)| n.eq_ignore_ascii_case(name))
             .map(|&(_, k)| k)
     }
 
     /// The names of all types, comma-separated (for error messages and help).
     pub fn name_list() -> String {
-        Self::NAMES.map(|(n, _)| n).join(", ")
+        Self::NAMES
+            .iter()
+            .map(|&(n, _)| n)
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// The name of a single type (`None` for an empty or multi-type set).
@@ -204,6 +213,24 @@ impl LineKinds {
     /// Whether the set is empty.
     pub const fn is_empty(self) -> bool {
         self.0 == 0
+    }
+
+    /// Every type in [`LineKinds::NAMES`].
+    pub fn all() -> Self {
+        Self::NAMES.iter().fold(Self::NONE, |a, &(_, k)| a | k)
+    }
+
+    /// The known names and `all`, comma-separated, for error messages.
+    pub fn valid_names() -> String {
+        format!("{} (or all: the four edge types)", Self::name_list())
+    }
+
+    /// The names of the types in the set, in [`LineKinds::NAMES`] order.
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        Self::NAMES
+            .iter()
+            .filter(move |&&(_, k)| self.contains(k))
+            .map(|&(n, _)| n)
     }
 
     /// The types in both sets.
