@@ -112,7 +112,7 @@ impl Curvature {
             .collect();
         // Where Max's weights fail (a vertex whose faces cancel), fall back to the area-weighted
         // normal.
-        if normals.iter().any(|n| *n == Vec3::ZERO) {
+        if normals.contains(&Vec3::ZERO) {
             let mut area = Vec::new();
             welded_vertex_normals(mesh, topo, &mut area);
             for (n, a) in normals.iter_mut().zip(area) {
@@ -530,6 +530,7 @@ fn corner_areas(e: &[Vec3; 3], area: f32) -> [f32; 3] {
 
 /// Solves the symmetric system `w x = m` (upper triangle of `w` given) by Gaussian elimination
 /// with partial pivoting; `None` when it is singular.
+#[allow(clippy::needless_range_loop)] // index-heavy elimination reads clearest with indices
 fn solve<const N: usize>(mut w: [[f64; N]; N], mut m: [f64; N]) -> Option<[f64; N]> {
     for i in 0..N {
         for j in 0..i {

@@ -759,3 +759,44 @@ fn bench_json_reports_stages_and_culling() {
         "{row}"
     );
 }
+
+#[test]
+fn line_types_name_the_valid_ones_and_curves_reach_the_svg() {
+    let o = run(&["render", "--lines", "--line-types", "contour,sugestive"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("sugestive") && e.contains("suggestive, ridge, valley, intersection"),
+        "{e}"
+    );
+    // Contours and ridges in an SVG (no GPU needed): every curve type gets through visibility
+    // and the writer.
+    let out = tmp("contour.svg");
+    let o = run(&[
+        "render",
+        "torus",
+        "--lines",
+        "--line-types",
+        "contour,ridge,suggestive",
+        "--pitch",
+        "30",
+        "--size",
+        "200x150",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.matches("<path").count() > 0, "no paths");
+    // `info` prints the curvature: a unit sphere has κ close to 1 everywhere.
+    let o = run(&["info", "sphere:48", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (lo, hi) = (
+        v["curvature_min"].as_f64().unwrap(),
+        v["curvature_max"].as_f64().unwrap(),
+    );
+    assert!(lo > 0.8 && hi < 1.2, "κ from {lo} to {hi}");
+    assert!(v["curvature_ms"].as_f64().unwrap() >= 0.0);
+}
