@@ -27,10 +27,7 @@ pub fn dash_strokes(input: &ScreenStrokes, [on, off]: [f32; 2], out: &mut Screen
         if !valid || pts.len() < 2 {
             let start = out.points.len() as u32;
             out.points.extend_from_slice(pts);
-            out.strokes.push(ScreenStroke {
-                start,
-                ..*s
-            });
+            out.strokes.push(ScreenStroke { start, ..*s });
             continue;
         }
         let closing = (s.closed && pts.len() > 2).then(|| (pts[pts.len() - 1], pts[0]));
@@ -196,15 +193,17 @@ mod tests {
         let l = lengths(&out);
         assert_eq!(l.len(), 4, "{l:?}");
         assert!(l.iter().all(|x| (x - 6.0).abs() < 1e-4), "{l:?}");
-        // The first dash turns no corner; the second starts at (10, 0) and turns at (10, 0)?
-        // It starts at 10 along the perimeter (the corner) and ends at 16.
+        // The second dash starts 10 along the perimeter, at the corner (10, 0).
         let p = out.stroke_points(1);
         assert!((p[0].pos - Vec2::new(10.0, 0.0)).length() < 1e-4, "{p:?}");
     }
 
     #[test]
     fn a_far_away_point_keeps_the_dash_count_bounded() {
-        let input = line(&[Vec2::ZERO, Vec2::new(1e30, 0.0), Vec2::new(1e30, 5.0)], false);
+        let input = line(
+            &[Vec2::ZERO, Vec2::new(1e30, 0.0), Vec2::new(1e30, 5.0)],
+            false,
+        );
         let mut out = ScreenStrokes::default();
         dash_strokes(&input, [1.0, 1.0], &mut out);
         assert!(out.strokes.len() <= 4, "{}", out.strokes.len());

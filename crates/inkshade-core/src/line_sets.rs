@@ -293,7 +293,11 @@ impl LineSetPass {
                 continue;
             }
             if by_material {
-                let s = topo.edge_face_start.get(e.edge as usize).copied().unwrap_or(0);
+                let s = topo
+                    .edge_face_start
+                    .get(e.edge as usize)
+                    .copied()
+                    .unwrap_or(0);
                 let t = topo
                     .edge_face_start
                     .get(e.edge as usize + 1)
@@ -360,12 +364,11 @@ impl LineSetPass {
                 let r = camera.radius.max(f32::MIN_POSITIVE);
                 let positions = &topo.welded_positions;
                 out.widths.clear();
-                out.widths
-                    .extend(out.strokes.vertices.iter().map(|&v| {
-                        let p = positions.get(v as usize).copied().unwrap_or(camera.target);
-                        let t = ((p - camera.eye).dot(forward) - (centre - r)) / (2.0 * r);
-                        stroke.width(1.0 - t)
-                    }));
+                out.widths.extend(out.strokes.vertices.iter().map(|&v| {
+                    let p = positions.get(v as usize).copied().unwrap_or(camera.target);
+                    let t = ((p - camera.eye).dot(forward) - (centre - r)) / (2.0 * r);
+                    stroke.width(1.0 - t)
+                }));
             }
         }
     }

@@ -32,7 +32,10 @@ fn refused(text: &str, needles: &[&str]) {
         .expect_err(text)
         .to_string();
     for n in needles {
-        assert!(err.contains(n), "`{n}` missing from: {err}\n--- for:\n{text}");
+        assert!(
+            err.contains(n),
+            "`{n}` missing from: {err}\n--- for:\n{text}"
+        );
     }
 }
 
@@ -46,7 +49,12 @@ fn every_bad_set_field_names_the_key_the_line_and_the_valid_values() {
     );
     refused(
         &format!("{head}types = [\"silhouette\", \"contuor\"]\n"),
-        &["types", "contuor", "line 6", "silhouette, boundary, crease, material"],
+        &[
+            "types",
+            "contuor",
+            "line 6",
+            "silhouette, boundary, crease, material",
+        ],
     );
     refused(
         &format!("{head}types = []\n"),
@@ -82,7 +90,7 @@ fn every_bad_set_field_names_the_key_the_line_and_the_valid_values() {
     );
     refused(
         &format!("{head}taper = -2\n"),
-        &["taper", "line 6", ">= 0", "[0, "],
+        &["taper", "line 6", "[0, 4096]"],
     );
     refused(
         &format!("{head}color = [1.0, 0.0, 0.0, 2.0]\n"),
@@ -116,13 +124,20 @@ fn presets_with_sets_round_trip_through_the_parser() {
     assert!(hidden.1.dash.is_some(), "hidden lines are dashed");
     let outline = sets
         .iter()
-        .find(|(_, s)| s.types.contains(LineKinds::SILHOUETTE) && s.visibility == SetVisibility::Visible)
+        .find(|(_, s)| {
+            s.types.contains(LineKinds::SILHOUETTE) && s.visibility == SetVisibility::Visible
+        })
         .expect("an outline set");
     let crease = sets
         .iter()
-        .find(|(_, s)| s.types.contains(LineKinds::CREASE) && s.visibility == SetVisibility::Visible)
+        .find(|(_, s)| {
+            s.types.contains(LineKinds::CREASE) && s.visibility == SetVisibility::Visible
+        })
         .expect("a crease set");
-    assert!(outline.1.width.min_max().0 > crease.1.width.min_max().1, "outlines are bolder");
+    assert!(
+        outline.1.width.min_max().0 > crease.1.width.min_max().1,
+        "outlines are bolder"
+    );
     assert_eq!(crease.1.width_from, WidthFrom::Constant);
 }
 
@@ -137,7 +152,11 @@ fn sets_draw_in_order_and_ties_keep_file_order() {
             s
         });
     }
-    let names: Vec<String> = l.effective_sets().into_iter().map(|(_, s)| s.name).collect();
+    let names: Vec<String> = l
+        .effective_sets()
+        .into_iter()
+        .map(|(_, s)| s.name)
+        .collect();
     assert_eq!(names, ["a", "b", "c"]);
 }
 
@@ -301,6 +320,7 @@ fn depth_widths_are_widest_in_front() {
     let topo = Topology::build(&mesh, 1e-6);
     let cam = camera(&mesh, 512, 512);
     let mut style = LineStyle::default();
+    style.units = WidthUnits::Px;
     style.sets = vec![{
         let mut s = LineSet::default();
         s.types = LineKinds::CREASE;
@@ -330,7 +350,9 @@ fn depth_widths_are_widest_in_front() {
 /// the text.
 fn group_paths(svg: &str, id: &str) -> (usize, Vec<String>) {
     let open = format!("<g id=\"{id}\"");
-    let at = svg.find(&open).unwrap_or_else(|| panic!("no group {id}:\n{svg}"));
+    let at = svg
+        .find(&open)
+        .unwrap_or_else(|| panic!("no group {id}:\n{svg}"));
     let body = &svg[at..];
     let end = body.find("</g>").expect("closed group");
     let paths = body[..end]
@@ -373,12 +395,22 @@ fn svg_writes_one_labelled_group_per_set_in_order() {
     let (blue_at, blue) = group_paths(svg, "blue_top");
     assert!(red_at < blue_at, "red (order 0) is drawn first");
     assert!(svg.contains("inkscape:label=\"blue top\""));
-    assert!(!red.is_empty() && red.len() == blue.len(), "the same lines in both");
+    assert!(
+        !red.is_empty() && red.len() == blue.len(),
+        "the same lines in both"
+    );
     assert!(red.iter().all(|p| p.contains("#ff0000")));
     assert!(blue.iter().all(|p| p.contains("#0000ff")));
     // The same geometry in both groups.
-    let d = |p: &String| p.split("d=\"").nth(1).map(|s| s.split('"').next().unwrap_or("").to_owned());
-    assert_eq!(red.iter().map(d).collect::<Vec<_>>(), blue.iter().map(d).collect::<Vec<_>>());
+    let d = |p: &String| {
+        p.split("d=\"")
+            .nth(1)
+            .map(|s| s.split('"').next().unwrap_or("").to_owned())
+    };
+    assert_eq!(
+        red.iter().map(d).collect::<Vec<_>>(),
+        blue.iter().map(d).collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -392,13 +424,13 @@ fn a_hidden_set_writes_exactly_the_hidden_line_output() {
     let mut style = LineStyle::default();
     style.crease = true;
     let mut lw = Linework::new();
-    lw.frame(&mesh, &topo, &cam, &shading, &style).expect("lines");
+    lw.frame(&mesh, &topo, &cam, &shading, &style)
+        .expect("lines");
     let mut opts = SvgOptions::default();
     opts.width = 1024;
     opts.height = 1024;
     opts.hidden = HiddenLines::Dashed;
-    let old = render_svg(&mesh, &topo, &bvh, lw.strokes(), &cam, &opts, lw.widths())
-        .expect("svg");
+    let old = render_svg(&mesh, &topo, &bvh, lw.strokes(), &cam, &opts, lw.widths()).expect("svg");
     assert!(old.hidden_pieces > 0, "the cube has hidden edges");
     // The same as a hidden set in the hidden-line style.
     let mut sets = style.clone();

@@ -572,7 +572,8 @@ impl Renderer {
         strokes: Option<&StrokeMesh>,
         depth: StrokeDepth,
     ) -> Result<Frame, GpuError> {
-        let sets: Vec<(&StrokeMesh, StrokeDepth)> = strokes.map(|s| (s, depth)).into_iter().collect();
+        let sets: Vec<(&StrokeMesh, StrokeDepth)> =
+            strokes.map(|s| (s, depth)).into_iter().collect();
         self.render_line_sets(mesh, camera, params, opts, &sets)
     }
 
@@ -617,7 +618,8 @@ impl Renderer {
         strokes: Option<&StrokeMesh>,
         depth: StrokeDepth,
     ) -> Result<FrameReport, GpuError> {
-        let sets: Vec<(&StrokeMesh, StrokeDepth)> = strokes.map(|s| (s, depth)).into_iter().collect();
+        let sets: Vec<(&StrokeMesh, StrokeDepth)> =
+            strokes.map(|s| (s, depth)).into_iter().collect();
         self.render_line_sets_to_view(target, mesh, camera, params, opts, &sets)
     }
 

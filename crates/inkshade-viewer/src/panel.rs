@@ -533,7 +533,9 @@ fn set_ui(ui: &mut egui::Ui, set: &mut LineSet) -> bool {
         .add(egui::Slider::new(&mut set.opacity, 0.0..=1.0).text("opacity"))
         .changed();
     ui.horizontal(|ui| {
-        ch |= ui.add(egui::DragValue::new(&mut set.order).range(-99..=99)).changed();
+        ch |= ui
+            .add(egui::DragValue::new(&mut set.order).range(-99..=99))
+            .changed();
         ui.label("order (higher draws on top)");
     });
     ch

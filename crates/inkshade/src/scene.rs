@@ -6,8 +6,8 @@ use glam::Vec4;
 use inkshade_core::camera::{Camera, CameraParams};
 use inkshade_core::line_sets::LineSetPass;
 use inkshade_core::linework::LineStats;
-use inkshade_core::style::Style;
 use inkshade_core::stroke::StrokeMesh;
+use inkshade_core::style::Style;
 use inkshade_gpu::{Frame, FrameOptions, GpuMesh, Renderer, StrokeDepth};
 
 use crate::model::Model;
@@ -124,7 +124,8 @@ impl Scene {
             o.surface = view.surface;
             o
         };
-        let frame = renderer.render_line_sets(&self.gpu_mesh, &camera, &style.shading, &opts, &sets)?;
+        let frame =
+            renderer.render_line_sets(&self.gpu_mesh, &camera, &style.shading, &opts, &sets)?;
         print_warnings(&mut self.linework);
         Ok(frame)
     }

@@ -17,8 +17,18 @@ fn cube_lines(name: &str, size: u32, extra: &[&str]) -> (u32, u32, Vec<u8>) {
     let out = tmp(name);
     let size = format!("{size}x{size}");
     let mut args = vec![
-        "render", "cube", "--ortho", "--shading", "none", "--lines", "--aa", "none", "--size",
-        &size, "-q", "-o",
+        "render",
+        "cube",
+        "--ortho",
+        "--shading",
+        "none",
+        "--lines",
+        "--aa",
+        "none",
+        "--size",
+        &size,
+        "-q",
+        "-o",
     ];
     let out_s = out.to_str().unwrap().to_owned();
     args.push(&out_s);
@@ -28,21 +38,25 @@ fn cube_lines(name: &str, size: u32, extra: &[&str]) -> (u32, u32, Vec<u8>) {
     read_png(&out)
 }
 
-/// The longest run of dark pixels (luma < 128) along the middle row of `img`, starting in its
-/// left half: the thickness of the outline's left edge.
-fn left_edge_thickness(img: &(u32, u32, Vec<u8>)) -> u32 {
-    let y = img.1 / 2;
-    let (mut best, mut run) = (0, 0);
-    for x in 0..img.0 / 2 {
-        let [r, g, b] = px(img, x, y);
-        if (u32::from(r) + u32::from(g) + u32::from(b)) / 3 < 128 {
-            run += 1;
-            best = best.max(run);
+/// The thickness in pixels of the outline's left edge on the middle row: the ink summed over
+/// the row's left half (`1 - linear grey` per pixel: strokes are blended in linear light, so
+/// anti-aliased edge pixels count by their coverage).
+fn left_edge_thickness(img: &(u32, u32, Vec<u8>)) -> f32 {
+    let linear = |c: u8| {
+        let v = f32::from(c) / 255.0;
+        if v <= 0.04045 {
+            v / 12.92
         } else {
-            run = 0;
+            ((v + 0.055) / 1.055).powf(2.4)
         }
-    }
-    best
+    };
+    let y = img.1 / 2;
+    (0..img.0 / 2)
+        .map(|x| {
+            let [r, g, b] = px(img, x, y);
+            1.0 - (linear(r) + linear(g) + linear(b)) / 3.0
+        })
+        .sum()
 }
 
 #[test]
@@ -54,13 +68,16 @@ fn reference_units_double_the_stroke_at_twice_the_height() {
     let flags = ["--line-width", "4", "--no-line-style", "--taper", "0"];
     let a = left_edge_thickness(&cube_lines("w1024.png", 1024, &flags));
     let b = left_edge_thickness(&cube_lines("w2048.png", 2048, &flags));
-    assert!((3..=5).contains(&a), "1024: {a} px");
-    let ratio = b as f32 / a as f32;
-    assert!((1.75..=2.25).contains(&ratio), "1024: {a} px, 2048: {b} px");
+    assert!((3.0..=5.0).contains(&a), "1024: {a} px");
+    let ratio = b / a;
+    assert!((1.85..=2.15).contains(&ratio), "1024: {a} px, 2048: {b} px");
     let mut px_flags = flags.to_vec();
     px_flags.extend_from_slice(&["--line-units", "px"]);
     let c = left_edge_thickness(&cube_lines("w2048px.png", 2048, &px_flags));
-    assert!(c.abs_diff(a) <= 1, "absolute pixels: {c} px at 2048, {a} px at 1024");
+    assert!(
+        (c - a).abs() <= 0.3,
+        "absolute pixels: {c} px at 2048, {a} px at 1024"
+    );
 }
 
 fn sets_style(name: &str, red_order: i32, blue_order: i32) -> std::path::PathBuf {
@@ -80,7 +97,7 @@ fn sets_style(name: &str, red_order: i32, blue_order: i32) -> std::path::PathBuf
 /// run of non-white pixels in the left half).
 fn left_edge_centre(img: &(u32, u32, Vec<u8>)) -> u32 {
     let y = img.1 / 2;
-    let (mut best, mut best_end, mut run) = (0, 0, 0);
+    let (mut best, mut best_end, mut run) = (0u32, 0u32, 0u32);
     for x in 0..img.0 / 2 {
         if px(img, x, y) != [255, 255, 255] {
             run += 1;
@@ -184,14 +201,39 @@ fn set_flags_and_bad_set_keys_are_errors_that_say_what_to_do() {
     ]);
     assert!(!o.status.success());
     let e = stderr(&o);
-    assert!(e.contains("--line-width") && e.contains("[[lines.set]]"), "{e}");
+    assert!(
+        e.contains("--line-width") && e.contains("[[lines.set]]"),
+        "{e}"
+    );
     let style = tmp("bad-set.toml");
-    std::fs::write(&style, "[lines]\nenabled = true\n[[lines.set]]\nvisibilty = \"all\"\n").unwrap();
-    let o = run(&["render", "cube", "--style", style.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    std::fs::write(
+        &style,
+        "[lines]\nenabled = true\n[[lines.set]]\nvisibilty = \"all\"\n",
+    )
+    .unwrap();
+    let o = run(&[
+        "render",
+        "cube",
+        "--style",
+        style.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let e = stderr(&o);
-    assert!(e.contains("visibilty") && e.contains("line 4") && e.contains("visibility"), "{e}");
-    let o = run(&["render", "cube", "--lines", "--line-types", "silhouette,contuor", "-o", out.to_str().unwrap()]);
+    assert!(
+        e.contains("visibilty") && e.contains("line 4") && e.contains("visibility"),
+        "{e}"
+    );
+    let o = run(&[
+        "render",
+        "cube",
+        "--lines",
+        "--line-types",
+        "silhouette,contuor",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("contuor") && e.contains("crease"), "{e}");

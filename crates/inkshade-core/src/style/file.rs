@@ -214,17 +214,14 @@ fn describe_toml_error(e: &toml::de::Error, text: &str, quote: bool) -> String {
     let line = text[line_start..].lines().next().unwrap_or("");
     // The key of a `key = value` line, named unless the message names it already (only for
     // files that are quoted anyway: see `Style::load`).
-    let key = line
-        .split_once('=')
-        .map(|(k, _)| k.trim())
-        .filter(|k| {
-            quote
-                && !k.is_empty()
-                && k.len() <= 64
-                && k.chars()
-                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
-                && !what.contains(&format!("`{k}`"))
-        });
+    let key = line.split_once('=').map(|(k, _)| k.trim()).filter(|k| {
+        quote
+            && !k.is_empty()
+            && k.len() <= 64
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+            && !what.contains(&format!("`{k}`"))
+    });
     let mut out = match key {
         Some(k) => format!("line {line_no}, column {column}: key `{k}`: {what}"),
         None => format!("line {line_no}, column {column}: {what}"),

@@ -34,12 +34,12 @@ use crate::params::ParamError;
 #[cfg(feature = "style")]
 mod file;
 mod sets;
+#[cfg(feature = "style")]
+pub use file::{MAX_STYLE_BYTES, PRESETS, StyleError, preset, preset_names};
 pub use sets::{
     LineSet, MAX_WIDTH, REFERENCE_HEIGHT, SetVisibility, SetWidth, WidthFrom, WidthUnits,
     glob_match,
 };
-#[cfg(feature = "style")]
-pub use file::{MAX_STYLE_BYTES, PRESETS, StyleError, preset, preset_names};
 
 /// Where a stroke's darkness (which sets its width) comes from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

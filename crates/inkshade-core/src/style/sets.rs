@@ -287,8 +287,10 @@ fn check_color(c: Vec4) -> Result<(), String> {
     if c.is_finite() && c.min_element() >= 0.0 && c.w <= 1.0 {
         Ok(())
     } else {
-        Err("it must be linear RGBA [r, g, b, a], components finite and >= 0, alpha at most 1"
-            .to_owned())
+        Err(
+            "it must be linear RGBA [r, g, b, a], components finite and >= 0, alpha at most 1"
+                .to_owned(),
+        )
     }
 }
 
@@ -458,7 +460,10 @@ impl<'de> Deserialize<'de> for SetWidth {
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<SetWidth, E> {
                 checked(SetWidth::Constant(v as f32))
             }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<SetWidth, A::Error> {
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<SetWidth, A::Error> {
                 use serde::de::Error;
                 let min: f32 = a
                     .next_element()?

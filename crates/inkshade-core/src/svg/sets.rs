@@ -163,14 +163,17 @@ fn set_strokes(set: &SetStrokes, lines: Vec<(Polyline, Vec<f32>, bool)>) -> Vec<
                 screen.strokes.clear();
                 screen
                     .points
-                    .extend(line.points.iter().zip(&widths).map(|(&pos, &width)| {
-                        ScreenPoint {
-                            pos,
-                            depth: 0.0,
-                            width,
-                            source: 0,
-                        }
-                    }));
+                    .extend(
+                        line.points
+                            .iter()
+                            .zip(&widths)
+                            .map(|(&pos, &width)| ScreenPoint {
+                                pos,
+                                depth: 0.0,
+                                width,
+                                source: 0,
+                            }),
+                    );
                 screen.strokes.push(ScreenStroke {
                     start: 0,
                     len: screen.points.len() as u32,

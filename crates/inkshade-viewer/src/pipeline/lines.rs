@@ -6,10 +6,10 @@ use std::sync::mpsc::Receiver;
 use std::time::Instant;
 
 use inkshade_core::line_sets::LineSetPass;
-use inkshade_gpu::StrokeDepth;
 use inkshade_core::mesh::Aabb;
 use inkshade_core::stroke::StrokeMesh;
 use inkshade_core::topology::{HoleCaps, Prepared};
+use inkshade_gpu::StrokeDepth;
 
 use super::messages::{FrameRequest, Job, ModelInfo};
 use super::route::route;

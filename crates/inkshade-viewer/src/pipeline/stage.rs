@@ -7,8 +7,8 @@ use std::sync::mpsc::Sender;
 
 use inkshade_core::camera::Camera;
 use inkshade_core::stroke::StrokeMesh;
-use inkshade_gpu::StrokeDepth;
 use inkshade_core::topology::{HoleCaps, Prepared};
+use inkshade_gpu::StrokeDepth;
 
 use super::messages::{FrameRequest, ModelInfo};
 use crate::stats::FrameInfo;
