@@ -323,7 +323,11 @@ impl LineSetPass {
                 continue;
             }
             if by_material {
-                let s = topo.edge_face_start.get(e.edge as usize).copied().unwrap_or(0);
+                let s = topo
+                    .edge_face_start
+                    .get(e.edge as usize)
+                    .copied()
+                    .unwrap_or(0);
                 let t = topo
                     .edge_face_start
                     .get(e.edge as usize + 1)
