@@ -44,7 +44,7 @@ run render "$MODELS/suzanne.obj" --svg-plotter --size 400x320 -q -o "$OUT/plotte
 rm -rf "$OUT/batch"
 run render knot sphere torus cube --size 160x160 -q -o "$OUT/batch/"
 # Shading-normal smoothing on a scan: before (the paper's per-pixel normals) and after.
-run render "$MODELS/stanford-bunny.obj" --smooth-shading 0 --no-lines --size 320x260 -q -o "$OUT/smooth-off.png"
+run render "$MODELS/stanford-bunny.obj" --smooth-shading 0 --min-highlight 0 --no-lines --size 320x260 -q -o "$OUT/smooth-off.png"
 run render "$MODELS/stanford-bunny.obj" --no-lines --size 320x260 -q -o "$OUT/smooth-on.png"
 
 # Keep every picture small.
