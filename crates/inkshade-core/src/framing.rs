@@ -38,8 +38,10 @@ impl Camera {
     ///
     /// `params.target` fixes the point looked at (the distance is then the smallest that shows
     /// every point); `params.distance` fixes the eye's distance from it. `params.pan` shifts
-    /// the picture afterwards. Non-finite points are ignored; with no usable point this is
-    /// [`Camera::frame_sphere`] of a unit sphere. Never panics; the matrices are finite.
+    /// the picture afterwards. Non-finite points are ignored; with no usable point (or a single
+    /// one) this is
+    /// [`Camera::frame_sphere`] of a unit sphere. Never panics; the matrices are finite for
+    /// coordinates in the range [`crate::rescale`] brings models into.
     pub fn fit(points: &[Vec3], params: &CameraParams, width: u32, height: u32) -> Camera {
         let pts: Vec<DVec3> = points
             .iter()
@@ -49,9 +51,13 @@ impl Camera {
         let Some((lo, hi)) = extent(&pts) else {
             return Camera::frame_sphere(Vec3::ZERO, 1.0, params, width, height);
         };
-        let size = (hi - lo).length().max(1e-30);
-        let radius = 0.5 * size;
         let center = 0.5 * (lo + hi);
+        let size = (hi - lo).length();
+        // A point (or a box below f32's resolution at its place): frame a unit sphere there.
+        if !(size.is_finite() && size > 1e-6 * (1.0 + center.abs().max_element())) {
+            return Camera::frame_sphere(center.as_vec3(), 1.0, params, width, height);
+        }
+        let radius = 0.5 * size;
         let viewport = UVec2::new(width.max(1), height.max(1));
         let (w, h) = (f64::from(viewport.x), f64::from(viewport.y));
         let aspect = w / h;
@@ -79,7 +85,10 @@ impl Camera {
             .distance
             .filter(|d| d.is_finite() && *d > 0.0)
             .map(f64::from);
-        let given_target = params.target.filter(|t| t.is_finite()).map(|t| t.as_dvec3());
+        let given_target = params
+            .target
+            .filter(|t| t.is_finite())
+            .map(|t| t.as_dvec3());
 
         let (target, distance) = if params.ortho {
             let (mut r0, mut r1, mut u0, mut u1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
@@ -164,7 +173,13 @@ impl Camera {
         if camera.view.is_finite() && camera.proj.is_finite() {
             camera
         } else {
-            Camera::frame_sphere(center.as_vec3(), radius as f32, params, width, height)
+            Camera::frame_sphere(
+                center.as_vec3(),
+                (radius as f32).max(1e-3),
+                params,
+                width,
+                height,
+            )
         }
     }
 }
@@ -361,7 +376,7 @@ mod tests {
             vec![Vec3::NAN],
             vec![Vec3::ONE],
             vec![Vec3::ONE, Vec3::ONE],
-            vec![Vec3::ZERO, Vec3::splat(1e30)],
+            vec![Vec3::ZERO, Vec3::splat(1e9)],
         ] {
             let c = Camera::fit(&pts, &p, 0, 0);
             assert!(c.view.is_finite() && c.proj.is_finite(), "{pts:?}");

@@ -711,12 +711,11 @@ impl Viewer {
                 self.error("give a model file or a built-in name to load".into());
             } else {
                 self.loading = Some(spec.clone());
-                self.pipeline
-                    .send(Job::Load(
-                        spec,
-                        Box::new(opts.load_options.clone()),
-                        self.valid_style.shading.smooth_shading,
-                    ));
+                self.pipeline.send(Job::Load(
+                    spec,
+                    Box::new(opts.load_options.clone()),
+                    self.valid_style.shading.smooth_shading,
+                ));
             }
         }
     }
