@@ -1,5 +1,7 @@
 //! `prepare` and `Topology::build` benchmarks: a subdivided icosphere built in code (welded, and
 //! unwelded like an STL export), plus the shared models when present (missing ones print SKIP).
+//! Each stage of `prepare` (clean, weld, adjacency, duplicates, orient, normals) is a benchmark
+//! of its own, timed inside `prepare_timed`, so a regression shows in the stage that has it.
 //!
 //! `cargo bench -p inkshade-core --bench topology`
 
@@ -8,6 +10,7 @@ use std::time::Duration;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use glam::Vec3;
+use inkshade_core::topology::{PrepareTimings, prepare_timed};
 use inkshade_core::{Material, Mesh, PrepareOptions, Topology, prepare};
 
 /// An icosahedron subdivided `level` times on the unit sphere: `20 * 4^level` triangles.
@@ -111,6 +114,27 @@ fn bench_mesh(c: &mut Criterion, name: &str, mesh: &Mesh) {
     group.bench_function("build", |b| {
         b.iter(|| std::hint::black_box(Topology::build(mesh, 1e-6).edges.len()))
     });
+    let stages: [(&str, fn(&PrepareTimings) -> Duration); 6] = [
+        ("stage/clean", |t| t.clean),
+        ("stage/weld", |t| t.weld),
+        ("stage/adjacency", |t| t.adjacency),
+        ("stage/duplicates", |t| t.duplicates),
+        ("stage/orient", |t| t.orient),
+        ("stage/normals", |t| t.normals),
+    ];
+    for (stage, pick) in stages {
+        group.bench_function(stage, |b| {
+            b.iter_custom(|iters| {
+                (0..iters)
+                    .map(|_| {
+                        let (p, t) = prepare_timed(mesh.clone(), &opts).expect("prepares");
+                        std::hint::black_box(p.report.edges);
+                        pick(&t)
+                    })
+                    .sum()
+            })
+        });
+    }
     group.finish();
 }
 

@@ -147,9 +147,13 @@ impl GpuMesh {
     }
 }
 
-/// The CPU side of an upload.
+/// The CPU side of an upload. The interleaved vertices are not stored: [`Geometry::vertex`]
+/// makes each one from the mesh, and the upload writes them straight into the GPU buffer's
+/// mapped memory (one copy of the largest array of an upload, instead of three).
 struct Geometry {
-    vertices: Vec<Vertex>,
+    /// For indexed vertices, the mesh vertex of each GPU vertex; for flat normals, the
+    /// triangle of each group of three GPU vertices.
+    source: Vec<u32>,
     /// Triangle indices, grouped by material.
     indices: Vec<u32>,
     /// Per material with triangles: its id and its range in `indices`.
@@ -158,14 +162,93 @@ struct Geometry {
     flat: bool,
 }
 
-/// Renumbers `vertices` in the order `indices` first uses them (and rewrites `indices` to
-/// match); vertices no triangle uses go last. With the triangles in Morton order, consecutive
-/// triangles then read vertices that lie together in memory: the GPU's vertex fetch and the
-/// per-frame coverage test (`cull::bounds::Coverage`) stop missing the cache on every corner, as
-/// they did in a scanned model's file order.
-fn first_use_order(vertices: Vec<Vertex>, indices: &mut [u32]) -> Vec<Vertex> {
+impl Geometry {
+    /// Number of GPU vertices.
+    fn vertex_count(&self) -> usize {
+        if self.flat {
+            3 * self.source.len()
+        } else {
+            self.source.len()
+        }
+    }
+
+    /// GPU vertex `k`.
+    fn vertex(&self, mesh: &Mesh, k: usize) -> Vertex {
+        if self.flat {
+            let t = self.source[k / 3] as usize;
+            let i = mesh.indices[t][k % 3] as usize;
+            make_vertex(mesh, i, mesh.face_normal(t))
+        } else {
+            let i = self.source[k] as usize;
+            let n = mesh
+                .normals
+                .as_ref()
+                .and_then(|n| n.get(i).copied())
+                .unwrap_or(Vec3::Z);
+            make_vertex(mesh, i, n)
+        }
+    }
+
+    /// Every GPU vertex, in order (what the upload writes into the buffer).
+    #[cfg(test)]
+    fn vertices(&self, mesh: &Mesh) -> Vec<Vertex> {
+        (0..self.vertex_count())
+            .map(|k| self.vertex(mesh, k))
+            .collect()
+    }
+
+    /// Writes every GPU vertex into `out` (`vertex_count` vertices' bytes): chunks made in
+    /// parallel into one reused buffer, each copied into the mapped memory (which is written
+    /// from one thread: a mapped range cannot be shared between threads).
+    fn write_vertices(&self, mesh: &Mesh, out: wgpu::WriteOnly<'_, [u8]>) {
+        const CHUNK: usize = 1 << 16;
+        let size = std::mem::size_of::<Vertex>();
+        let total = self.vertex_count();
+        let mut buf: Vec<Vertex> = Vec::with_capacity(CHUNK.min(total));
+        let mut rest = out;
+        let mut first = 0;
+        while first < total {
+            let n = CHUNK.min(total - first);
+            buf.clear();
+            buf.par_extend((first..first + n).into_par_iter().map(|k| self.vertex(mesh, k)));
+            let (mut part, tail) = rest.split_at(n * size);
+            part.copy_from_slice(bytemuck::cast_slice(&buf));
+            rest = tail;
+            first += n;
+        }
+    }
+}
+
+/// The GPU vertex of mesh vertex `i` with normal `n` (defaults for missing attributes).
+fn make_vertex(mesh: &Mesh, i: usize, n: Vec3) -> Vertex {
+    Vertex {
+        position: mesh.positions.get(i).copied().unwrap_or(Vec3::ZERO).into(),
+        normal: n.into(),
+        uv: mesh
+            .uvs
+            .as_ref()
+            .and_then(|u| u.get(i).copied())
+            .unwrap_or(Vec2::ZERO)
+            .into(),
+        color: mesh
+            .colors
+            .as_ref()
+            .and_then(|c| c.get(i).copied())
+            .unwrap_or(Vec4::ONE)
+            .into(),
+    }
+}
+
+/// Renumbers vertices in the order `indices` first uses them (and rewrites `indices` to
+/// match); vertices no triangle uses go last. Returns, for each new vertex, its old number.
+/// With the triangles in Morton order, consecutive triangles then read vertices that lie
+/// together in memory: the GPU's vertex fetch and the per-frame coverage test
+/// (`cull::bounds::Coverage`) stop missing the cache on every corner, as they did in a scanned
+/// model's file order. The caller builds the vertices in the new order directly, so no second
+/// copy of the interleaved vertices is made.
+fn first_use_order(vertex_count: usize, indices: &mut [u32]) -> Vec<u32> {
     const UNSEEN: u32 = u32::MAX;
-    let mut new_of = vec![UNSEEN; vertices.len()];
+    let mut new_of = vec![UNSEEN; vertex_count];
     let mut next = 0u32;
     for i in indices.iter_mut() {
         // Indices were validated against the vertex count; one that is not stays as it is.
@@ -181,34 +264,15 @@ fn first_use_order(vertices: Vec<Vertex>, indices: &mut [u32]) -> Vec<Vertex> {
         *slot = next;
         next += 1;
     }
-    let mut out = vec![Vertex::zeroed(); vertices.len()];
-    for (v, &n) in vertices.into_iter().zip(&new_of) {
-        out[n as usize] = v;
+    let mut old_of = vec![0u32; vertex_count];
+    for (old, &new) in new_of.iter().enumerate() {
+        old_of[new as usize] = old as u32;
     }
-    out
+    old_of
 }
 
 /// Builds interleaved vertices and material-sorted indices on the CPU.
 fn build_geometry(mesh: &Mesh) -> Geometry {
-    let uv = |i: usize| -> Vec2 {
-        mesh.uvs
-            .as_ref()
-            .and_then(|u| u.get(i).copied())
-            .unwrap_or(Vec2::ZERO)
-    };
-    let color = |i: usize| -> Vec4 {
-        mesh.colors
-            .as_ref()
-            .and_then(|c| c.get(i).copied())
-            .unwrap_or(Vec4::ONE)
-    };
-    let vertex = |i: usize, n: Vec3| Vertex {
-        position: mesh.positions.get(i).copied().unwrap_or(Vec3::ZERO).into(),
-        normal: n.into(),
-        uv: uv(i).into(),
-        color: color(i).into(),
-    };
-
     // Triangles grouped by material with a counting sort, so each material is one draw.
     let material_count = mesh.materials.len().max(1);
     let mut counts = vec![0u32; material_count];
@@ -262,40 +326,27 @@ fn build_geometry(mesh: &Mesh) -> Geometry {
         .map(|(m, (&s, &c))| (m as u32, s * 3..(s + c) * 3))
         .collect();
 
-    match &mesh.normals {
-        Some(normals) => {
-            let vertices: Vec<Vertex> = (0..mesh.positions.len())
-                .into_par_iter()
-                .map(|i| vertex(i, normals.get(i).copied().unwrap_or(Vec3::Z)))
-                .collect();
-            let mut indices: Vec<u32> = order
-                .par_iter()
-                .flat_map_iter(|&t| mesh.indices[t as usize])
-                .collect();
-            let vertices = first_use_order(vertices, &mut indices);
-            Geometry {
-                vertices,
-                indices,
-                ranges,
-                flat: false,
-            }
+    if mesh.normals.is_some() {
+        let mut indices: Vec<u32> = order
+            .par_iter()
+            .flat_map_iter(|&t| mesh.indices[t as usize])
+            .collect();
+        drop(order);
+        let source = first_use_order(mesh.positions.len(), &mut indices);
+        Geometry {
+            source,
+            indices,
+            ranges,
+            flat: false,
         }
-        None => {
-            // No normals: each triangle gets its own three vertices with the face normal.
-            let vertices: Vec<Vertex> = order
-                .par_iter()
-                .flat_map_iter(|&t| {
-                    let n = mesh.face_normal(t as usize);
-                    mesh.indices[t as usize].map(|i| vertex(i as usize, n))
-                })
-                .collect();
-            let indices: Vec<u32> = (0..vertices.len() as u32).collect();
-            Geometry {
-                vertices,
-                indices,
-                ranges,
-                flat: true,
-            }
+    } else {
+        // No normals: each triangle gets its own three vertices with the face normal.
+        let indices: Vec<u32> = (0..3 * order.len() as u32).collect();
+        Geometry {
+            source: order,
+            indices,
+            ranges,
+            flat: true,
         }
     }
 }
@@ -427,15 +478,11 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
     let start = Instant::now();
     mesh.validate()
         .map_err(|e| GpuError::InvalidMesh(format!("{e} (the loader should have refused it)")))?;
-    let Geometry {
-        vertices,
-        indices,
-        ranges,
-        flat: flat_normals,
-    } = build_geometry(mesh);
+    let geometry = build_geometry(mesh);
+    let vertex_count = geometry.vertex_count();
     let limits = ctx.device.limits();
-    let vbytes = std::mem::size_of_val(vertices.as_slice()) as u64;
-    let ibytes = std::mem::size_of_val(indices.as_slice()) as u64;
+    let vbytes = (vertex_count * std::mem::size_of::<Vertex>()) as u64;
+    let ibytes = std::mem::size_of_val(geometry.indices.as_slice()) as u64;
     for (what, bytes) in [("vertex", vbytes), ("index", ibytes)] {
         if bytes > limits.max_buffer_size {
             return Err(GpuError::InvalidMesh(format!(
@@ -446,23 +493,28 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         }
     }
     // Empty meshes still get valid (non-empty) buffers so binding them is legal.
-    let vdata: &[u8] = if vertices.is_empty() {
-        &[0u8; std::mem::size_of::<Vertex>()]
-    } else {
-        bytemuck::cast_slice(&vertices)
-    };
-    let idata: &[u8] = if indices.is_empty() {
+    let vbuf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("inkshade vertices"),
+        size: vbytes.max(std::mem::size_of::<Vertex>() as u64),
+        usage: wgpu::BufferUsages::VERTEX,
+        mapped_at_creation: true,
+    });
+    if vertex_count > 0 {
+        match vbuf.get_mapped_range_mut(..vbytes) {
+            Ok(mut view) => geometry.write_vertices(mesh, view.slice(..)),
+            Err(e) => {
+                return Err(GpuError::InvalidMesh(format!(
+                    "its vertex buffer could not be mapped ({e})"
+                )));
+            }
+        }
+    }
+    vbuf.unmap();
+    let idata: &[u8] = if geometry.indices.is_empty() {
         &[0u8; 4]
     } else {
-        bytemuck::cast_slice(&indices)
+        bytemuck::cast_slice(&geometry.indices)
     };
-    let vbuf = ctx
-        .device
-        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("inkshade vertices"),
-            contents: vdata,
-            usage: wgpu::BufferUsages::VERTEX,
-        });
     let ibuf = ctx
         .device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -470,9 +522,29 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
             contents: idata,
             usage: wgpu::BufferUsages::INDEX,
         });
-
+    let Geometry {
+        source,
+        indices,
+        ranges,
+        flat: flat_normals,
+    } = geometry;
+    // Only the vertices' positions stay on the CPU (for the coverage test).
+    let positions: Vec<Vec3> = if flat_normals {
+        source
+            .par_iter()
+            .flat_map_iter(|&t| {
+                mesh.indices[t as usize]
+                    .map(|i| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::ZERO))
+            })
+            .collect()
+    } else {
+        source
+            .par_iter()
+            .map(|&i| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::ZERO))
+            .collect()
+    };
+    drop(source);
     let mut draws = Vec::with_capacity(ranges.len());
-    let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from(v.position)).collect();
     let mut clusters = Vec::new();
     for (m, range) in ranges {
         let Some(material) = mesh.materials.get(m as usize) else {
@@ -539,7 +611,7 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         bounds: mesh.bounds(),
         sphere: mesh.bounding_sphere(),
         triangles: mesh.triangle_count(),
-        vertex_count: vertices.len(),
+        vertex_count,
         flat_normals,
         closed: false,
         caps: None,
@@ -564,7 +636,8 @@ mod tests {
         let old: Vec<Vertex> = (0..6).map(vertex).collect();
         let old_indices = [5, 3, 0, 0, 3, 4, 1, 5, 4];
         let mut indices = old_indices;
-        let new = first_use_order(old.clone(), &mut indices);
+        let old_of = first_use_order(old.len(), &mut indices);
+        let new: Vec<Vertex> = old_of.iter().map(|&o| old[o as usize]).collect();
         assert_eq!(indices, [0, 1, 2, 2, 1, 3, 4, 0, 3]);
         // Every corner still reads the same vertex.
         for (&o, &n) in old_indices.iter().zip(&indices) {
@@ -615,12 +688,14 @@ mod tests {
     #[test]
     fn triangles_grouped_by_material() {
         let m = two_material_quad(true);
+        let g = build_geometry(&m);
+        let v = g.vertices(&m);
         let Geometry {
-            vertices: v,
             indices: i,
             ranges,
             flat,
-        } = build_geometry(&m);
+            ..
+        } = g;
         assert!(!flat);
         assert_eq!(v.len(), 4);
         assert_eq!(ranges, vec![(0, 0..3), (1, 3..9)]);
@@ -689,6 +764,7 @@ mod tests {
         };
         let before = misses_per_triangle(scrambled.as_flattened());
         let geometry = build_geometry(&mesh);
+        let vertices = geometry.vertices(&mesh);
         let after = misses_per_triangle(&geometry.indices);
         assert!(
             before > 2.5,
@@ -700,7 +776,7 @@ mod tests {
         );
         // The same triangles, each once (in the mesh's vertex numbering: the grid point).
         let mesh_index = |k: u32| {
-            let p = geometry.vertices[k as usize].position;
+            let p = vertices[k as usize].position;
             p[1] as u32 * (n + 1) + p[0] as u32
         };
         let mut a: Vec<[u32; 3]> = geometry
@@ -717,12 +793,14 @@ mod tests {
     #[test]
     fn missing_normals_give_face_normals() {
         let m = two_material_quad(false);
+        let g = build_geometry(&m);
+        let v = g.vertices(&m);
         let Geometry {
-            vertices: v,
             indices: i,
             ranges,
             flat,
-        } = build_geometry(&m);
+            ..
+        } = g;
         assert!(flat);
         assert_eq!(v.len(), 9);
         assert_eq!(i, (0..9).collect::<Vec<u32>>());

@@ -18,3 +18,20 @@ pub fn keep_freed_memory() {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
     }
 }
+
+/// Hands the heap's free pages back to the system (no-op elsewhere): called once after a
+/// model is prepared and once after it is uploaded.
+///
+/// With the thresholds raised by [`keep_freed_memory`], the temporaries of preparation
+/// (adjacency buckets, welding records, normal classes) stay mapped after they are freed, and
+/// the upload and the first frame then add their own memory on top: the process's peak would
+/// be the sum of both phases instead of the larger one. `malloc_trim` releases the free pages
+/// of every arena once; frames after it still keep their memory mapped.
+pub fn release_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free pages to the kernel; live allocations are
+    // untouched, and it is safe to call from any thread at any time.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}

@@ -106,6 +106,7 @@ pub fn load_model(spec: &str, texture: Option<&Path>, opts: &PrepareOptions) -> 
         let build = std::panic::AssertUnwindSafe(|| HoleCaps::build(&prepared));
         Some(std::panic::catch_unwind(build).unwrap_or(Err(CapRefusal::Failed)))
     };
+    crate::malloc::release_freed_memory();
     Ok(Model {
         spec: spec.to_owned(),
         format,

@@ -56,6 +56,7 @@ impl Scene {
         gpu_mesh.set_closed(model.prepared.report.is_closed());
         // Open: cull in the frames where that is exact (see `HoleCaps`).
         gpu_mesh.set_hole_caps(model.caps.clone().and_then(Result::ok));
+        crate::malloc::release_freed_memory();
         Ok(Self {
             model,
             gpu_mesh,

@@ -30,7 +30,9 @@ use glam::Vec3;
 use crate::mesh::Mesh;
 
 pub use caps::{CapRefusal, HoleCaps, MAX_HOLE_VERTICES, MAX_HOLES_PER_COMPONENT};
-pub use prepare::{MeshError, PrepareOptions, PrepareReport, Prepared, prepare};
+pub use prepare::{
+    MeshError, PrepareOptions, PrepareReport, PrepareTimings, Prepared, prepare, prepare_timed,
+};
 
 /// The largest number of triangles the topology supports: half-edge ids `3 * triangle + corner`,
 /// with one flag bit, must fit in 32 bits.

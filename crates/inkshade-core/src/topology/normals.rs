@@ -20,6 +20,10 @@ const MERGE_COS: f32 = 0.999_85;
 /// then costs `O(corners)` instead of `O(corners²)`, at the price of a few unmerged copies.
 const MAX_MERGE_TRIES: usize = 32;
 
+/// Corners per block of [`generate`]'s normal pass: the block's normals live in one reused
+/// buffer (3 MiB), instead of a normal per corner of the whole mesh.
+const NORMAL_BLOCK: usize = 1 << 18;
+
 /// Unit normal of each triangle from its winding (zero for a degenerate triangle or one that
 /// references a vertex out of range).
 pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3> {
@@ -43,7 +47,9 @@ pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3
         .collect()
 }
 
-/// Interior angle of triangle `[a, b, c]` at `a`, in radians (0 for a degenerate corner).
+/// Interior angle of triangle `[a, b, c]` at `a`, in radians (0 for a degenerate corner): the
+/// reference that [`face_angles`] is tested against.
+#[cfg(test)]
 fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
     // Scale each edge by its largest component first: the angle does not change, and the f32
     // products then neither overflow nor underflow at any model scale.
@@ -56,7 +62,54 @@ fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
         }
     };
     let (u, v) = (scaled(b - a), scaled(c - a));
-    u.cross(v).length().atan2(u.dot(v))
+    angle_of(u.cross(v).length(), u.dot(v))
+}
+
+/// The interior angles of triangle `[a, b, c]` at its three corners, in radians: the first
+/// two between the edges at their corners (the three edges scaled once each, so the products
+/// neither overflow nor underflow), the third as what the first two leave of `π` (0 for a
+/// degenerate triangle).
+fn face_angles(a: Vec3, b: Vec3, c: Vec3) -> [f32; 3] {
+    let scaled = |e: Vec3| {
+        let m = e.abs().max_element();
+        if m > 0.0 && m.is_finite() {
+            e / m
+        } else {
+            Vec3::ZERO
+        }
+    };
+    let (ab, bc, ca) = (scaled(b - a), scaled(c - b), scaled(a - c));
+    let at_a = angle_of(ab.cross(ca).length(), -ab.dot(ca));
+    let at_b = angle_of(bc.cross(ab).length(), -bc.dot(ab));
+    if ab == Vec3::ZERO || bc == Vec3::ZERO || ca == Vec3::ZERO {
+        // A repeated corner: no angle anywhere (what `corner_angle` gives each corner).
+        return [at_a, at_b, 0.0];
+    }
+    [at_a, at_b, (std::f32::consts::PI - at_a - at_b).max(0.0)]
+}
+
+/// `y.atan2(x)` for `y >= 0`, within `1e-5` radians: Abramowitz and Stegun's polynomial 4.4.49
+/// for the arctangent on `[0, 1]`, with the octant folded in. A corner's weight needs no more
+/// (a weight off by `1e-5` of a radian tilts a normal by far less than one 8-bit shade), and
+/// libm's `atan2f` was the largest single cost of generating normals.
+fn angle_of(y: f32, x: f32) -> f32 {
+    let ax = x.abs();
+    let (lo, hi) = if y <= ax { (y, ax) } else { (ax, y) };
+    if !(hi > 0.0) {
+        // Both zero (a degenerate corner) or NaN: no weight.
+        return 0.0;
+    }
+    let t = lo / hi;
+    let s = t * t;
+    let mut r = t * (0.999_866
+        + s * (-0.330_299_5 + s * (0.180_141 + s * (-0.085_133 + s * 0.020_835_1))));
+    if y > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    r
 }
 
 /// Generates angle-weighted vertex normals for a valid `mesh` (all indices in range) whose faces
@@ -94,72 +147,29 @@ pub(crate) fn generate(
     let start = prefix(&count);
     drop(count);
     let mut slot_corner = vec![0u32; 3 * nf];
-    let mut slot_of_corner = vec![0u32; 3 * nf];
     let mut fill: Vec<u32> = start[..nw].to_vec();
     for (c, &w) in wf.iter().flatten().enumerate() {
         let slot = &mut fill[w as usize];
         slot_corner[*slot as usize] = c as u32;
-        slot_of_corner[c] = *slot;
         *slot += 1;
     }
     drop(fill);
 
-    // Per slot: (face normal, angle weight) gathered once, so the pairwise pass reads contiguously.
+    // Corner angles, computed in face order (each corner's weight, read once per slot).
     let positions = &mesh.positions;
     let indices = &mesh.indices;
-    // Face data packed per face (normal and corner angles, computed in face order) so each slot
-    // needs one random read.
-    let faces: Vec<(Vec3, [f32; 3])> = indices
+    let angles: Vec<[f32; 3]> = indices
         .par_iter()
-        .zip(face_normals.par_iter())
-        .map(|(t, &nrm)| {
+        .map(|t| {
             let [a, b, c] = t.map(|i| positions[i as usize]);
-            (
-                nrm,
-                [
-                    corner_angle(a, b, c),
-                    corner_angle(b, c, a),
-                    corner_angle(c, a, b),
-                ],
-            )
+            face_angles(a, b, c)
         })
         .collect();
-    let gathered: Vec<(Vec3, f32)> = slot_corner
-        .par_iter()
-        .map(|&c| {
-            let (nrm, angles) = &faces[c as usize / 3];
-            (*nrm, angles[c as usize % 3])
-        })
-        .collect();
-    drop(faces);
-    let mut slot_normal = vec![Vec3::ZERO; 3 * nf];
-    par_buckets(&start, &mut slot_normal, |b, out| {
-        let g = &gathered[start[b] as usize..start[b + 1] as usize];
-        let sum: Vec3 = g.iter().map(|&(nrm, w)| nrm * w).sum();
-        // Fast path for smooth vertices: if every face is within half the crease angle of the
-        // average, every pair is within the crease angle (triangle inequality on angles), so every
-        // corner would average all faces: the same sum, in the same order.
-        let smooth = sum
-            .try_normalize()
-            .is_some_and(|avg| g.iter().all(|&(nrm, _)| nrm.dot(avg) >= cos_half_crease));
-        if smooth || g.len() > MAX_SPLIT_VALENCE {
-            for (o, &(own, _)) in out.iter_mut().zip(g) {
-                *o = sum.try_normalize().unwrap_or(own);
-            }
-            return;
-        }
-        for (i, (o, &(own, _))) in out.iter_mut().zip(g).enumerate() {
-            let mut sum = Vec3::ZERO;
-            for (j, &(nrm, w)) in g.iter().enumerate() {
-                // The own face always counts: its dot with itself may round below cos(0) = 1.
-                if j == i || nrm.dot(own) >= cos_crease {
-                    sum += nrm * w;
-                }
-            }
-            *o = sum.try_normalize().unwrap_or(own);
-        }
-    });
-    drop(gathered);
+    // The face normal and angle weight of a corner.
+    let corner = |c: u32| {
+        let (f, k) = (c as usize / 3, c as usize % 3);
+        (face_normals[f], angles[f][k])
+    };
 
     // Classes: the first normal of a mesh vertex keeps the vertex; each further distinct normal
     // gets a new vertex, chained from the original through `next` so the search stays per vertex.
@@ -169,46 +179,108 @@ pub(crate) fn generate(
     // The end of each vertex's chain, where a new normal is appended.
     let mut last: Vec<u32> = (0..n as u32).collect();
     let mut source: Vec<u32> = Vec::new();
+    // The render vertex of each corner, in corner order.
     let mut assign = vec![0u32; 3 * nf];
-    for (i, &c) in slot_corner.iter().enumerate() {
-        let v = mesh.indices[c as usize / 3][c as usize % 3];
-        let nrm = slot_normal[i];
-        if !seen[v as usize] {
-            seen[v as usize] = true;
-            normals[v as usize] = nrm;
-            assign[i] = v;
-            continue;
-        }
-        let mut u = v;
-        let mut tries = 0;
-        loop {
-            if normals[u as usize].dot(nrm) >= MERGE_COS {
-                assign[i] = u;
-                break;
-            }
-            tries += 1;
-            if next[u as usize] == u32::MAX || tries >= MAX_MERGE_TRIES {
-                let new = normals.len() as u32;
-                normals.push(nrm);
-                next.push(u32::MAX);
-                source.push(v);
-                let end = &mut last[v as usize];
-                next[*end as usize] = new;
-                *end = new;
-                assign[i] = new;
-                break;
-            }
-            u = next[u as usize];
-        }
-    }
-    drop(slot_normal);
-    drop(slot_corner);
 
-    mesh.indices.par_iter_mut().enumerate().for_each(|(f, t)| {
-        for (k, i) in t.iter_mut().enumerate() {
-            *i = assign[slot_of_corner[3 * f + k] as usize];
+    // Buckets go in blocks of about `NORMAL_BLOCK` corners: each block's corner normals are
+    // computed in parallel into one reused buffer, then its corners are assigned to classes in
+    // slot order. The result is that of computing every corner's normal first (the order of
+    // the classes is the slot order either way), without a per-corner normal array.
+    let mut block_normals: Vec<Vec3> = Vec::new();
+    let mut block_start: Vec<u32> = Vec::new();
+    let mut b0 = 0usize;
+    while b0 < nw {
+        let mut b1 = b0 + 1;
+        while b1 < nw && ((start[b1] - start[b0]) as usize) < NORMAL_BLOCK {
+            b1 += 1;
         }
-    });
+        let (s0, s1) = (start[b0] as usize, start[b1] as usize);
+        block_start.clear();
+        block_start.extend(start[b0..=b1].iter().map(|&s| s - start[b0]));
+        block_normals.clear();
+        block_normals.resize(s1 - s0, Vec3::ZERO);
+        let block_corners = &slot_corner[s0..s1];
+        par_buckets(&block_start, &mut block_normals, |b, out| {
+            let corners =
+                &block_corners[block_start[b] as usize..block_start[b + 1] as usize];
+            let sum: Vec3 = corners
+                .iter()
+                .map(|&c| {
+                    let (nrm, w) = corner(c);
+                    nrm * w
+                })
+                .sum();
+            // Fast path for smooth vertices: if every face is within half the crease angle of
+            // the average, every pair is within the crease angle (triangle inequality on
+            // angles), so every corner would average all faces: the same sum, in the same
+            // order.
+            let smooth = sum.try_normalize().is_some_and(|avg| {
+                corners
+                    .iter()
+                    .all(|&c| corner(c).0.dot(avg) >= cos_half_crease)
+            });
+            if smooth || corners.len() > MAX_SPLIT_VALENCE {
+                for (o, &c) in out.iter_mut().zip(corners) {
+                    *o = sum.try_normalize().unwrap_or(corner(c).0);
+                }
+                return;
+            }
+            for (i, (o, &ci)) in out.iter_mut().zip(corners).enumerate() {
+                let own = corner(ci).0;
+                let mut sum = Vec3::ZERO;
+                for (j, &cj) in corners.iter().enumerate() {
+                    let (nrm, w) = corner(cj);
+                    // The own face always counts: its dot with itself may round below
+                    // cos(0) = 1.
+                    if j == i || nrm.dot(own) >= cos_crease {
+                        sum += nrm * w;
+                    }
+                }
+                *o = sum.try_normalize().unwrap_or(own);
+            }
+        });
+        for (&c, &nrm) in block_corners.iter().zip(&block_normals) {
+            let v = indices[c as usize / 3][c as usize % 3];
+            let slot = &mut assign[c as usize];
+            if !seen[v as usize] {
+                seen[v as usize] = true;
+                normals[v as usize] = nrm;
+                *slot = v;
+                continue;
+            }
+            let mut u = v;
+            let mut tries = 0;
+            loop {
+                if normals[u as usize].dot(nrm) >= MERGE_COS {
+                    *slot = u;
+                    break;
+                }
+                tries += 1;
+                if next[u as usize] == u32::MAX || tries >= MAX_MERGE_TRIES {
+                    let new = normals.len() as u32;
+                    normals.push(nrm);
+                    next.push(u32::MAX);
+                    source.push(v);
+                    let end = &mut last[v as usize];
+                    next[*end as usize] = new;
+                    *end = new;
+                    *slot = new;
+                    break;
+                }
+                u = next[u as usize];
+            }
+        }
+        b0 = b1;
+    }
+    drop(block_normals);
+    drop(slot_corner);
+    drop(angles);
+
+    mesh.indices
+        .par_iter_mut()
+        .zip(assign.par_chunks(3))
+        .for_each(|(t, a)| t.copy_from_slice(a));
+    drop(assign);
     let added = source.len();
     append_copies(&mut mesh.positions, &source);
     if let Some(uvs) = mesh.uvs.as_mut() {
@@ -269,4 +341,57 @@ pub(crate) fn repair(mesh: &mut Mesh, face_normals: &[Vec3]) -> usize {
         }
     }
     bad.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fast_angle_is_within_1e5_of_atan2() {
+        let mut worst = 0.0f32;
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for i in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let a = (state >> 40) as f32 / (1u64 << 24) as f32;
+            let b = (state & 0xff_ffff) as f32 / (1u64 << 24) as f32;
+            // Every octant of the upper half plane, and tiny and huge magnitudes.
+            let scale = [1.0, 1e-20, 1e20][i % 3];
+            let (y, x) = (a * scale, (2.0 * b - 1.0) * scale);
+            worst = worst.max((angle_of(y, x) - y.atan2(x)).abs());
+        }
+        assert!(worst < 1.2e-5, "worst error {worst}");
+        assert_eq!(angle_of(0.0, 0.0), 0.0);
+        assert_eq!(angle_of(0.0, 1.0), 0.0);
+        assert!((angle_of(0.0, -1.0) - std::f32::consts::PI).abs() < 1e-6);
+        assert!((angle_of(1.0, 0.0) - std::f32::consts::FRAC_PI_2).abs() < 1e-5);
+        assert_eq!(angle_of(f32::NAN, 1.0), 0.0);
+    }
+
+    #[test]
+    fn face_angles_agree_with_corner_angles() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+        };
+        for _ in 0..10_000 {
+            let [a, b, c] = [0; 3].map(|_| Vec3::new(unit(), unit(), unit()));
+            let want = [
+                corner_angle(a, b, c),
+                corner_angle(b, c, a),
+                corner_angle(c, a, b),
+            ];
+            let got = face_angles(a, b, c);
+            for k in 0..3 {
+                assert!((got[k] - want[k]).abs() < 1e-4, "{got:?} vs {want:?}");
+            }
+        }
+        let p = Vec3::ONE;
+        assert_eq!(face_angles(p, p, Vec3::ZERO), [0.0; 3]);
+    }
 }

@@ -1,6 +1,7 @@
 //! [`prepare`]: validation, clean-up, welding, adjacency, orientation and normals in one pass.
 
 use std::fmt;
+use std::time::{Duration, Instant};
 use std::sync::atomic::Ordering;
 
 use crate::par::prelude::*;
@@ -165,6 +166,33 @@ pub struct Prepared {
     pub topology: Topology,
     /// What was found and changed.
     pub report: PrepareReport,
+}
+
+/// How long each stage of [`prepare`] took, from [`prepare_timed`]: what the per-stage
+/// benchmarks and `inkshade bench` report.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct PrepareTimings {
+    /// Validation, and dropping invalid and degenerate triangles.
+    pub clean: Duration,
+    /// Welding positions.
+    pub weld: Duration,
+    /// Renumbering welded ids and building the edge adjacency (twice when there are
+    /// duplicates).
+    pub adjacency: Duration,
+    /// Finding and dropping exact duplicates.
+    pub duplicates: Duration,
+    /// Components, consistent winding and face normals.
+    pub orient: Duration,
+    /// Generating (or repairing) vertex normals.
+    pub normals: Duration,
+}
+
+impl PrepareTimings {
+    /// The sum of the stages.
+    pub fn total(&self) -> Duration {
+        self.clean + self.weld + self.adjacency + self.duplicates + self.orient + self.normals
+    }
 }
 
 /// A mesh cannot be prepared.
@@ -536,7 +564,26 @@ fn renumber(
 /// [`MeshError::MaterialCount`] or [`MeshError::MaterialOutOfRange`] for a mesh that breaks
 /// [`Mesh`]'s invariants in a way that cannot be repaired; [`MeshError::TooLarge`] for more than
 /// [`MAX_TRIANGLES`] triangles.
-pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshError> {
+pub fn prepare(mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshError> {
+    prepare_timed(mesh, opts).map(|(prepared, _)| prepared)
+}
+
+/// [`prepare`], with how long each of its stages took.
+///
+/// # Errors
+/// As [`prepare`].
+pub fn prepare_timed(
+    mut mesh: Mesh,
+    opts: &PrepareOptions,
+) -> Result<(Prepared, PrepareTimings), MeshError> {
+    let mut timings = PrepareTimings::default();
+    let mut clock = Instant::now();
+    // Adds the time since the last lap to `slot`.
+    let mut lap = |slot: &mut Duration| {
+        let now = Instant::now();
+        *slot += now - clock;
+        clock = now;
+    };
     let mut report = PrepareReport {
         input_triangles: mesh.indices.len(),
         ..PrepareReport::default()
@@ -547,8 +594,10 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
 
     // Every index is now in range and every referenced position finite.
     let used = referenced(&mesh);
+    lap(&mut timings.clean);
     let welded = weld::weld(&mesh.positions, &used, opts.weld_tolerance, &mesh.indices);
     let mut weld = welded.weld;
+    lap(&mut timings.weld);
     let Some((bmin, bmax)) = mesh
         .positions
         .par_iter()
@@ -577,12 +626,16 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
     } else {
         used
     };
+    lap(&mut timings.clean);
     let (mut nw_used, mut welded_positions) =
         renumber(&mut weld, &used, &mesh.positions, welded.positions.len());
+    drop(welded.positions);
     let mut wf = welded_faces(&mesh.indices, &weld, 0);
     let mut adj = adjacency::build(&wf, welded_positions.len());
+    lap(&mut timings.adjacency);
 
     let duplicates = duplicates(&wf, &adj);
+    lap(&mut timings.duplicates);
     if !duplicates.is_empty() {
         let mut keep = vec![true; mesh.indices.len()];
         for &t in &duplicates {
@@ -593,8 +646,11 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
         used = referenced(&mesh);
         (nw_used, welded_positions) =
             renumber(&mut weld, &used, &mesh.positions, welded_positions.len());
+        lap(&mut timings.duplicates);
+        drop(adj);
         wf = welded_faces(&mesh.indices, &weld, 0);
         adj = adjacency::build(&wf, welded_positions.len());
+        lap(&mut timings.adjacency);
     }
     report.welded_vertices = nw_used;
     report.unreferenced_vertices = used.iter().filter(|&&u| !u).count();
@@ -625,6 +681,7 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
             });
     }
     let face_normals = normals::face_normals(&mesh.positions, &mesh.indices);
+    lap(&mut timings.orient);
     report.flipped_faces = orientation.flipped;
     report.non_orientable_components = orientation.non_orientable;
     report.outward = opts.fix_orientation;
@@ -643,14 +700,19 @@ pub fn prepare(mut mesh: Mesh, opts: &PrepareOptions) -> Result<Prepared, MeshEr
         report.normals_generated = true;
     }
 
+    drop(wf);
     let topology = Topology::from_parts(weld, welded_positions, adj, face_normals, orientation);
     report.edges = topology.edges.len();
     report.boundary_edges = topology.boundary_edge_count();
     report.non_manifold_edges = topology.non_manifold_edge_count();
     report.components = topology.component_count;
-    Ok(Prepared {
-        mesh,
-        topology,
-        report,
-    })
+    lap(&mut timings.normals);
+    Ok((
+        Prepared {
+            mesh,
+            topology,
+            report,
+        },
+        timings,
+    ))
 }

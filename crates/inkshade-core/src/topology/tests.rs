@@ -838,3 +838,86 @@ fn tiny_real_triangles_below_the_tolerance_are_not_collapsed() {
     };
     assert_eq!(prepare(m, &coarse).unwrap().report.welded_vertices, 9);
 }
+
+/// A heightfield of `n` x `n` cells with random heights: creases of every angle, and unwelded
+/// copies of some of its cells' vertices.
+fn rough_grid(n: u32, seed: u64) -> Mesh {
+    let mut state = seed;
+    let mut unit = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let mut positions = Vec::new();
+    for y in 0..=n {
+        for x in 0..=n {
+            positions.push(Vec3::new(x as f32, y as f32, 2.0 * unit()));
+        }
+    }
+    let mut indices = Vec::new();
+    for y in 0..n {
+        for x in 0..n {
+            let i = y * (n + 1) + x;
+            let mut quad = [i, i + 1, i + n + 2, i + n + 1];
+            // Every third cell has vertices of its own at the same positions.
+            if (x + y) % 3 == 0 {
+                for v in &mut quad {
+                    positions.push(positions[*v as usize]);
+                    *v = positions.len() as u32 - 1;
+                }
+            }
+            indices.push([quad[0], quad[1], quad[2]]);
+            indices.push([quad[0], quad[2], quad[3]]);
+        }
+    }
+    mesh(positions, indices)
+}
+
+#[test]
+fn generated_normals_match_the_per_corner_definition() {
+    // The definition, corner by corner: the angle-weighted average of the faces around the
+    // corner's welded vertex whose normals are within the crease angle of its own face.
+    for (seed, crease) in [(1u64, 60.0f32), (2, 30.0), (3, 5.0), (4, 180.0)] {
+        let m = rough_grid(12, seed);
+        let mut opts = PrepareOptions::default();
+        opts.crease_angle_deg = crease;
+        let p = prepare(m, &opts).expect("prepares");
+        let (mesh, topo) = (&p.mesh, &p.topology);
+        let normals = mesh.normals.as_ref().expect("generated");
+        let welded: Vec<[u32; 3]> = mesh
+            .indices
+            .iter()
+            .map(|t| t.map(|i| topo.weld[i as usize]))
+            .collect();
+        let angle = |f: usize, w: u32| {
+            let t = mesh.indices[f].map(|i| mesh.positions[i as usize]);
+            let k = welded[f].iter().position(|&x| x == w).expect("a corner");
+            let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            (b - a).angle_between(c - a)
+        };
+        let cos_crease = crease.to_radians().cos();
+        for (f, t) in mesh.indices.iter().enumerate() {
+            let own = topo.face_normals[f];
+            for (k, &v) in t.iter().enumerate() {
+                let w = welded[f][k];
+                let mut sum = Vec3::ZERO;
+                for g in 0..mesh.indices.len() {
+                    let ng = topo.face_normals[g];
+                    if welded[g].contains(&w) && (g == f || ng.dot(own) >= cos_crease) {
+                        sum += ng * angle(g, w);
+                    }
+                }
+                let want = sum.normalize();
+                // Corners whose normals differ by less than about a degree share a vertex.
+                assert!(
+                    normals[v as usize].dot(want) > 0.9997,
+                    "seed {seed}, crease {crease}: face {f} corner {k}: {} vs {want}",
+                    normals[v as usize]
+                );
+            }
+        }
+        // Each render vertex's copies are at its position and differ in normal.
+        assert_eq!(mesh.positions.len(), normals.len());
+    }
+}

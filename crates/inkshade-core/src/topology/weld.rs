@@ -89,6 +89,17 @@ pub(crate) fn weld(
     relative_tolerance: f32,
     triangles: &[[u32; 3]],
 ) -> Welded {
+    weld_with(positions, candidate, relative_tolerance, triangles, true)
+}
+
+/// [`weld`], with the radix sort of packed cells allowed or not (the tests compare both).
+fn weld_with(
+    positions: &[Vec3],
+    candidate: &[bool],
+    relative_tolerance: f32,
+    triangles: &[[u32; 3]],
+    radix: bool,
+) -> Welded {
     let n = positions.len();
     let bbox = positions
         .par_iter()
@@ -110,26 +121,39 @@ pub(crate) fn weld(
         let min = min.as_dvec3();
         // `as u32` saturates; +1 keeps `cell - 1` representable for the neighbour search.
         let cell = |x: f32, m: f64| (((x as f64 - m) * inv).floor() as u32).saturating_add(1);
-        recs = positions
-            .par_iter()
-            .zip(candidate.par_iter())
-            .enumerate()
-            .filter(|(_, (_, c))| **c)
-            .map(|(v, (p, _))| {
-                let b = bits(*p);
-                let key = if exact {
-                    pack(b[0], b[1], b[2])
-                } else {
-                    pack(cell(p.x, min.x), cell(p.y, min.y), cell(p.z, min.z))
-                };
-                Rec {
-                    key,
-                    bits: b,
-                    v: v as u32,
-                }
-            })
-            .collect();
-        recs.par_sort_unstable_by_key(|r| (r.key, r.bits, r.v));
+        // Cell coordinates of the box's far corner: the widths of a packed 64-bit key.
+        let far = [
+            cell(max.x, min.x),
+            cell(max.y, min.y),
+            cell(max.z, min.z),
+        ];
+        let widths = far.map(|c| u32::BITS - c.leading_zeros());
+        if radix && !exact && widths.iter().sum::<u32>() <= u64::BITS {
+            recs = sorted_by_cell(positions, candidate, widths, |p| {
+                [cell(p.x, min.x), cell(p.y, min.y), cell(p.z, min.z)]
+            });
+        } else {
+            recs = positions
+                .par_iter()
+                .zip(candidate.par_iter())
+                .enumerate()
+                .filter(|(_, (_, c))| **c)
+                .map(|(v, (p, _))| {
+                    let b = bits(*p);
+                    let key = if exact {
+                        pack(b[0], b[1], b[2])
+                    } else {
+                        pack(cell(p.x, min.x), cell(p.y, min.y), cell(p.z, min.z))
+                    };
+                    Rec {
+                        key,
+                        bits: b,
+                        v: v as u32,
+                    }
+                })
+                .collect();
+            recs.par_sort_unstable_by_key(|r| (r.key, r.bits, r.v));
+        }
     }
 
     // Sites: runs of identical positions.
@@ -219,6 +243,60 @@ pub(crate) fn weld(
     }
 }
 
+/// The candidates' records sorted by `(cell, bits, vertex)`, like the comparison sort of
+/// [`weld`], when the cells' coordinates fit `widths` bits (their sum at most 64): a stable
+/// radix sort of `(packed cell, vertex)` pairs, which are in vertex order to begin with, then
+/// each run of one cell (a few vertices, usually one) sorted by bits. Linear, where the
+/// comparison sort of 32-byte records was the largest cost of welding.
+fn sorted_by_cell(
+    positions: &[Vec3],
+    candidate: &[bool],
+    widths: [u32; 3],
+    cell: impl Fn(Vec3) -> [u32; 3] + Sync,
+) -> Vec<Rec> {
+    let [_, wy, wz] = widths;
+    let compact = |c: [u32; 3]| {
+        (u64::from(c[0]) << (wy + wz)) | (u64::from(c[1]) << wz) | u64::from(c[2])
+    };
+    let mut pairs: Vec<(u64, u32)> = positions
+        .par_iter()
+        .zip(candidate.par_iter())
+        .enumerate()
+        .filter(|(_, (_, c))| **c)
+        .map(|(v, (p, _))| (compact(cell(*p)), v as u32))
+        .collect();
+    let mut scratch = Vec::new();
+    crate::spatial_sort::radix_sort(&mut pairs, &mut scratch, |&(k, _)| k, 0..widths.iter().sum());
+    drop(scratch);
+    let mut recs: Vec<Rec> = pairs
+        .par_iter()
+        .map(|&(_, v)| {
+            let p = positions[v as usize];
+            let [x, y, z] = cell(p);
+            Rec {
+                key: pack(x, y, z),
+                bits: bits(p),
+                v,
+            }
+        })
+        .collect();
+    drop(pairs);
+    // Runs of one cell: already in vertex order, so sorting by bits (stable) gives
+    // `(bits, vertex)` order within the cell.
+    let mut start = 0;
+    while start < recs.len() {
+        let mut end = start + 1;
+        while end < recs.len() && recs[end].key == recs[start].key {
+            end += 1;
+        }
+        if end - start > 1 {
+            recs[start..end].sort_by_key(|r| r.bits);
+        }
+        start = end;
+    }
+    recs
+}
+
 /// Length of the shortest edge of positive length among the triangles whose corners are all
 /// candidates (infinity if there is none).
 fn shortest_edge(positions: &[Vec3], candidate: &[bool], triangles: &[[u32; 3]]) -> f64 {
@@ -305,4 +383,68 @@ fn close_pairs(keys: &[u128], pos: &[Vec3], tol2: f64) -> Vec<(u32, u32)> {
         })
         .collect();
     blocks.concat()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A xorshift generator.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+        fn unit(&mut self) -> f32 {
+            (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    /// Random points with exact copies, copies jittered below and above the tolerance, and
+    /// one crowded cell (more than `DENSE_CELL` distinct positions).
+    fn points(rng: &mut Rng, n: usize, tol: f32) -> Vec<Vec3> {
+        let mut p: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rng.unit(), rng.unit(), rng.unit()))
+            .collect();
+        for i in 0..n / 2 {
+            let src = p[(rng.next() as usize) % p.len()];
+            let jitter = match i % 4 {
+                0 => Vec3::ZERO,
+                1 => Vec3::splat(0.3 * tol),
+                2 => Vec3::new(0.9 * tol, 0.0, 0.0),
+                _ => Vec3::new(0.0, 2.5 * tol, 0.0),
+            };
+            p.push(src + jitter);
+        }
+        let crowd = Vec3::splat(0.5);
+        for k in 0..(2 * DENSE_CELL) {
+            p.push(crowd + Vec3::new(k as f32 * 1e-3 * tol, 0.0, 0.0));
+        }
+        p
+    }
+
+    #[test]
+    fn the_radix_path_welds_like_the_comparison_sort() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        for (n, rel) in [(10usize, 1e-6f32), (500, 1e-4), (5000, 1e-3), (3000, 1e-9)] {
+            // The box's diagonal is about sqrt(3); the tolerance is relative to it.
+            let p = points(&mut rng, n, rel * 1.8);
+            let mut candidate = vec![true; p.len()];
+            // Some vertices are not candidates.
+            for c in candidate.iter_mut().step_by(7) {
+                *c = false;
+            }
+            let fast = weld_with(&p, &candidate, rel, &[], true);
+            let slow = weld_with(&p, &candidate, rel, &[], false);
+            assert_eq!(fast.weld, slow.weld, "n {n}, tolerance {rel}");
+            assert_eq!(fast.positions, slow.positions, "n {n}, tolerance {rel}");
+            // Something was welded, and not everything.
+            let k = fast.positions.len();
+            assert!(k < p.len() && k > n / 2, "{k} welded of {}", p.len());
+        }
+    }
 }
