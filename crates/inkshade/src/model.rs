@@ -218,6 +218,7 @@ pub fn load_model(spec: &str, texture: Option<&Path>, opts: &PrepareOptions) -> 
     );
     let frame_points = used_positions(&prepared.mesh);
     let shape = ShapeKind::measure(&prepared.topology, 60.0);
+    crate::malloc::release_freed_memory();
     Ok(Model {
         auto_up,
         frame_points,
