@@ -187,6 +187,11 @@ impl LineStyle {
             (self.boundary, LineKinds::BOUNDARY),
             (self.crease, LineKinds::CREASE),
             (self.material, LineKinds::MATERIAL),
+            (self.contour, LineKinds::CONTOUR),
+            (self.suggestive, LineKinds::SUGGESTIVE),
+            (self.ridge, LineKinds::RIDGE),
+            (self.valley, LineKinds::VALLEY),
+            (self.intersection, LineKinds::INTERSECTION),
         ] {
             if on {
                 k |= bit;
