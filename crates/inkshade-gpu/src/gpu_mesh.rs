@@ -210,7 +210,11 @@ impl Geometry {
         while first < total {
             let n = CHUNK.min(total - first);
             buf.clear();
-            buf.par_extend((first..first + n).into_par_iter().map(|k| self.vertex(mesh, k)));
+            buf.par_extend(
+                (first..first + n)
+                    .into_par_iter()
+                    .map(|k| self.vertex(mesh, k)),
+            );
             let (mut part, tail) = rest.split_at(n * size);
             part.copy_from_slice(bytemuck::cast_slice(&buf));
             rest = tail;
@@ -533,14 +537,23 @@ pub(crate) fn upload(ctx: &UploadContext<'_>, mesh: &Mesh) -> Result<GpuMesh, Gp
         source
             .par_iter()
             .flat_map_iter(|&t| {
-                mesh.indices[t as usize]
-                    .map(|i| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::ZERO))
+                mesh.indices[t as usize].map(|i| {
+                    mesh.positions
+                        .get(i as usize)
+                        .copied()
+                        .unwrap_or(Vec3::ZERO)
+                })
             })
             .collect()
     } else {
         source
             .par_iter()
-            .map(|&i| mesh.positions.get(i as usize).copied().unwrap_or(Vec3::ZERO))
+            .map(|&i| {
+                mesh.positions
+                    .get(i as usize)
+                    .copied()
+                    .unwrap_or(Vec3::ZERO)
+            })
             .collect()
     };
     drop(source);

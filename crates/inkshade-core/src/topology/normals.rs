@@ -101,8 +101,8 @@ fn angle_of(y: f32, x: f32) -> f32 {
     }
     let t = lo / hi;
     let s = t * t;
-    let mut r = t * (0.999_866
-        + s * (-0.330_299_5 + s * (0.180_141 + s * (-0.085_133 + s * 0.020_835_1))));
+    let mut r =
+        t * (0.999_866 + s * (-0.330_299_5 + s * (0.180_141 + s * (-0.085_133 + s * 0.020_835_1))));
     if y > ax {
         r = std::f32::consts::FRAC_PI_2 - r;
     }
@@ -201,8 +201,7 @@ pub(crate) fn generate(
         block_normals.resize(s1 - s0, Vec3::ZERO);
         let block_corners = &slot_corner[s0..s1];
         par_buckets(&block_start, &mut block_normals, |b, out| {
-            let corners =
-                &block_corners[block_start[b] as usize..block_start[b + 1] as usize];
+            let corners = &block_corners[block_start[b] as usize..block_start[b + 1] as usize];
             let sum: Vec3 = corners
                 .iter()
                 .map(|&c| {

@@ -1,8 +1,8 @@
 //! [`prepare`]: validation, clean-up, welding, adjacency, orientation and normals in one pass.
 
 use std::fmt;
-use std::time::{Duration, Instant};
 use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
 
 use crate::par::prelude::*;
 use glam::Vec3;

@@ -122,11 +122,7 @@ fn weld_with(
         // `as u32` saturates; +1 keeps `cell - 1` representable for the neighbour search.
         let cell = |x: f32, m: f64| (((x as f64 - m) * inv).floor() as u32).saturating_add(1);
         // Cell coordinates of the box's far corner: the widths of a packed 64-bit key.
-        let far = [
-            cell(max.x, min.x),
-            cell(max.y, min.y),
-            cell(max.z, min.z),
-        ];
+        let far = [cell(max.x, min.x), cell(max.y, min.y), cell(max.z, min.z)];
         let widths = far.map(|c| u32::BITS - c.leading_zeros());
         if radix && !exact && widths.iter().sum::<u32>() <= u64::BITS {
             recs = sorted_by_cell(positions, candidate, widths, |p| {
@@ -255,9 +251,8 @@ fn sorted_by_cell(
     cell: impl Fn(Vec3) -> [u32; 3] + Sync,
 ) -> Vec<Rec> {
     let [_, wy, wz] = widths;
-    let compact = |c: [u32; 3]| {
-        (u64::from(c[0]) << (wy + wz)) | (u64::from(c[1]) << wz) | u64::from(c[2])
-    };
+    let compact =
+        |c: [u32; 3]| (u64::from(c[0]) << (wy + wz)) | (u64::from(c[1]) << wz) | u64::from(c[2]);
     let mut pairs: Vec<(u64, u32)> = positions
         .par_iter()
         .zip(candidate.par_iter())
@@ -266,7 +261,12 @@ fn sorted_by_cell(
         .map(|(v, (p, _))| (compact(cell(*p)), v as u32))
         .collect();
     let mut scratch = Vec::new();
-    crate::spatial_sort::radix_sort(&mut pairs, &mut scratch, |&(k, _)| k, 0..widths.iter().sum());
+    crate::spatial_sort::radix_sort(
+        &mut pairs,
+        &mut scratch,
+        |&(k, _)| k,
+        0..widths.iter().sum(),
+    );
     drop(scratch);
     let mut recs: Vec<Rec> = pairs
         .par_iter()
