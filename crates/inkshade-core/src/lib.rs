@@ -57,6 +57,7 @@
 //!   results.
 #![warn(missing_docs)]
 
+pub mod anim;
 pub mod bands;
 pub mod bvh;
 pub mod camera;

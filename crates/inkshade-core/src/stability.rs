@@ -144,6 +144,21 @@ pub fn max_motion_px(positions: &[Vec3], a: &Camera, b: &Camera) -> f32 {
         .fold(0.0, f32::max)
 }
 
+/// [`max_motion_px`] for a model that also deforms: point `i` is at `before[i]` under camera
+/// `a` and at `after[i]` under camera `b` (an animation frame's vertices). Pairs beyond the
+/// shorter list are ignored.
+pub fn max_motion_px_deforming(before: &[Vec3], after: &[Vec3], a: &Camera, b: &Camera) -> f32 {
+    before
+        .iter()
+        .zip(after)
+        .filter_map(|(&p, &q)| {
+            let (qa, qb) = (a.project(p), b.project(q));
+            let inside = |q: Vec3| q.is_finite() && (0.0..=1.0).contains(&q.z);
+            (inside(qa) && inside(qb)).then(|| qa.truncate().distance(qb.truncate()))
+        })
+        .fold(0.0, f32::max)
+}
+
 /// Squared Euclidean distance from every pixel to the nearest line pixel of `mask` (a large
 /// value when the mask is empty).
 fn squared_distances(mask: &LineMask) -> Vec<f32> {

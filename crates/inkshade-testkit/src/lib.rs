@@ -32,3 +32,5 @@ pub fn model(name: &str) -> Option<PathBuf> {
         None
     }
 }
+
+pub mod gltf;

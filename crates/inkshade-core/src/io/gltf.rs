@@ -68,6 +68,27 @@ const MAX_DEPTH: usize = 256;
 /// Parses a glTF or GLB file held in `data`; `path` names it and locates external buffers and
 /// images.
 pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loaded, LoadError> {
+    load_parts(data, path, opts, false).map(|(loaded, _)| loaded)
+}
+
+/// As [`load`], and also the file's animations, skins and morph targets (see
+/// [`super::gltf_anim`]).
+pub(super) fn load_animated(
+    data: &[u8],
+    path: &Path,
+    opts: &LoadOptions,
+) -> Result<(Loaded, crate::anim::Rig), LoadError> {
+    let (loaded, rig) = load_parts(data, path, opts, true)?;
+    Ok((loaded, rig.unwrap_or_default()))
+}
+
+/// [`load`], and with `animated` the rig too.
+fn load_parts(
+    data: &[u8],
+    path: &Path,
+    opts: &LoadOptions,
+    animated: bool,
+) -> Result<(Loaded, Option<crate::anim::Rig>), LoadError> {
     let is_glb = data.starts_with(b"glTF");
     if is_glb {
         check_glb(data, path)?;
@@ -144,8 +165,41 @@ pub(super) fn load(data: &[u8], path: &Path, opts: &LoadOptions) -> Result<Loade
         ));
     }
     let format = if is_glb { "glTF binary (.glb)" } else { "glTF" };
-    let Builder { mesh, warnings, .. } = b;
-    finish(path, mesh, format.to_owned(), warnings, 0)
+    let Builder {
+        mesh,
+        mut warnings,
+        parts,
+        ..
+    } = b;
+    let rig = if animated {
+        let vertices = mesh.positions.len();
+        Some(super::gltf_anim::decode(
+            &doc,
+            &buffers,
+            &parts,
+            vertices,
+            path,
+            &mut warnings,
+        )?)
+    } else {
+        None
+    };
+    finish(path, mesh, format.to_owned(), warnings, 0).map(|l| (l, rig))
+}
+
+/// Where one primitive placement's vertices are in the loaded mesh.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PartRecord {
+    /// The placing node.
+    pub node: usize,
+    /// The glTF mesh.
+    pub mesh: usize,
+    /// The primitive within the mesh.
+    pub primitive: usize,
+    /// Its first vertex.
+    pub first_vertex: usize,
+    /// Its vertex count.
+    pub count: usize,
 }
 
 /// One mesh placed by the node hierarchy.
@@ -571,7 +625,7 @@ fn parse_uri(uri: &str) -> Result<UriSource, String> {
 
 /// Reads every buffer's bytes: the GLB `BIN` chunk, a `data:` URI or a side file, cut to the
 /// length the buffer declares.
-fn resolve_buffers<'b>(
+pub(super) fn resolve_buffers<'b>(
     doc: &::gltf::Document,
     blob: Option<&'b [u8]>,
     side: &SideFiles,
@@ -748,7 +802,7 @@ fn visit(
 
 /// The accessor's element count, refused when its data cannot hold that many elements (checked
 /// before anything is allocated for them).
-fn check_count(acc: &::gltf::Accessor) -> Result<usize, String> {
+pub(super) fn check_count(acc: &::gltf::Accessor) -> Result<usize, String> {
     let elem = (acc.dimensions().multiplicity() * acc.data_type().size()).max(1);
     if let Some(view) = acc.view()
         && acc.count() > view.length() / elem + 1
@@ -785,7 +839,10 @@ fn zeroed<T: Copy>(len: usize, zero: T) -> Result<Vec<T>, String> {
 
 /// Reads `acc` as floats (normalised integers mapped to `[0, 1]` or `[-1, 1]` as the spec says),
 /// `ncomp` per element.
-fn read_floats(acc: &::gltf::Accessor, buffers: &[Cow<'_, [u8]>]) -> Result<Vec<f32>, String> {
+pub(super) fn read_floats(
+    acc: &::gltf::Accessor,
+    buffers: &[Cow<'_, [u8]>],
+) -> Result<Vec<f32>, String> {
     let ncomp = acc.dimensions().multiplicity();
     let count = check_count(acc)?;
     let mut out = zeroed(count * ncomp, 0.0f32)?;
@@ -886,6 +943,8 @@ struct Builder<'a, 'b> {
     decoded: usize,
     /// Vertices the whole model expands to (for reserving optional attributes once).
     total_vertices: u64,
+    /// Where each primitive placement's vertices went (for animation).
+    parts: Vec<PartRecord>,
 }
 
 /// `Vec::try_reserve_exact`, as a message on failure.
@@ -928,6 +987,7 @@ impl<'a, 'b> Builder<'a, 'b> {
             indices: HashMap::new(),
             decoded: 0,
             total_vertices,
+            parts: Vec::new(),
         }
     }
 
@@ -1006,7 +1066,18 @@ impl<'a, 'b> Builder<'a, 'b> {
             self.mesh.objects.push(name);
         }
         for prim in p.mesh.primitives() {
+            let first_vertex = self.mesh.positions.len();
             self.primitive(&prim, p.world, p.mesh.index())?;
+            let count = self.mesh.positions.len() - first_vertex;
+            if count > 0 {
+                self.parts.push(PartRecord {
+                    node: p.node.index(),
+                    mesh: p.mesh.index(),
+                    primitive: prim.index(),
+                    first_vertex,
+                    count,
+                });
+            }
         }
         Ok(())
     }

@@ -35,10 +35,12 @@ use glam::{Vec2, Vec3, Vec4};
 use crate::mesh::{Material, Mesh};
 
 pub use names::{MAX_MESSAGE_CHARS, MAX_NAME_CHARS, display_name, display_text};
-pub use spec::{ModelSpec, TEXTURE_WITHOUT_UVS, catch_panic, load_spec};
+pub use spec::{ModelSpec, TEXTURE_WITHOUT_UVS, catch_panic, load_spec, load_spec_animated};
 
 #[cfg(feature = "io")]
 mod gltf;
+#[cfg(feature = "io")]
+mod gltf_anim;
 pub mod image;
 mod names;
 mod obj;
@@ -303,6 +305,41 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, LoadError> {
         })?,
     };
     load_bytes_with(&data, path, format, opts)
+}
+
+/// Loads the model at `path` as [`load_with`] does, with its animation data: for glTF its node
+/// hierarchy, animations, skins and morph targets; for other formats (and a glTF without
+/// them) an empty [`Rig`](crate::anim::Rig).
+///
+/// # Errors
+/// As [`load_with`], and for animation data that is corrupt (the message names the accessor).
+pub fn load_animated_with(
+    path: &Path,
+    opts: &LoadOptions,
+) -> Result<(Loaded, crate::anim::Rig), LoadError> {
+    let data = read_model_file(path, opts.max_file_bytes)?;
+    let format = match Format::from_path(path) {
+        Some(f) => f,
+        None => Format::sniff(&data).unwrap_or(Format::Obj),
+    };
+    load_animated_bytes_with(&data, path, format, opts)
+}
+
+/// [`load_bytes_with`], with the animation data as [`load_animated_with`] gives it.
+///
+/// # Errors
+/// As [`load_animated_with`].
+pub fn load_animated_bytes_with(
+    data: &[u8],
+    path: &Path,
+    format: Format,
+    opts: &LoadOptions,
+) -> Result<(Loaded, crate::anim::Rig), LoadError> {
+    match format {
+        #[cfg(feature = "io")]
+        Format::Gltf | Format::Glb => gltf::load_animated(data, path, opts),
+        _ => load_bytes_with(data, path, format, opts).map(|l| (l, crate::anim::Rig::default())),
+    }
 }
 
 /// What kind of non-regular file `meta` describes, for messages.

@@ -76,10 +76,37 @@ fn builtin_names() -> String {
 /// built-ins), a built-in with a bad resolution, whatever [`load_with`] refuses, a texture
 /// that cannot be read or decoded, and a panic while loading.
 pub fn load_spec(spec: &ModelSpec, opts: &LoadOptions) -> Result<Loaded, LoadError> {
+    load_spec_inner(spec, opts, false).map(|(l, _)| l)
+}
+
+/// [`load_spec`], with the model's animation data (see
+/// [`load_animated_with`](super::load_animated_with)); a built-in has none.
+///
+/// # Errors
+/// As [`load_spec`], and for corrupt animation data.
+pub fn load_spec_animated(
+    spec: &ModelSpec,
+    opts: &LoadOptions,
+) -> Result<(Loaded, crate::anim::Rig), LoadError> {
+    load_spec_inner(spec, opts, true)
+}
+
+fn load_spec_inner(
+    spec: &ModelSpec,
+    opts: &LoadOptions,
+    animated: bool,
+) -> Result<(Loaded, crate::anim::Rig), LoadError> {
     let name = spec.model.as_str();
     let path = Path::new(name);
+    let mut rig = crate::anim::Rig::default();
     let mut loaded = if path.exists() {
-        catch_panic(name, || load_with(path, opts))??
+        if animated {
+            let (l, r) = catch_panic(name, || super::load_animated_with(path, opts))??;
+            rig = r;
+            l
+        } else {
+            catch_panic(name, || load_with(path, opts))??
+        }
     } else if let Some(parsed) = Builtin::parse(name) {
         let (builtin, resolution) =
             parsed.map_err(|message| LoadError::new(name, Location::None, message))?;
@@ -109,7 +136,7 @@ pub fn load_spec(spec: &ModelSpec, opts: &LoadOptions) -> Result<Loaded, LoadErr
             m.texture = Some(tex.clone());
         }
     }
-    Ok(loaded)
+    Ok((loaded, rig))
 }
 
 /// Runs `f`, turning a panic (a bug in inkshade, never the user's fault) into a [`LoadError`]

@@ -17,7 +17,7 @@
 mod adjacency;
 mod buckets;
 pub mod caps;
-mod normals;
+pub(crate) mod normals;
 mod orient;
 mod prepare;
 mod weld;
@@ -105,6 +105,24 @@ impl Topology {
     /// caches keyed by the old one rebuild.
     pub fn touch(&mut self) {
         self.generation = Generation::next();
+    }
+
+    /// Recomputes what depends on positions after `mesh`'s vertices moved with its triangles
+    /// unchanged (an animation frame): the face normals, from the winding as it is, and the
+    /// welded positions (each its lowest-numbered mesh vertex's); then [`Topology::touch`].
+    /// The connectivity (welding, edges, components) is kept: moving vertices does not change
+    /// which faces share an edge.
+    pub fn refresh_positions(&mut self, mesh: &Mesh) {
+        self.face_normals = normals::face_normals(&mesh.positions, &mesh.indices);
+        for (v, &w) in self.weld.iter().enumerate().rev() {
+            if let (Some(slot), Some(p)) = (
+                self.welded_positions.get_mut(w as usize),
+                mesh.positions.get(v),
+            ) {
+                *slot = *p;
+            }
+        }
+        self.touch();
     }
 
     /// The triangles that share edge `e`.

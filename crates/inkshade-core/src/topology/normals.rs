@@ -44,7 +44,7 @@ pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3
 }
 
 /// Interior angle of triangle `[a, b, c]` at `a`, in radians (0 for a degenerate corner).
-fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+pub(crate) fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
     // Scale each edge by its largest component first: the angle does not change, and the f32
     // products then neither overflow nor underflow at any model scale.
     let scaled = |e: Vec3| {
