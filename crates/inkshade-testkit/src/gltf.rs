@@ -91,10 +91,10 @@ impl Bin {
             let mut lo = vec![f32::INFINITY; width];
             let mut hi = vec![f32::NEG_INFINITY; width];
             for c in v.chunks_exact(width) {
-                for k in 0..width {
-                    if c[k].is_finite() {
-                        lo[k] = lo[k].min(c[k]);
-                        hi[k] = hi[k].max(c[k]);
+                for ((l, h), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(c) {
+                    if x.is_finite() {
+                        *l = l.min(x);
+                        *h = h.max(x);
                     }
                 }
             }

@@ -94,16 +94,16 @@ impl SkinWeights {
                 return Err(WeightError::BadWeight(v));
             }
             let mut jj = [0u16; 4];
-            for k in 0..4 {
-                if (j[k] as usize) < joint_count.min(u16::MAX as usize + 1) {
-                    jj[k] = j[k] as u16;
-                } else if w[k] > 0.0 {
+            for ((slot, &jk), wk) in jj.iter_mut().zip(j).zip(w.iter_mut()) {
+                if (jk as usize) < joint_count.min(u16::MAX as usize + 1) {
+                    *slot = jk as u16;
+                } else if *wk > 0.0 {
                     return Err(WeightError::JointOutOfRange {
                         vertex: v,
                         joints: joint_count,
                     });
                 } else {
-                    w[k] = 0.0;
+                    *wk = 0.0;
                 }
             }
             let sum: f32 = w.iter().sum();
@@ -147,9 +147,9 @@ impl SkinWeights {
     pub fn blend(&self, v: usize, mats: &[Mat4]) -> Mat4 {
         let (j, w) = (self.joints[v], self.weights[v]);
         let mut m = Mat4::ZERO;
-        for k in 0..4 {
-            if w[k] != 0.0 {
-                m += mats.get(j[k] as usize).copied().unwrap_or(Mat4::IDENTITY) * w[k];
+        for (&jk, &wk) in j.iter().zip(&w) {
+            if wk != 0.0 {
+                m += mats.get(jk as usize).copied().unwrap_or(Mat4::IDENTITY) * wk;
             }
         }
         m

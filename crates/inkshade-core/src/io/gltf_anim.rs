@@ -527,7 +527,7 @@ fn skin_weights(
 /// which no skin has).
 fn joint_indices(c: &[f32]) -> [u32; 4] {
     let one = |x: f32| {
-        if x >= 0.0 && x <= f32::from(u16::MAX) && x.fract() == 0.0 {
+        if (0.0..=f32::from(u16::MAX)).contains(&x) && x.fract() == 0.0 {
             x as u32
         } else {
             u32::MAX
