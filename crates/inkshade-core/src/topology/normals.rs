@@ -48,9 +48,8 @@ pub(crate) fn face_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3
 }
 
 /// Interior angle of triangle `[a, b, c]` at `a`, in radians (0 for a degenerate corner): the
-/// reference that [`face_angles`] is tested against.
-#[cfg(test)]
-fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+/// reference that [`face_angles`] is tested against, and what the animation's deformer uses.
+pub(crate) fn corner_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
     // Scale each edge by its largest component first: the angle does not change, and the f32
     // products then neither overflow nor underflow at any model scale.
     let scaled = |e: Vec3| {
