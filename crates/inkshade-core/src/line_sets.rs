@@ -33,8 +33,8 @@ use crate::camera::Camera;
 use crate::dash::dash_strokes;
 use crate::illum::ShadingParams;
 use crate::lines::{
-    Chainer, CurveExtractor, LineEdge, LineExtractor, LineKinds, LineTypes, LinesError,
-    StrokeSet, welded_vertex_normals,
+    Chainer, CurveExtractor, LineEdge, LineExtractor, LineKinds, LineTypes, LinesError, StrokeSet,
+    welded_vertex_normals,
 };
 use crate::linework::{DEPTH_OFFSET, LineStats, darkness, line_options, screen_length, viewpoint};
 use crate::mesh::Mesh;
@@ -177,9 +177,7 @@ impl LineSetPass {
     ) -> Result<(), LinesError> {
         let t0 = Instant::now();
         let sets = style.effective_sets();
-        let union = sets
-            .iter()
-            .fold(LineKinds::NONE, |a, (_, s)| a | s.types);
+        let union = sets.iter().fold(LineKinds::NONE, |a, (_, s)| a | s.types);
         let mut opts = line_options(style);
         opts.types = LineTypes::from_mask(union);
         let view = viewpoint(camera);
@@ -395,12 +393,11 @@ impl LineSetPass {
                 let positions = &topo.welded_positions;
                 let strokes = &out.strokes;
                 out.widths.clear();
-                out.widths
-                    .extend(strokes.vertices.iter().map(|&v| {
-                        let p = strokes.position(v, positions).unwrap_or(camera.target);
-                        let t = ((p - camera.eye).dot(forward) - (centre - r)) / (2.0 * r);
-                        stroke.width(1.0 - t)
-                    }));
+                out.widths.extend(strokes.vertices.iter().map(|&v| {
+                    let p = strokes.position(v, positions).unwrap_or(camera.target);
+                    let t = ((p - camera.eye).dot(forward) - (centre - r)) / (2.0 * r);
+                    stroke.width(1.0 - t)
+                }));
             }
         }
     }

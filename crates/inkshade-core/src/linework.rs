@@ -13,13 +13,12 @@ use crate::camera::Camera;
 use crate::illum::ShadingParams;
 use crate::lines::welded_vertex_normals;
 use crate::lines::{
-    Chainer, CurveExtractor, LineExtractor, LineOptions, LineTypes, LinesError, StrokeSet,
-    Viewpoint,
+    Chainer, CurveExtractor, LineExtractor, LineOptions, LinesError, StrokeSet, Viewpoint,
 };
 use crate::mesh::Mesh;
 use crate::stroke::{
-    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, blend_widths, project_strokes_lifted,
-    stroke_widths,
+    ScreenStrokes, StrokeMesh, StrokeStyle, StrokeTessellator, blend_widths,
+    project_strokes_lifted, stroke_widths,
 };
 use crate::style::{LineDarkness, LineStyle};
 use crate::topology::{Generation, Topology};
@@ -68,17 +67,7 @@ pub struct Linework {
 /// The [`LineOptions`] for a [`LineStyle`].
 pub fn line_options(style: &LineStyle) -> LineOptions {
     LineOptions {
-        types: LineTypes {
-            silhouette: style.silhouette,
-            boundary: style.boundary,
-            crease: style.crease,
-            material: style.material,
-            contour: style.contour,
-            suggestive: style.suggestive,
-            ridge: style.ridge,
-            valley: style.valley,
-            intersection: style.intersection,
-        },
+        types: style.types(),
         crease_angle_deg: style.crease_angle_deg,
         facing_hysteresis_deg: style.facing_hysteresis_deg,
         suggestive_threshold: style.suggestive_threshold,

@@ -219,11 +219,11 @@ fn selection_by_type_material_and_object() {
         s
     };
     style.sets = vec![
-        set(LineKinds::all(), &[], &[]),
+        set(LineKinds::EDGE_TYPES, &[], &[]),
         set(LineKinds::CREASE, &[], &[]),
-        set(LineKinds::all(), &["metal*"], &[]),
-        set(LineKinds::all(), &[], &["cr?te"]),
-        set(LineKinds::all(), &[], &["other"]),
+        set(LineKinds::EDGE_TYPES, &["metal*"], &[]),
+        set(LineKinds::EDGE_TYPES, &[], &["cr?te"]),
+        set(LineKinds::EDGE_TYPES, &[], &["other"]),
     ];
     let mut pass = LineSetPass::new();
     let sets = pass

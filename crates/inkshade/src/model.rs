@@ -92,7 +92,14 @@ pub fn texture_candidates(model: &Path) -> Vec<std::path::PathBuf> {
 fn discover_texture(spec: &str, format: &str, mesh: &mut Mesh, warnings: &mut Vec<String>) {
     let path = Path::new(spec);
     let is_obj = format.starts_with("OBJ");
-    if !is_obj || mesh.uvs.is_none() || mesh.materials.iter().any(|m| m.texture.is_some()) {
+    // A material that names a texture the loader could not use (its warning says why) keeps
+    // its colour: another image is not put in its place.
+    let named_texture_refused = warnings.iter().any(|w| w.contains(": texture '"));
+    if !is_obj
+        || mesh.uvs.is_none()
+        || named_texture_refused
+        || mesh.materials.iter().any(|m| m.texture.is_some())
+    {
         return;
     }
     for candidate in texture_candidates(path) {
@@ -245,8 +252,16 @@ impl Model {
     pub fn apply_style(&mut self, style: &inkshade_core::style::Style) -> Result<()> {
         let r = style.shading.smooth_shading;
         if r > 0.0 && self.prepared.mesh.normals.is_some() {
-            inkshade_core::normal_smoothing::smooth_normals(&mut self.prepared.mesh, r)
-                .with_context(|| format!("{}: --smooth-shading", self.spec))?;
+            use inkshade_core::normal_smoothing::{SmoothingError, smooth_normals};
+            match smooth_normals(&mut self.prepared.mesh, r) {
+                // A radius that is too large for this many vertices (the default preset's on
+                // a dense scan): shade with the model's own normals and say so.
+                Err(e @ SmoothingError::TooLarge(_)) => eprintln!(
+                    "warning: {}: --smooth-shading: {e}; shading with the model's own normals",
+                    self.spec
+                ),
+                other => other.with_context(|| format!("{}: --smooth-shading", self.spec))?,
+            }
         }
         Ok(())
     }

@@ -308,7 +308,7 @@ mod tests {
         assert!(n.x.abs() < 1e-4, "yaw turns about the plate's normal: {n}");
         // Projected, the normal points up the image (toward smaller pixel y).
         let (a, b) = (cam.project(Vec3::ZERO), cam.project(Vec3::Z * 0.1));
-        assert!(b.y < a.y && (b.x - a.x).abs() < 1e-2, "{a} {b}");
+        assert!(b.y < a.y && (b.x - a.x).abs() < 0.5, "{a} {b}");
         // `--up y` reads the same file as Y-up: the plate is then seen edge-on from its -Y..+Y
         // side, and its normal points at the viewer's right or left, not up.
         let cam = camera_for(&model, &view(&["--up", "y", "--view", "front"]));

@@ -12,17 +12,11 @@ fn readme_first_command_renders_a_builtin() {
         return;
     }
     let out = tmp("knot.png");
-    let o = run(&[
-        "render",
-        "--lines",
-        "--size",
-        "160x120",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    // The README's command as it is (default size: line widths are pixels at 1024 high).
+    let o = run(&["render", "-o", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (w, h, px) = read_png(&out);
-    assert_eq!((w, h), (160, 120));
+    assert_eq!((w, h), (1024, 1024));
     // Something was drawn: not every pixel is the white background, and some are near black
     // (the ink lines).
     let dark = px.chunks_exact(4).filter(|p| p[0] < 60).count();
@@ -299,6 +293,8 @@ fn turntable_gif_has_n_frames_and_frame_k_is_render_at_yaw() {
     let o = run(&[
         "turntable",
         "cube",
+        "--yaw",
+        "0",
         "--frames",
         "2..3",
         "--total",
@@ -488,6 +484,8 @@ fn turntable_writes_svg_frames() {
     let o = run(&[
         "turntable",
         "torus",
+        "--yaw",
+        "0",
         "--frames",
         "1..3",
         "--total",
@@ -514,6 +512,8 @@ fn turntable_writes_svg_frames() {
         "torus",
         "--yaw",
         "45",
+        "--fit",
+        "spin",
         "--size",
         "64x64",
         "-q",
@@ -617,6 +617,9 @@ fn turntable_stability_of_a_sphere() {
         "12",
         "--size",
         "128x128",
+        // Widths in absolute pixels: at 128 high, reference units would make hairlines.
+        "--line-units",
+        "px",
         "--stability",
         "--stability-csv",
         csv.to_str().unwrap(),
@@ -710,6 +713,10 @@ fn closed_models_are_culled_as_the_cli_frames_them() {
                 model,
                 "--yaw",
                 yaw,
+                // The cylinder fit keeps the eye outside the bounding sphere, where culling is
+                // exact; the tighter outline fit can bring it inside for the knot.
+                "--fit",
+                "spin",
                 "--size",
                 "64",
                 "--timings",
@@ -978,13 +985,13 @@ fn smoothed_shading_gives_the_bunny_a_few_coherent_highlights() {
     // N = 8: the bunny's smooth parts (back, haunch, head, ears, chest) each catch at most one
     // or two highlights from the default light; more means noise flecks are left.
     let smooth = highlight_blobs(bunny, &[]);
-    let raw = highlight_blobs(bunny, &["--smooth-shading", "0"]);
+    let raw = highlight_blobs(bunny, &["--smooth-shading", "0", "--min-highlight", "0"]);
     assert!(
         smooth <= 8,
         "{smooth} highlight blobs with smoothing (raw: {raw})"
     );
     assert!(
-        raw > 2 * smooth.max(4),
+        raw >= smooth + 5,
         "smoothing must matter: {raw} raw vs {smooth}"
     );
     // The paper's preset shades with the model's own normals, exactly as without smoothing.

@@ -65,7 +65,15 @@ fn reference_units_double_the_stroke_at_twice_the_height() {
         eprintln!("skipped: no GPU adapter");
         return;
     }
-    let flags = ["--line-width", "4", "--no-line-style", "--taper", "0"];
+    let flags = [
+        "--line-width",
+        "4",
+        "--no-line-style",
+        "--taper",
+        "0",
+        "--view",
+        "front",
+    ];
     let a = left_edge_thickness(&cube_lines("w1024.png", 1024, &flags));
     let b = left_edge_thickness(&cube_lines("w2048.png", 2048, &flags));
     assert!((3.0..=5.0).contains(&a), "1024: {a} px");

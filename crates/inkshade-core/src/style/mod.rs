@@ -180,24 +180,22 @@ impl LineStyle {
 
     /// The line types of the `[lines]` keys (`silhouette`, `boundary`, ...).
     pub fn kinds(&self) -> crate::lines::LineKinds {
-        use crate::lines::LineKinds;
-        let mut k = LineKinds::NONE;
-        for (on, bit) in [
-            (self.silhouette, LineKinds::SILHOUETTE),
-            (self.boundary, LineKinds::BOUNDARY),
-            (self.crease, LineKinds::CREASE),
-            (self.material, LineKinds::MATERIAL),
-            (self.contour, LineKinds::CONTOUR),
-            (self.suggestive, LineKinds::SUGGESTIVE),
-            (self.ridge, LineKinds::RIDGE),
-            (self.valley, LineKinds::VALLEY),
-            (self.intersection, LineKinds::INTERSECTION),
-        ] {
-            if on {
-                k |= bit;
-            }
+        self.types().mask()
+    }
+
+    /// The line types these keys turn on.
+    pub fn types(&self) -> crate::lines::LineTypes {
+        crate::lines::LineTypes {
+            silhouette: self.silhouette,
+            boundary: self.boundary,
+            crease: self.crease,
+            material: self.material,
+            contour: self.contour,
+            suggestive: self.suggestive,
+            ridge: self.ridge,
+            valley: self.valley,
+            intersection: self.intersection,
         }
-        k
     }
 
     /// The set the `[lines]` keys make when there are no `[[lines.set]]` tables: their types,
