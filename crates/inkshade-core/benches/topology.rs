@@ -13,6 +13,9 @@ use glam::Vec3;
 use inkshade_core::topology::{PrepareTimings, prepare_timed};
 use inkshade_core::{Material, Mesh, PrepareOptions, Topology, prepare};
 
+/// Reads one stage's time from the timings.
+type StageTime = fn(&PrepareTimings) -> Duration;
+
 /// An icosahedron subdivided `level` times on the unit sphere: `20 * 4^level` triangles.
 fn icosphere(level: u32) -> Mesh {
     let t = (1.0 + 5f32.sqrt()) / 2.0;
@@ -114,7 +117,7 @@ fn bench_mesh(c: &mut Criterion, name: &str, mesh: &Mesh) {
     group.bench_function("build", |b| {
         b.iter(|| std::hint::black_box(Topology::build(mesh, 1e-6).edges.len()))
     });
-    let stages: [(&str, fn(&PrepareTimings) -> Duration); 6] = [
+    let stages: [(&str, StageTime); 6] = [
         ("stage/clean", |t| t.clean),
         ("stage/weld", |t| t.weld),
         ("stage/adjacency", |t| t.adjacency),

@@ -346,8 +346,10 @@ mod tests {
     #[test]
     fn target_distance_and_pan() {
         let pts = corners();
-        let mut p = CameraParams::default();
-        p.target = Some(Vec3::new(4.0, -0.8, 0.8));
+        let mut p = CameraParams {
+            target: Some(Vec3::new(4.0, -0.8, 0.8)),
+            ..CameraParams::default()
+        };
         let c = Camera::fit(&pts, &p, 400, 200);
         // The target is at the image centre, and every point is inside.
         let s = c.project(p.target.unwrap());
@@ -359,8 +361,10 @@ mod tests {
         assert!((c.eye.distance(c.target) - 20.0).abs() < 1e-3);
         // A pan of (0.25, 0.1) moves every point by a quarter width right, a tenth height up.
         let before = Camera::fit(&pts, &CameraParams::default(), 400, 200);
-        let mut q = CameraParams::default();
-        q.pan = glam::Vec2::new(0.25, 0.1);
+        let q = CameraParams {
+            pan: glam::Vec2::new(0.25, 0.1),
+            ..CameraParams::default()
+        };
         let after = Camera::fit(&pts, &q, 400, 200);
         for pt in &pts {
             let (a, b) = (before.project(*pt), after.project(*pt));

@@ -208,10 +208,16 @@ fn deformed_normals_and_face_planes_match_a_fresh_prepare() {
     let normals = anim.mesh.normals.as_ref().unwrap();
     assert!(normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-4));
     let mid_ring = 2 * 24;
-    for v in mid_ring..mid_ring + 24 {
-        let p = anim.mesh.positions[v];
+    let ring = anim.mesh.positions[mid_ring..mid_ring + 24]
+        .iter()
+        .zip(&normals[mid_ring..mid_ring + 24]);
+    for (k, (&p, n)) in ring.enumerate() {
         let axis = Vec3::new(0.0, p.y, 0.0);
-        assert!(normals[v].dot((p - axis).normalize()) > 0.95, "vertex {v}");
+        assert!(
+            n.dot((p - axis).normalize()) > 0.95,
+            "vertex {}",
+            mid_ring + k
+        );
     }
 }
 

@@ -70,7 +70,7 @@ impl Bin {
     }
 
     fn view(&mut self, bytes: &[u8]) -> usize {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
         let off = self.data.len();
@@ -135,7 +135,7 @@ impl Bin {
     /// The GLB of `body` (the JSON members after `asset`, `buffers`, `bufferViews` and
     /// `accessors`).
     fn glb(mut self, body: &str) -> Vec<u8> {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
         let mut json = format!(

@@ -101,11 +101,10 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let curvature = inkshade_core::curvature::Curvature::compute(mesh, &m.prepared.topology);
     let curvature_ms = t.elapsed().as_secs_f64() * 1e3;
     // Curvature scales as 1 / length: convert from render units to the file's.
-    let unit = f64::from(
-        m.rescale
-            .to_file(glam::Vec3::X)
-            .distance(m.rescale.to_file(glam::Vec3::ZERO)),
-    );
+    let unit = m
+        .rescale
+        .to_file(glam::Vec3::X)
+        .distance(m.rescale.to_file(glam::Vec3::ZERO));
     let per_file_unit = |k: f32| {
         if unit > 0.0 && unit.is_finite() {
             f64::from(k) / unit

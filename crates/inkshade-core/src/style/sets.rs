@@ -562,15 +562,21 @@ mod tests {
     #[test]
     fn defaults_validate_and_bad_values_name_the_field() {
         LineSet::default().validate().unwrap();
-        let mut s = LineSet::default();
-        s.width = SetWidth::Range { min: 3.0, max: 1.0 };
+        let s = LineSet {
+            width: SetWidth::Range { min: 3.0, max: 1.0 },
+            ..LineSet::default()
+        };
         assert_eq!(s.validate().unwrap_err().field, "width");
-        let mut s = LineSet::default();
-        s.types = LineKinds::NONE;
+        let s = LineSet {
+            types: LineKinds::NONE,
+            ..LineSet::default()
+        };
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("types") && e.contains("silhouette"), "{e}");
-        let mut s = LineSet::default();
-        s.dash = Some([0.0, 1.0]);
+        let s = LineSet {
+            dash: Some([0.0, 1.0]),
+            ..LineSet::default()
+        };
         assert_eq!(s.validate().unwrap_err().field, "dash");
     }
 

@@ -94,7 +94,7 @@ fn face_angles(a: Vec3, b: Vec3, c: Vec3) -> [f32; 3] {
 fn angle_of(y: f32, x: f32) -> f32 {
     let ax = x.abs();
     let (lo, hi) = if y <= ax { (y, ax) } else { (ax, y) };
-    if !(hi > 0.0) {
+    if hi.is_nan() || hi <= 0.0 {
         // Both zero (a degenerate corner) or NaN: no weight.
         return 0.0;
     }

@@ -880,8 +880,10 @@ fn generated_normals_match_the_per_corner_definition() {
     // corner's welded vertex whose normals are within the crease angle of its own face.
     for (seed, crease) in [(1u64, 60.0f32), (2, 30.0), (3, 5.0), (4, 180.0)] {
         let m = rough_grid(12, seed);
-        let mut opts = PrepareOptions::default();
-        opts.crease_angle_deg = crease;
+        let opts = PrepareOptions {
+            crease_angle_deg: crease,
+            ..PrepareOptions::default()
+        };
         let p = prepare(m, &opts).expect("prepares");
         let (mesh, topo) = (&p.mesh, &p.topology);
         let normals = mesh.normals.as_ref().expect("generated");
@@ -902,9 +904,9 @@ fn generated_normals_match_the_per_corner_definition() {
             for (k, &v) in t.iter().enumerate() {
                 let w = welded[f][k];
                 let mut sum = Vec3::ZERO;
-                for g in 0..mesh.indices.len() {
+                for (g, wg) in welded.iter().enumerate() {
                     let ng = topo.face_normals[g];
-                    if welded[g].contains(&w) && (g == f || ng.dot(own) >= cos_crease) {
+                    if wg.contains(&w) && (g == f || ng.dot(own) >= cos_crease) {
                         sum += ng * angle(g, w);
                     }
                 }
