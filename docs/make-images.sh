@@ -45,7 +45,7 @@ rm -rf "$OUT/batch"
 run render knot sphere torus cube --size 160x160 -q -o "$OUT/batch/"
 # Shading-normal smoothing on a scan: before (the paper's per-pixel normals) and after.
 run render "$MODELS/stanford-bunny.obj" --smooth-shading 0 --min-highlight 0 --no-lines --size 320x260 -q -o "$OUT/smooth-off.png"
-run render "$MODELS/stanford-bunny.obj" --no-lines --size 320x260 -q -o "$OUT/smooth-on.png"
+run render "$MODELS/stanford-bunny.obj" --no-lines --smooth-shading 0.02 --min-highlight 6 --size 320x260 -q -o "$OUT/smooth-on.png"
 
 # Keep every picture small.
 status=0

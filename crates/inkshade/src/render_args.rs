@@ -321,12 +321,13 @@ pub struct RenderArgs {
     /// Smooth the shading normals over RADIUS (a fraction of the bounding-box diagonal),
     /// after Rusinkiewicz et al. 2006: bumpy scans then show a few coherent highlights and
     /// bands instead of flecks. 0 shades with the model's own normals (the paper's Eq. 3 and 5
-    /// exactly; the `paper` preset does). Lines are unaffected. [default: 0.02]
+    /// exactly). Lines are unaffected. 0.02 suits bumpy scans; it costs time on dense
+    /// meshes. [default: 0]
     #[arg(long, value_name = "RADIUS", help_heading = "Shading")]
     pub smooth_shading: Option<f32>,
     /// Drop highlight flecks smaller than a disc of PX pixels across (toon shading; 0 keeps
-    /// every highlight). Costs a second render pass for the highlight mask; the `paper`
-    /// preset turns it off. [default: 6]
+    /// every highlight). Costs a second render pass for the highlight mask; 6 suits bumpy
+    /// scans. [default: 0]
     #[arg(long, value_name = "PX", help_heading = "Shading")]
     pub min_highlight: Option<f32>,
     /// Phong shininess n (> 0); shapes the Phong baseline's highlight.

@@ -984,7 +984,7 @@ fn smoothed_shading_gives_the_bunny_a_few_coherent_highlights() {
     let bunny = bunny.to_str().unwrap();
     // N = 8: the bunny's smooth parts (back, haunch, head, ears, chest) each catch at most one
     // or two highlights from the default light; more means noise flecks are left.
-    let smooth = highlight_blobs(bunny, &[]);
+    let smooth = highlight_blobs(bunny, &["--smooth-shading", "0.02", "--min-highlight", "6"]);
     let raw = highlight_blobs(bunny, &["--smooth-shading", "0", "--min-highlight", "0"]);
     assert!(
         smooth <= 8,
