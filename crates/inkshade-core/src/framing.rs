@@ -277,6 +277,22 @@ pub fn turntable_points(points: &[Vec3], up: UpAxis) -> Vec<Vec3> {
     out
 }
 
+/// The positions of the vertices `mesh`'s triangles use, each once, in index order: what
+/// framing fits, so vertices no face uses do not shrink the model.
+pub fn used_positions(mesh: &crate::mesh::Mesh) -> Vec<Vec3> {
+    let mut used = vec![false; mesh.positions.len()];
+    for &i in mesh.indices.iter().flatten() {
+        if let Some(u) = used.get_mut(i as usize) {
+            *u = true;
+        }
+    }
+    mesh.positions
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| **u)
+        .map(|(p, _)| *p)
+        .collect()
+}
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -127,22 +127,6 @@ fn discover_texture(spec: &str, format: &str, mesh: &mut Mesh, warnings: &mut Ve
     );
 }
 
-/// The positions of the vertices `mesh`'s triangles use, each once, in index order.
-pub fn used_positions(mesh: &inkshade_core::mesh::Mesh) -> Vec<glam::Vec3> {
-    let mut used = vec![false; mesh.positions.len()];
-    for &i in mesh.indices.iter().flatten() {
-        if let Some(u) = used.get_mut(i as usize) {
-            *u = true;
-        }
-    }
-    mesh.positions
-        .iter()
-        .zip(&used)
-        .filter(|(_, u)| **u)
-        .map(|(p, _)| *p)
-        .collect()
-}
-
 /// What a model file may read and how large it may expand: flags of every command.
 #[derive(clap::Args, Debug, Clone)]
 #[command(next_help_heading = "Loading limits")]
@@ -223,7 +207,7 @@ pub fn load_model(spec: &str, texture: Option<&Path>, opts: &PrepareOptions) -> 
         Source::from_format_name(&format),
         &prepared.mesh,
     );
-    let frame_points = used_positions(&prepared.mesh);
+    let frame_points = inkshade_core::framing::used_positions(&prepared.mesh);
     let shape = ShapeKind::measure(&prepared.topology, 60.0);
     crate::malloc::release_freed_memory();
     Ok(Model {

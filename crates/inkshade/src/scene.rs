@@ -285,7 +285,11 @@ mod tests {
         text += "endsolid plate\n";
         let dir = std::env::temp_dir().join(format!("inkshade-scene-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("plate.stl");
+        // One file per call: the tests run in parallel, and a shared file could be read while
+        // another test rewrites it.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path = dir.join(format!("plate-{k}.stl"));
         std::fs::write(&path, text).unwrap();
         path
     }

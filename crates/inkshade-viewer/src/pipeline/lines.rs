@@ -53,7 +53,9 @@ pub(super) fn lines_thread(
                     );
                     let info = ModelInfo {
                         auto_up,
-                        frame_points: Arc::new(used_positions(&m.prepared.mesh)),
+                        frame_points: Arc::new(inkshade_core::framing::used_positions(
+                            &m.prepared.mesh,
+                        )),
                         spec: m.spec,
                         triangles: m.prepared.mesh.triangle_count(),
                         vertices: m.prepared.mesh.vertex_count(),
@@ -110,22 +112,6 @@ impl Lazy {
             _ => None,
         }
     }
-}
-
-/// The positions of the vertices `mesh`'s triangles use, each once, in index order.
-fn used_positions(mesh: &inkshade_core::mesh::Mesh) -> Vec<glam::Vec3> {
-    let mut used = vec![false; mesh.positions.len()];
-    for &i in mesh.indices.iter().flatten() {
-        if let Some(u) = used.get_mut(i as usize) {
-            *u = true;
-        }
-    }
-    mesh.positions
-        .iter()
-        .zip(&used)
-        .filter(|(_, u)| **u)
-        .map(|(p, _)| *p)
-        .collect()
 }
 
 /// The lines half of a frame: the camera, then (when lines are on) the strokes for it.
